@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.25)
+project(rigmpc VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(RIGMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RIGMPC_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(RIGMPC_STATIC_TESTS "Link the vcan test binaries statically (for the qemu initramfs)" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(RIGMPC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(Boost REQUIRED COMPONENTS iostreams filesystem)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(SuiteSparse QUIET COMPONENTS CHOLMOD)
+find_program(GNUPLOT_EXECUTABLE gnuplot REQUIRED)
+
+include(cmake/RigmpcLibrary.cmake)
+
+# One library per folder, in dependency order (DESIGN.md, "Layout"); a folder joins once it holds code.
+foreach(area model estimator mpc io control)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+  endif()
+endforeach()
+
+add_subdirectory(app)
+
+enable_testing()
+add_subdirectory(tests)
+add_subdirectory(bench)

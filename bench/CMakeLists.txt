@@ -1,0 +1,8 @@
+# All benchmarks in one Google Benchmark executable; run with --benchmark_format=json.
+file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(sources)
+  rigmpc_all_libraries(libs)
+  add_executable(rigmpc_bench ${sources})
+  target_compile_definitions(rigmpc_bench PRIVATE RIGMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(rigmpc_bench PRIVATE ${libs} benchmark::benchmark Threads::Threads)
+endif()

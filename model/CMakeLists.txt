@@ -1,0 +1,1 @@
+rigmpc_library(model DEPS Eigen3::Eigen yaml-cpp)

@@ -1,0 +1,84 @@
+#pragma once
+// The rig emulator: the nonlinear plant that every closed-loop test and comparison runs on.
+//
+// Shaft: tau_d * w' = -w + e1 + e2 - brake, with tau_d by the sign of w. Drive i turns its command
+// into an effort e_i = sign(u_i) * G_i(w) * max(|u_i| - dead_zone_i, 0): a dead band (the Coulomb
+// friction the report saw as the +-1.04 V / +-1.0 V dead zones), a gain that rises with |w|, and a
+// voltage headroom against the back-EMF, |e_i| <= stiffness * (saturation_speed -+ w), that makes the
+// speed saturate near 6.5 V. At rest the shaft sticks until the net effort exceeds the breakaway
+// effort (1.5 V of motor-1 command) plus the brake's holding effort; a zero crossing ends in that
+// stuck state, which is how it avoids chattering. The brake opposes motion with the effort that its
+// command b produces on motor 1 beyond the dead zone, gain_1 * b (and holds the shaft up to it).
+// Sensors: tachometer with Gaussian noise and mV quantization; two position sensors that integrate
+// the speed into wrapping int16 counts. Seeded, so runs are reproducible.
+//
+// Real-time safe: Step and Measure allocate nothing and never throw.
+
+#include <array>
+#include <cstdint>
+#include <random>
+
+#include "rigmpc/model/emulator_config.hpp"
+
+namespace rigmpc {
+
+struct RigCommand {
+  double u1{};
+  double u2{};
+  double brake{};
+  bool enable{true};
+};
+
+struct RigMeasurement {
+  double t{};            // time of the sample [s]
+  double speed{};        // tachometer [V], noisy and quantized
+  std::int16_t pos1{};   // raw counts, wrapping
+  std::int16_t pos2{};
+};
+
+class RigEmulator {
+ public:
+  static constexpr int kMaxDelayTicks = 64;
+
+  RigEmulator(const EmulatorConfig& config, double ts);
+
+  /// Back to rest at t = 0 with the seed of the config (or `seed`).
+  void Reset();
+  void Reset(std::uint64_t seed);
+  /// Sets the shaft speed directly (tests and scenario starts); the shaft is then moving.
+  void SetSpeed(double w) noexcept;
+
+  /// Advances one sample time with `cmd` held (zero-order hold). A disabled command zeroes the drives.
+  void Step(const RigCommand& cmd) noexcept;
+  /// Samples the sensors at the current time.
+  RigMeasurement Measure() noexcept;
+
+  double time() const noexcept { return t_; }
+  double speed() const noexcept { return w_; }          // true shaft speed [V]
+  double angle() const noexcept { return angle_; }      // true integrated speed [V s]
+  bool stuck() const noexcept { return stuck_; }
+  double ts() const noexcept { return ts_; }
+  const EmulatorConfig& config() const noexcept { return cfg_; }
+
+  /// The effort of drive `i` at speed w for command u (the static map, exposed for tests).
+  double DriveEffort(int i, double u, double w) const noexcept;
+  /// The effort the brake command b opposes motion with.
+  double BrakeEffort(double b, double w) const noexcept;
+
+ private:
+  double Derivative(double w, double effort, double brake_effort) const noexcept;
+
+  EmulatorConfig cfg_;
+  double ts_;
+  double breakaway_effort_;
+  double t_{};
+  double w_{};
+  double angle_{};
+  bool stuck_{true};
+  std::array<RigCommand, kMaxDelayTicks + 1> delay_line_{};
+  int delay_head_{};
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+}  // namespace rigmpc

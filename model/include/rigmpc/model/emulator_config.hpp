@@ -1,0 +1,56 @@
+#pragma once
+// Parameters of the rig emulator (config/emulator.yaml). Units: speeds and "effort" in tachometer
+// volts, commands in volts, times in seconds. Effort is the steady speed a drive would hold against
+// the shaft's viscous loss alone: the shaft obeys tau * w' = -w + sum(effort) - losses.
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "rigmpc/model/yaml_node.hpp"
+
+namespace rigmpc {
+
+/// One drive (current amplifier + motor), per direction of the shaft where it differs.
+struct DriveParams {
+  // Static gain near the reference speed, for positive and negative shaft speed [V/V].
+  double gain_positive{24.88};
+  double gain_negative{24.31};
+  // The speeds at which those gains hold [V] (the report's operating points).
+  double reference_speed_positive{2.15};
+  double reference_speed_negative{-1.494};
+  // Commands inside +-dead_zone move nothing (drive dead band and the friction seen from it) [V].
+  double dead_zone_positive{1.04};
+  double dead_zone_negative{1.04};
+};
+
+struct EmulatorConfig {
+  std::uint64_t seed{1};
+  int substeps{10};                     // integration steps per tick
+  double tau_positive{1.81};            // shaft time constant, w >= 0 [s]
+  double tau_negative{1.97};            // shaft time constant, w < 0 [s]
+  double gain_rise_per_volt{0.078};     // relative rise of every drive's gain per V of |w| above reference
+  double breakaway_command{1.5};        // motor-1 command that frees the shaft from rest [V]
+  // Speed saturation: each drive's effort is limited to stiffness * (saturation_speed -+ w), its
+  // voltage headroom against the back-EMF; one drive alone then saturates near 6.5 V.
+  double saturation_speed{6.85};
+  double saturation_stiffness{20.0};
+  std::array<DriveParams, 2> drives{};
+  double tach_noise_std{0.01};          // [V]
+  double tach_quantum{0.001};           // [V] (the CAN frame carries mV)
+  double counts_per_volt_second{200.0}; // position sensors: raw counts per (speed V * s)
+  double position_noise_counts{0.5};
+  int command_delay_ticks{0};           // transport delay of the commands
+  double heartbeat_timeout{0.3};        // the rig zeroes the motors after this long without commands [s]
+};
+
+EmulatorConfig DefaultEmulatorConfig();
+/// Reads the `emulator` section of config/emulator.yaml.
+EmulatorConfig ParseEmulatorConfig(const YamlNode& emulator);
+
+}  // namespace rigmpc
+
+namespace rigmpc {
+/// Loads config/emulator.yaml (top-level key `emulator`).
+EmulatorConfig LoadEmulatorConfig(const std::string& path);
+}  // namespace rigmpc

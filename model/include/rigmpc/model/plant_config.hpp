@@ -1,0 +1,49 @@
+#pragma once
+// The rig as the report identified it: per motor and per speed sign, G(s) = A0 / (tau s + 1)
+// around an operating point; command and speed limits; the sample time.
+
+#include <array>
+#include <string>
+
+#include "rigmpc/model/yaml_node.hpp"
+
+namespace rigmpc {
+
+/// One identified first-order model, G(s) = A0 / (tau s + 1), valid around (op_command, op_speed).
+struct FirstOrderModel {
+  std::string name;       // "G1+", ...
+  double A0{};            // static gain [speed V / command V]
+  double tau{};           // time constant [s]
+  double op_command{};    // operating point command [V]
+  double op_speed{};      // operating point speed [V]
+};
+
+/// The region of the gain schedule: the sign of the shaft speed picks G1+/G2+ or G1-/G2-.
+enum class Region { kPositive = 0, kNegative = 1 };
+/// Speeds >= 0 belong to the positive region.
+constexpr Region RegionOf(double speed) noexcept {
+  return speed >= 0.0 ? Region::kPositive : Region::kNegative;
+}
+
+struct MotorConfig {
+  double command_min{-2.5};   // [V]
+  double command_max{2.5};    // [V]
+  double dead_zone{1.0};      // Coulomb friction seen from this motor's command [V]
+  FirstOrderModel positive;
+  FirstOrderModel negative;
+
+  const FirstOrderModel& model(Region r) const { return r == Region::kPositive ? positive : negative; }
+};
+
+struct PlantConfig {
+  double ts{0.005};           // sample time [s]
+  double speed_limit{6.5};    // feasible |speed| [V]
+  std::array<MotorConfig, 2> motors;
+};
+
+/// Reads the `plant` section; every error names file, line, column and key path.
+PlantConfig ParsePlantConfig(const YamlNode& plant);
+/// The report's values (DESIGN.md's table), as config/rig.yaml holds them.
+PlantConfig ReportPlantConfig();
+
+}  // namespace rigmpc

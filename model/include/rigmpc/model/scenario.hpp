@@ -1,0 +1,57 @@
+#pragma once
+// Scenario files (DESIGN.md, "Scenario files"): a duration, a piecewise reference and a piecewise
+// brake command. Each entry starts at t and lasts until the next: hold, ramp (from the value at its
+// start, at a rate, to a target, then holds it) or sine.
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "rigmpc/model/yaml_node.hpp"
+
+namespace rigmpc {
+
+struct Segment {
+  enum class Kind { kHold, kRamp, kSine };
+  Kind kind{Kind::kHold};
+  double t{};             // start [s]
+  double value{};         // hold: the value; ramp: the target
+  double start_value{};   // ramp: the value at t (continuity with the previous segment)
+  double rate{};          // ramp [V/s], > 0
+  double offset{};        // sine
+  double amplitude{};
+  double freq_hz{};
+};
+
+/// A piecewise signal. Value() and Fill() do not allocate.
+class Profile {
+ public:
+  Profile() = default;
+  explicit Profile(std::vector<Segment> segments);  // sorted by t, first at t = 0
+
+  double Value(double t) const noexcept;
+  const std::vector<Segment>& segments() const noexcept { return segments_; }
+  bool empty() const noexcept { return segments_.empty(); }
+
+ private:
+  std::vector<Segment> segments_;
+};
+
+struct Scenario {
+  std::string name;       // file stem
+  std::string description;
+  double duration{};      // [s]
+  Profile reference;      // speed reference [V]
+  Profile brake;          // brake command [V]
+
+  /// r(t0 + ts), ..., r(t0 + N ts) into out (N = out.size()); no allocation.
+  void Preview(double t0, double ts, std::span<double> out) const noexcept;
+  /// The number of ticks of the run, round(duration / ts).
+  long Ticks(double ts) const noexcept;
+};
+
+/// Reads a scenario file; errors name file, line, column and field.
+Scenario LoadScenario(const std::string& path);
+Scenario ParseScenario(const YamlNode& root, const std::string& name);
+
+}  // namespace rigmpc

@@ -1,0 +1,75 @@
+#pragma once
+// A YAML node that knows its file, position and key path, so that every config error can say
+// `config/rig.yaml:14:7: plant.motors[1].tau: must be > 0, got -1.7`.
+
+#include <yaml-cpp/yaml.h>
+
+#include <initializer_list>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace rigmpc {
+
+/// Bad user input in a config, scenario or log file. The message names file, line, column, field.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class YamlNode {
+ public:
+  /// Loads a whole file; throws ConfigError for a missing path, a directory or a YAML syntax error.
+  static YamlNode LoadFile(const std::string& path);
+  /// Parses text as if it were the file `name` (tests and fuzzers).
+  static YamlNode LoadString(const std::string& text, const std::string& name);
+
+  /// The required child `key` of a map; a missing key is an error at this node.
+  YamlNode operator[](const std::string& key) const;
+  std::optional<YamlNode> Optional(const std::string& key) const;
+  bool Has(const std::string& key) const;
+  /// Every key of this map must be one of `allowed`; the first other key is an error at that key.
+  void CheckKeys(std::initializer_list<const char*> allowed) const;
+  /// The elements of a sequence (an error if this is not a sequence).
+  std::vector<YamlNode> Items() const;
+  /// The keys of a map, in file order.
+  std::vector<std::string> Keys() const;
+
+  double AsDouble() const;          // finite number
+  long AsInt() const;
+  bool AsBool() const;
+  std::string AsString() const;
+  std::vector<double> AsDoubles() const;
+
+  bool IsMap() const { return node_.IsMap(); }
+  bool IsSequence() const { return node_.IsSequence(); }
+  bool IsScalar() const { return node_.IsScalar(); }
+
+  /// Throws ConfigError "file:line:col: path: message" at this node.
+  [[noreturn]] void Fail(const std::string& message) const;
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
+  int line() const { return node_.Mark().line + 1; }
+  int column() const { return node_.Mark().column + 1; }
+
+ private:
+  YamlNode(YAML::Node node, std::string file, std::string path)
+      : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {}
+  std::string ChildPath(const std::string& key) const;
+
+  YAML::Node node_;
+  std::string file_;
+  std::string path_;
+};
+
+// Checked reads: each names the field and the offending value on failure.
+double ReadPositive(const YamlNode& map, const std::string& key);
+double ReadNonNegative(const YamlNode& map, const std::string& key);
+double ReadInRange(const YamlNode& map, const std::string& key, double lo, double hi);
+double ReadDouble(const YamlNode& map, const std::string& key);
+/// An optional key with a default.
+double ReadDouble(const YamlNode& map, const std::string& key, double fallback);
+double ReadInRange(const YamlNode& map, const std::string& key, double lo, double hi, double fallback);
+
+}  // namespace rigmpc

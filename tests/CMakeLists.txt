@@ -1,0 +1,21 @@
+# Every folder tests/AREA/ becomes one GoogleTest executable test_AREA, linked to every library.
+include(GoogleTest)
+rigmpc_all_libraries(libs)
+file(GLOB areas LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${areas})
+  if(IS_DIRECTORY ${dir})
+    get_filename_component(area ${dir} NAME)
+    file(GLOB sources CONFIGURE_DEPENDS ${dir}/*.cpp)
+    if(sources)
+      add_executable(test_${area} ${sources})
+      target_link_libraries(test_${area} PRIVATE ${libs} GTest::gtest GTest::gtest_main GTest::gmock Threads::Threads)
+      target_compile_definitions(test_${area} PRIVATE
+        RIGMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" RIGMPC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+      gtest_discover_tests(test_${area} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+        DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area})
+    endif()
+    if(EXISTS ${dir}/CMakeLists.txt)
+      add_subdirectory(${dir})
+    endif()
+  endif()
+endforeach()
