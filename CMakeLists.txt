@@ -41,8 +41,9 @@ foreach(area model estimator mpc io control)
   endif()
 endforeach()
 
+# bench/ holds the closed-loop harness library (used by app and tests) and the benchmarks.
+add_subdirectory(bench)
 add_subdirectory(app)
 
 enable_testing()
 add_subdirectory(tests)
-add_subdirectory(bench)

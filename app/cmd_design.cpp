@@ -19,7 +19,7 @@ Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<DesignOptions>();
   sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
   sub.add_option("--controller", opt->controller,
-                 "which part to print: model, pi, lqr, lqi, mpc, kalman or all")
+                 "which part to print: model, pi, lqr, lqi, mpc, kalman or all (the default)")
       ->capture_default_str();
   sub.add_option("--json", opt->json, "write the JSON to FILE, or '-' for stdout")->capture_default_str();
   sub.footer("Example: rigmpc design --controller lqi --json -\n"

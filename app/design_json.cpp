@@ -1,30 +1,39 @@
 #include "design_json.hpp"
 
+#include <map>
 #include <stdexcept>
-
-#include "rigmpc/model/linear_model.hpp"
 
 namespace rigmpc::app {
 namespace {
 
-nlohmann::json ModelJson(const PlantConfig& plant, Region region) {
-  const ScalarModel c = CombinedModel(plant, region);
-  const DiscreteScalarModel d = Discretize(c, plant.ts);
-  return {{"a", c.a}, {"B", {c.B(0), c.B(1)}}, {"Ts", plant.ts}, {"Ad", d.Ad}, {"Bd", {d.Bd(0), d.Bd(1)}}};
+std::map<std::string, DesignPartFn>& Parts() {
+  static std::map<std::string, DesignPartFn> parts;
+  return parts;
 }
 
 }  // namespace
 
+DesignPart::DesignPart(std::string name, DesignPartFn fn) { Parts()[std::move(name)] = fn; }
+
+std::vector<std::string> DesignPartNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, fn] : Parts()) names.push_back(name);
+  return names;
+}
+
 nlohmann::json DesignJson(const RigConfigFile& cfg, const std::string& which) {
   nlohmann::json out;
-  const bool all = which == "all";
-  bool known = false;
-  if (all || which == "model") {
-    known = true;
-    out["model"] = ModelJson(cfg.plant, Region::kPositive);
-    out["model"]["negative"] = ModelJson(cfg.plant, Region::kNegative);
+  if (which == "all") {
+    for (const auto& [name, fn] : Parts()) out[name] = fn(cfg);
+    return out;
   }
-  if (!known) throw std::invalid_argument("design: unknown --controller '" + which + "'");
+  const auto it = Parts().find(which);
+  if (it == Parts().end()) {
+    std::string names;
+    for (const auto& n : DesignPartNames()) names += (names.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("design: unknown --controller '" + which + "' (known: " + names + ", all)");
+  }
+  out[which] = it->second(cfg);
   return out;
 }
 

@@ -1,8 +1,11 @@
-# All benchmarks in one Google Benchmark executable; run with --benchmark_format=json.
-file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(sources)
+# The closed-loop harness (a library: app and tests use it) and all benchmarks in one Google
+# Benchmark executable; run with --benchmark_format=json.
+rigmpc_library(bench DEPS rigmpc_control rigmpc_io)
+
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(bench_sources)
   rigmpc_all_libraries(libs)
-  add_executable(rigmpc_bench ${sources})
+  add_executable(rigmpc_bench ${bench_sources})
   target_compile_definitions(rigmpc_bench PRIVATE RIGMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(rigmpc_bench PRIVATE ${libs} benchmark::benchmark Threads::Threads)
 endif()

@@ -4,6 +4,9 @@
 function(rigmpc_library name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  if(NOT sources)
+    return()  # a folder joins the build once it holds code
+  endif()
   add_library(rigmpc_${name} STATIC ${sources})
   add_library(rigmpc::${name} ALIAS rigmpc_${name})
   target_include_directories(rigmpc_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

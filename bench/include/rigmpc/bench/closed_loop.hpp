@@ -1,0 +1,40 @@
+#pragma once
+// Closed-loop runs on the in-process emulator: the tick loop of control/ with the emulator plant
+// and the fast clock. Every closed-loop test, `rigmpc compare` and the benchmarks use this.
+
+#include <vector>
+
+#include "rigmpc/control/controller.hpp"
+#include "rigmpc/control/run_loop.hpp"
+#include "rigmpc/control/supervisor.hpp"
+#include "rigmpc/estimator/speed_estimator.hpp"
+#include "rigmpc/model/emulator_config.hpp"
+#include "rigmpc/model/plant_config.hpp"
+#include "rigmpc/model/scenario.hpp"
+#include "rigmpc/model/tick_record.hpp"
+
+namespace rigmpc {
+
+struct SimulationSetup {
+  PlantConfig plant;
+  EstimatorConfig estimator;
+  SupervisorConfig supervisor;
+  EmulatorConfig emulator;
+};
+
+/// The shipped config/rig.yaml and config/emulator.yaml under `source_dir`.
+SimulationSetup LoadSimulationSetup(const std::string& rig_yaml, const std::string& emulator_yaml);
+
+struct SimulationRun {
+  std::vector<TickRecord> records;
+  LoopResult loop;
+};
+
+/// Runs `controller` on `scenario` against a fresh emulator (fast clock). The estimator's friction
+/// model follows controller.uses_friction_model().
+SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, const Scenario& scenario);
+
+/// The limits every controller runs under, from the plant config.
+ControlLimits LimitsOf(const PlantConfig& plant);
+
+}  // namespace rigmpc

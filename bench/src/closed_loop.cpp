@@ -1,0 +1,48 @@
+#include "rigmpc/bench/closed_loop.hpp"
+
+#include "rigmpc/io/emulator_plant.hpp"
+#include "rigmpc/model/rig_config.hpp"
+
+namespace rigmpc {
+
+SimulationSetup LoadSimulationSetup(const std::string& rig_yaml, const std::string& emulator_yaml) {
+  const RigConfigFile rig = LoadRigConfig(rig_yaml);
+  SimulationSetup s;
+  s.plant = rig.plant;
+  s.estimator = ParseEstimatorConfig(rig.root["estimator"]);
+  s.supervisor = ParseSupervisorConfig(rig.root["supervisor"]);
+  s.emulator = LoadEmulatorConfig(emulator_yaml);
+  return s;
+}
+
+ControlLimits LimitsOf(const PlantConfig& plant) {
+  ControlLimits l;
+  for (int i = 0; i < 2; ++i) {
+    l.u_min[i] = plant.motors[static_cast<std::size_t>(i)].command_min;
+    l.u_max[i] = plant.motors[static_cast<std::size_t>(i)].command_max;
+  }
+  l.speed_limit = plant.speed_limit;
+  return l;
+}
+
+SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, const Scenario& scenario) {
+  RigEmulator emulator(setup.emulator, setup.plant.ts);
+  EmulatorPlant plant(emulator);
+  EstimatorConfig ec = setup.estimator;
+  ec.friction_model = controller.uses_friction_model();
+  SpeedEstimator estimator(setup.plant, ec);
+  Supervisor supervisor(setup.supervisor, LimitsOf(setup.plant), setup.plant.ts);
+  LoopOptions opt;
+  opt.clock = ClockMode::kFast;
+  opt.ts = setup.plant.ts;
+  opt.realtime_setup = false;
+  opt.truth = &emulator;
+  // The scenario's ticks plus a safe-stop ramp.
+  VectorSink sink(static_cast<std::size_t>(scenario.Ticks(setup.plant.ts)) + 1000);
+  SimulationRun run;
+  run.loop = RunLoop(plant, estimator, controller, supervisor, scenario, opt, sink);
+  run.records = sink.records();
+  return run;
+}
+
+}  // namespace rigmpc

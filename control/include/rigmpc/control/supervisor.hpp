@@ -1,0 +1,77 @@
+#pragma once
+// The safety supervisor: checks each measurement, limits each command, and owns the safe stop.
+// Every path out of a run goes through the safe stop: commands ramp to zero, then the drives are
+// disabled (and NMT stop is sent by the CAN plant's Stop()).
+// All methods are real-time safe.
+
+#include <cstdint>
+
+#include "rigmpc/control/controller.hpp"
+#include "rigmpc/model/emulator.hpp"
+#include "rigmpc/model/plant.hpp"
+#include "rigmpc/model/yaml_node.hpp"
+
+namespace rigmpc {
+
+struct SupervisorConfig {
+  int bridge_ticks{5};           // missing/invalid samples bridged by the estimator's prediction
+  double overspeed{7.5};         // |speed| that stops the run [V]
+  double max_sample_speed{10.0}; // a sample beyond this is invalid [V]
+  double ramp_rate{50.0};        // command ramp to zero in a safe stop [V/s]
+};
+SupervisorConfig ParseSupervisorConfig(const YamlNode& node);
+
+enum class StopReason : std::uint8_t {
+  kNone = 0,
+  kScenarioEnd,
+  kMeasurementLost,
+  kOverspeed,
+  kSensorFault,
+  kControllerFault,
+  kSignal,
+  kRigFault,
+};
+const char* ToString(StopReason r) noexcept;
+/// Whether a stop for this reason is a runtime fault (exit status 1).
+constexpr bool IsFault(StopReason r) noexcept {
+  return r != StopReason::kNone && r != StopReason::kScenarioEnd;
+}
+
+enum class SupervisorState : std::uint8_t { kRunning = 0, kBridging = 1, kStopping = 2, kStopped = 3 };
+
+class Supervisor {
+ public:
+  Supervisor(const SupervisorConfig& config, const ControlLimits& limits, double ts);
+
+  void Reset() noexcept;
+  /// Whether the sample may be used for the estimator update. Counts consecutive bad samples and
+  /// requests a stop once more than bridge_ticks are bad in a row, or on overspeed.
+  bool AcceptSample(const PlantSample& s) noexcept;
+  /// Clamps the controller's command to the limits; a non-finite command or a fault status stops.
+  void LimitCommand(ControlOutput& out) noexcept;
+  /// Requests the safe stop (first reason wins).
+  void RequestStop(StopReason reason) noexcept;
+  /// During a stop: the previous command moved toward zero by one tick of the ramp. Once at zero
+  /// the state becomes kStopped and the command is disabled.
+  RigCommand StopCommand(const RigCommand& previous) noexcept;
+
+  SupervisorState state() const noexcept { return state_; }
+  StopReason reason() const noexcept { return reason_; }
+  bool stopping() const noexcept { return state_ == SupervisorState::kStopping || state_ == SupervisorState::kStopped; }
+  long bad_samples() const noexcept { return bad_samples_; }
+  long clamped() const noexcept { return clamped_; }
+  const ControlLimits& limits() const noexcept { return limits_; }
+  const SupervisorConfig& config() const noexcept { return cfg_; }
+
+ private:
+  SupervisorConfig cfg_;
+  ControlLimits limits_;
+  double ts_;
+  SupervisorState state_{SupervisorState::kRunning};
+  StopReason reason_{StopReason::kNone};
+  int consecutive_bad_{};
+  long bad_samples_{};
+  long clamped_{};
+};
+
+}  // namespace rigmpc

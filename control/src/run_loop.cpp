@@ -1,0 +1,169 @@
+#include "rigmpc/control/run_loop.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+namespace rigmpc {
+namespace {
+
+std::int64_t NowNs() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+void SleepUntilNs(std::int64_t t_ns) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(t_ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+// Keeps the plant stopped on every exit path, exceptions included.
+struct StopGuard {
+  Plant& plant;
+  ~StopGuard() { plant.Stop(); }
+};
+
+}  // namespace
+
+ClockMode ParseClockMode(const std::string& s) {
+  if (s == "realtime") return ClockMode::kRealtime;
+  if (s == "lockstep") return ClockMode::kLockstep;
+  if (s == "fast") return ClockMode::kFast;
+  throw std::invalid_argument("--clock must be realtime, lockstep or fast, got '" + s + "'");
+}
+
+std::vector<std::string> RequestRealtime(int cpu, int priority) {
+  std::vector<std::string> warnings;
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+    warnings.push_back(std::string("mlockall refused (") + std::strerror(errno) + "): pages may fault in");
+  sched_param sp{};
+  sp.sched_priority = priority;
+  if (const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); err != 0)
+    warnings.push_back(std::string("SCHED_FIFO refused (") + std::strerror(err) +
+                       "): running at normal priority");
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(static_cast<unsigned>(cpu), &set);
+    if (const int err = pthread_setaffinity_np(pthread_self(), sizeof(set), &set); err != 0)
+      warnings.push_back(std::string("CPU affinity refused (") + std::strerror(err) + ")");
+  }
+  return warnings;
+}
+
+LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controller, Supervisor& supervisor,
+                   const Scenario& scenario, const LoopOptions& opt, RecordSink& sink) {
+  const long scenario_ticks = scenario.Ticks(opt.ts);
+  const auto period_ns = static_cast<std::int64_t>(std::llround(opt.ts * 1e9));
+  std::vector<double> preview(static_cast<std::size_t>(std::max(controller.preview_length(), 0)));
+  supervisor.Reset();
+
+  plant.Start();
+  StopGuard guard{plant};
+
+  LoopResult result;
+  RigCommand command{0.0, 0.0, 0.0, true};
+  double last_valid_y = 0.0;
+  bool initialized = false;
+  const std::int64_t start_ns = NowNs() + period_ns;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+  for (long k = 0;; ++k) {
+    const bool in_scenario = k < scenario_ticks;
+    if (!in_scenario && !supervisor.stopping()) break;  // the scenario ended normally
+    if (supervisor.state() == SupervisorState::kStopped) break;
+
+    TickRecord rec;
+    const std::int64_t deadline = start_ns + k * period_ns;
+    if (opt.clock == ClockMode::kRealtime) {
+      SleepUntilNs(deadline);
+      rec.late_us = static_cast<double>(NowNs() - deadline) * 1e-3;
+    }
+    const double t = static_cast<double>(k) * opt.ts;
+    rec.t = t;
+
+    // 1. read, 2. supervisor checks it
+    const PlantSample sample = plant.Read(k);
+    const bool valid = supervisor.AcceptSample(sample);
+    if (valid) last_valid_y = sample.m.speed;
+    rec.y = valid ? sample.m.speed : kNaN;
+    rec.sample_status = static_cast<std::uint8_t>(sample.status);
+    if (opt.stop_request && opt.stop_request->load(std::memory_order_relaxed))
+      supervisor.RequestStop(StopReason::kSignal);
+    if (const std::string f = plant.fault(); !f.empty() && !supervisor.stopping()) {
+      supervisor.RequestStop(StopReason::kRigFault);
+      result.message = f;
+    }
+
+    // 3. estimator
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!initialized && valid) {
+      estimator.Reset(sample.m.speed);
+      controller.Reset(sample.m.speed);
+      initialized = true;
+    } else {
+      estimator.Update(valid ? sample.m.speed : kNaN, valid && initialized, command.u1, command.u2);
+    }
+    if (estimator.sensor_fault()) supervisor.RequestStop(StopReason::kSensorFault);
+    rec.y_hat = estimator.speed();
+    rec.d_hat = estimator.disturbance();
+    rec.r = scenario.reference.Value(t);
+
+    // 4. controller, 5. supervisor limits
+    if (!supervisor.stopping() && initialized) {
+      scenario.Preview(t, opt.ts, preview);
+      ControlInput in;
+      in.k = k;
+      in.t = t;
+      in.y = last_valid_y;
+      in.y_hat = estimator.speed();
+      in.d_hat = estimator.disturbance();
+      in.r = rec.r;
+      in.preview = preview;
+      in.u_prev[0] = command.u1;
+      in.u_prev[1] = command.u2;
+      in.measurement_valid = valid;
+      ControlOutput out = controller.Compute(in);
+      supervisor.LimitCommand(out);
+      rec.qp_status = out.qp_status;
+      rec.qp_iter = out.qp_iterations;
+      rec.control_status = static_cast<std::uint8_t>(out.status);
+      command = {out.u[0], out.u[1], scenario.brake.Value(t), true};
+    } else if (supervisor.stopping()) {
+      command = supervisor.StopCommand(command);
+      command.brake = in_scenario ? scenario.brake.Value(t) : 0.0;
+    } else {
+      command = {0.0, 0.0, scenario.brake.Value(t), true};  // no valid sample yet
+    }
+    rec.solve_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+
+    // 6. write, 7. log
+    plant.Write(k, command);
+    rec.u1 = command.u1;
+    rec.u2 = command.u2;
+    rec.brake = command.brake;
+    rec.y_true = opt.truth ? opt.truth->speed() : kNaN;
+    rec.supervisor_state = static_cast<std::uint8_t>(supervisor.state());
+    sink.Push(rec);
+    if (opt.clock == ClockMode::kRealtime && NowNs() > deadline + period_ns) ++result.deadline_misses;
+    if (opt.status) opt.status->OnTick(k, rec, result.deadline_misses);
+    result.ticks = k + 1;
+  }
+  result.reason = supervisor.stopping() ? supervisor.reason() : StopReason::kScenarioEnd;
+  if (result.message.empty()) result.message = ToString(result.reason);
+  return result;
+}
+
+}  // namespace rigmpc

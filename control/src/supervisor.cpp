@@ -1,0 +1,104 @@
+#include "rigmpc/control/supervisor.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rigmpc {
+
+const char* ToString(StopReason r) noexcept {
+  switch (r) {
+    case StopReason::kNone: return "none";
+    case StopReason::kScenarioEnd: return "scenario end";
+    case StopReason::kMeasurementLost: return "measurement lost";
+    case StopReason::kOverspeed: return "overspeed";
+    case StopReason::kSensorFault: return "sensor fault";
+    case StopReason::kControllerFault: return "controller fault";
+    case StopReason::kSignal: return "signal";
+    case StopReason::kRigFault: return "rig fault";
+  }
+  return "?";
+}
+
+SupervisorConfig ParseSupervisorConfig(const YamlNode& n) {
+  n.CheckKeys({"bridge_ticks", "overspeed", "max_sample_speed", "ramp_rate"});
+  SupervisorConfig c;
+  c.bridge_ticks = static_cast<int>(ReadInRange(n, "bridge_ticks", 0, 1000));
+  c.overspeed = ReadPositive(n, "overspeed");
+  c.max_sample_speed = ReadPositive(n, "max_sample_speed");
+  c.ramp_rate = ReadPositive(n, "ramp_rate");
+  return c;
+}
+
+Supervisor::Supervisor(const SupervisorConfig& config, const ControlLimits& limits, double ts)
+    : cfg_(config), limits_(limits), ts_(ts) {
+  if (!(ts > 0)) throw std::invalid_argument("Supervisor: ts must be > 0");
+  for (int i = 0; i < 2; ++i)
+    if (!(limits.u_min[i] < limits.u_max[i]))
+      throw std::invalid_argument("Supervisor: command limits must satisfy min < max");
+}
+
+void Supervisor::Reset() noexcept {
+  state_ = SupervisorState::kRunning;
+  reason_ = StopReason::kNone;
+  consecutive_bad_ = 0;
+  bad_samples_ = 0;
+  clamped_ = 0;
+}
+
+bool Supervisor::AcceptSample(const PlantSample& s) noexcept {
+  const bool ok = s.status == SampleStatus::kFresh && std::isfinite(s.m.speed) &&
+                  std::abs(s.m.speed) <= cfg_.max_sample_speed;
+  if (ok) {
+    consecutive_bad_ = 0;
+    if (state_ == SupervisorState::kBridging) state_ = SupervisorState::kRunning;
+    if (std::abs(s.m.speed) > cfg_.overspeed) RequestStop(StopReason::kOverspeed);
+    return true;
+  }
+  ++bad_samples_;
+  ++consecutive_bad_;
+  if (consecutive_bad_ > cfg_.bridge_ticks) {
+    RequestStop(StopReason::kMeasurementLost);
+  } else if (state_ == SupervisorState::kRunning) {
+    state_ = SupervisorState::kBridging;
+  }
+  return false;
+}
+
+void Supervisor::LimitCommand(ControlOutput& out) noexcept {
+  if (out.status == ControlStatus::kFault || !std::isfinite(out.u[0]) || !std::isfinite(out.u[1])) {
+    out.u[0] = out.u[1] = 0.0;
+    RequestStop(StopReason::kControllerFault);
+    return;
+  }
+  for (int i = 0; i < 2; ++i) {
+    const double c = std::clamp(out.u[i], limits_.u_min[i], limits_.u_max[i]);
+    if (c != out.u[i]) ++clamped_;
+    out.u[i] = c;
+  }
+}
+
+void Supervisor::RequestStop(StopReason reason) noexcept {
+  if (stopping()) return;
+  state_ = SupervisorState::kStopping;
+  reason_ = reason;
+}
+
+RigCommand Supervisor::StopCommand(const RigCommand& previous) noexcept {
+  const double step = cfg_.ramp_rate * ts_;
+  RigCommand c = previous;
+  auto toward_zero = [step](double u) {
+    if (!std::isfinite(u)) return 0.0;
+    return u > 0 ? std::max(u - step, 0.0) : std::min(u + step, 0.0);
+  };
+  c.u1 = toward_zero(previous.u1);
+  c.u2 = toward_zero(previous.u2);
+  c.enable = true;
+  if (c.u1 == 0.0 && c.u2 == 0.0) {
+    c.enable = false;
+    state_ = SupervisorState::kStopped;
+  }
+  return c;
+}
+
+}  // namespace rigmpc

@@ -1,0 +1,1 @@
+rigmpc_library(estimator DEPS rigmpc_model)

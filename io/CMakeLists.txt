@@ -1,0 +1,1 @@
+rigmpc_library(io DEPS rigmpc_model Threads::Threads)

@@ -1,0 +1,1 @@
+#include "rigmpc/io/emulator_plant.hpp"

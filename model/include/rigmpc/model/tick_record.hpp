@@ -1,0 +1,27 @@
+#pragma once
+// One row of the run log (DESIGN.md: t,r,y,y_hat,d_hat,u1,u2,brake,solve_us,qp_status,qp_iter,late_us).
+
+#include <cstdint>
+
+namespace rigmpc {
+
+struct TickRecord {
+  double t{};          // scenario time [s]
+  double r{};          // reference [V]
+  double y{};          // measured speed [V] (NaN when the sample was missing or invalid)
+  double y_hat{};      // estimated speed [V]
+  double d_hat{};      // estimated disturbance [motor-1 command V]
+  double u1{};         // commands written [V]
+  double u2{};
+  double brake{};      // brake command written [V]
+  double solve_us{};   // controller compute time [us]
+  double late_us{};    // wake-up lateness of the tick [us]
+  double y_true{};     // the emulator's true speed when known, else NaN
+  int qp_iter{};
+  std::uint8_t qp_status{};
+  std::uint8_t control_status{};
+  std::uint8_t sample_status{};   // SampleStatus
+  std::uint8_t supervisor_state{};// 0 running, 1 bridging, 2 stopping
+};
+
+}  // namespace rigmpc
