@@ -13,6 +13,7 @@
 #include "rigmpc/control/supervisor.hpp"
 #include "rigmpc/estimator/speed_estimator.hpp"
 #include "rigmpc/model/plant.hpp"
+#include "rigmpc/model/record_sink.hpp"
 #include "rigmpc/model/scenario.hpp"
 #include "rigmpc/model/tick_record.hpp"
 
@@ -22,12 +23,7 @@ enum class ClockMode { kRealtime, kLockstep, kFast };
 /// "realtime", "lockstep", "fast"; throws std::invalid_argument otherwise.
 ClockMode ParseClockMode(const std::string& s);
 
-/// Where each tick's record goes. Push must be real-time safe.
-class RecordSink {
- public:
-  virtual ~RecordSink() = default;
-  virtual void Push(const TickRecord& r) noexcept = 0;
-};
+// RecordSink (where each tick's record goes) is in rigmpc/model/record_sink.hpp.
 
 /// Keeps every record in memory; reserve() first so that Push never allocates.
 class VectorSink final : public RecordSink {
