@@ -15,16 +15,45 @@ plant:
       positive: {A0: 19.51, tau: 1.7, op_command: 1.1, op_speed: 2.4}       # G2+
       negative: {A0: 26.86, tau: 2.09, op_command: -1.1, op_speed: -2.51}   # G2-
 
-estimator:                  # Kalman filter of speed and brake disturbance (estimator/)
-  measurement_std: 0.011    # tachometer noise incl. 1 mV quantization [V]
-  speed_process_std: 0.004  # model error per tick [V]
-  disturbance_process_std: 0.02   # random-walk step of d per tick [motor-1 command V]; raise for faster
-  outlier_sigmas: 6.0       # innovations beyond this are rejected (spikes)
-  fault_after_rejections: 20  # consecutive bad samples that make a sensor fault
-  friction_smoothing: 0.1   # speed [V] over which the friction model's sign is smoothed
+estimator:                  # Kalman filter of speed and brake disturbance d (estimator/, docs/estimator.md)
+  # Every key is optional (defaults in estimator/include/rigmpc/estimator/speed_estimator.hpp).
+  # d is in motor-1 command volts; a brake of b V reads as d ~ -1.06 b while moving forward.
+  measurement_std: 0.0100   # tachometer: sqrt(0.01^2 + 0.001^2/12), config/emulator.yaml's noise + 1 mV rounding [V]
+  speed_process_std: 0.0005 # model error per tick [V]
+  disturbance_process_std: 0.005  # random-walk step of d per tick [command V]: raise for a faster d, costs speed noise
+  outlier_sigmas: 30.0      # innovation gate [std]: passes brake steps up to ~1.7 V, rejects a 2 V spike
+  fault_after_rejections: 20  # consecutive rejected or missing samples that make a sensor fault
+  friction_smoothing: 0.05  # the friction model's smoothing [V] (the estimator uses the exact dead zones)
+  gain: steady_state        # steady_state (DARE) or time_varying (Riccati recursion from the initial covariance)
+  initial_speed_std: 0.0100 # time-varying start [V]
+  initial_disturbance_std: 1.0    # time-varying start [command V]
+  region_blend: 0.05        # |speed| band [V] over which the +/- models and gains are blended (no jump)
+  position:                 # fusion of the two position sensors (raw int16 counts, unwrapped)
+    enabled: false          # measured: no gain in speed noise or d speed on the emulator (docs/estimator.md)
+    counts_per_volt_second: 200.0
+    signs: [1, -1]          # pos2 is mounted reversed
+    noise_counts: 0.577     # sqrt(0.5^2 + 1/12): noise + 1-count rounding
 
 supervisor:                 # safety supervisor (control/supervisor.hpp)
   bridge_ticks: 5           # missing or invalid samples bridged by the estimator, then a safe stop
   overspeed: 7.5            # |speed| that stops the run [V]
   max_sample_speed: 10.0    # samples beyond this are invalid [V]
   ramp_rate: 50.0           # command ramp to zero in a safe stop [V/s]
+
+mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
+  horizon: 20               # N [ticks] = 0.1 s of preview
+  backend: dense            # dense (real-time), ipopt (reference)
+  tracking_weight: 1.0      # q on (y - r)^2
+  input_weights: [0.002, 0.04]   # R on (u - u_s)^2: the report's 1 : 20 ratio
+  move_weights: [0.001, 0.001]   # S on the change of u per tick (smoothness, R2)
+  motor2_penalty: quadratic # quadratic, or l1 (motor 2 exactly zero unless needed)
+  l1_weight: 0.05           # linear weight on |u2| with l1
+  rate_limit: 0.0           # |du/dt| per motor [V/s]; 0 = none
+  soft_speed_limit: false   # |y| <= speed_limit + slack, exact penalty
+  soft_limit_penalty: 100.0 # weight on the slack
+  terminal_cost: true       # Riccati terminal weight at stage N
+  friction_feedforward: true  # dead-zone inverse outside the QP
+  friction_smoothing: 0.05  # [V] of effective command over which the inverse is smoothed
+  motor2_threshold: 0.1     # motor 2's effective commands below this are not sent (R5) [V]
+  region_hysteresis: 0.05   # speed band [V] around 0 before the +/- models switch
+  max_iterations: 0         # QP iteration cap; 0 = from the solver's time budget

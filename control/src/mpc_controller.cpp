@@ -1,0 +1,41 @@
+#include "rigmpc/control/mpc_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rigmpc {
+
+MpcController::MpcController(const PlantConfig& plant, const MpcConfig& config)
+    : mpc_(plant, config), friction_(plant, config.friction_smoothing) {
+  for (int i = 0; i < 2; ++i) {
+    limits_.u_min[i] = plant.motors[static_cast<std::size_t>(i)].command_min;
+    limits_.u_max[i] = plant.motors[static_cast<std::size_t>(i)].command_max;
+  }
+}
+
+void MpcController::Reset(double y0) noexcept {
+  mpc_.Reset(y0);
+  last_v_[0] = last_v_[1] = 0.0;
+}
+
+ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
+  const MpcStep& step = mpc_.Solve(in.y_hat, in.d_hat, in.preview, last_v_);
+  last_step_ = &step;
+  ControlOutput out;
+  for (int i = 0; i < 2; ++i) {
+    const double v = step.v[i];
+    last_v_[i] = v;
+    double u = mpc_.config().friction_feedforward ? friction_.Compensate(i, v) : v;
+    if (i == 1 && std::abs(v) < mpc_.config().motor2_threshold) u = 0.0;
+    out.u[i] = std::clamp(u, limits_.u_min[i], limits_.u_max[i]);
+  }
+  out.qp_status = static_cast<std::uint8_t>(step.qp.status);
+  out.qp_iterations = step.qp.iterations;
+  out.status = step.fallback ? ControlStatus::kFallback
+               : step.qp.status == QpStatus::kMaxIterations ? ControlStatus::kIterationCap
+                                                            : ControlStatus::kOk;
+  if (!std::isfinite(out.u[0]) || !std::isfinite(out.u[1])) out.status = ControlStatus::kFault;
+  return out;
+}
+
+}  // namespace rigmpc

@@ -1,0 +1,117 @@
+#pragma once
+// The condensed linear MPC of the rig (DESIGN.md; issue 4, "Formulation").
+//
+// Model, per region of the gain schedule, in effective commands v (after the dead zones, see
+// model/friction.hpp) and the input disturbance d (motor-1 command volts, from the estimator):
+//   x[i+1] = Ad x[i] + Bd1 (v1[i] + d) + Bd2 v2[i],   y = x.
+// Over N stages, X = Phi x0 + Cd d + Gamma V. The cost
+//   sum_{i=1..N} q_i (x_i - r_i)^2 + sum_{i=0..N-1} (v_i - vs_i)' R (v_i - vs_i)
+//     + sum_{i=0..N-1} (v_i - v_{i-1})' S (v_i - v_{i-1})              (v_{-1}: applied last tick)
+// with q_N = P, the Riccati solution of (Ad, Bd, q, R), as the terminal weight, and vs_i the
+// steady-state target for r_{i+1} (offset-free: it uses d; motor 2 at its least, taking only what
+// motor 1 at its limit cannot hold). Constraints: the command box; optional rate limits
+// |v_i - v_{i-1}| <= rate Ts as general rows; optional soft speed limits |x_i| <= ymax + s with
+// one slack s >= 0 under an exact (linear) penalty.
+//
+// Motor 2 (R5): quadratic penalty by default; with the L1 option the decision variables per stage
+// are [v1, p, n] with v2 = p - n, p, n >= 0 and a linear weight on p + n, so the QP stays a QP and
+// v2 is exactly zero unless its marginal value exceeds the weight.
+//
+// Setup (the constructor) builds both regions' QPs and solvers; Solve() only updates vectors
+// (O(N) for the linear term, by a backward recursion) and calls the solver: no allocation, no
+// exception.
+
+#include <Eigen/Dense>
+
+#include <array>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "rigmpc/model/linear_model.hpp"
+#include "rigmpc/model/plant_config.hpp"
+#include "rigmpc/mpc/mpc_config.hpp"
+#include "rigmpc/mpc/qp_solver.hpp"
+
+namespace rigmpc {
+
+struct MpcStep {
+  double v[2]{};          // effective commands to apply now
+  double target[2]{};     // steady-state target of the first stage
+  QpResult qp;
+  Region region{Region::kPositive};
+  bool fallback{false};   // the QP failed and the shifted previous plan was used
+  double predicted_next{};// x[1] of the plan
+};
+
+class CondensedMpc {
+ public:
+  /// Throws std::invalid_argument for a bad config (unknown backend, bad weights).
+  CondensedMpc(const PlantConfig& plant, const MpcConfig& config);
+
+  /// Resets the plan, the warm start and the region (from the speed x0).
+  void Reset(double x0) noexcept;
+  /// One tick. r holds r[k+1 .. k+N] (size N); v_prev the effective commands applied last tick.
+  const MpcStep& Solve(double x0, double d, std::span<const double> r, const double v_prev[2]) noexcept;
+
+  int horizon() const noexcept { return N_; }
+  int stage_vars() const noexcept { return stage_vars_; }
+  int variables() const noexcept { return n_; }
+  Region region() const noexcept { return region_; }
+  const MpcConfig& config() const noexcept { return cfg_; }
+  /// The effective-command box [lo, hi] of motor i.
+  double v_min(int i) const noexcept { return v_lo_[static_cast<std::size_t>(i)]; }
+  double v_max(int i) const noexcept { return v_hi_[static_cast<std::size_t>(i)]; }
+
+  /// The QP of a region with the vectors of the last tick solved in it (for tests, benchmarks and
+  /// --export-qp: H and A are fixed, g, lb, ub, lbA, ubA change each tick).
+  const QpData& qp(Region r) const noexcept { return regions_[Index(r)].qp; }
+  QpSolver& solver(Region r) noexcept { return *regions_[Index(r)].solver; }
+  /// The effective commands v (size 2N) of a decision vector z.
+  void DecisionToCommands(const Eigen::VectorXd& z, Eigen::VectorXd& v) const noexcept;
+  const DiscreteScalarModel& model(Region r) const noexcept { return regions_[Index(r)].model; }
+  double terminal_weight(Region r) const noexcept { return regions_[Index(r)].terminal; }
+
+  /// The steady-state effective commands that hold speed r against d in region `reg`, motor 2 at its
+  /// least (exposed for tests).
+  void SteadyStateTarget(Region reg, double r, double d, double out[2]) const noexcept;
+
+ private:
+  struct RegionQp {
+    DiscreteScalarModel model;
+    double terminal{};            // q_N
+    Eigen::VectorXd qx;           // stage weights q_1..q_N
+    Eigen::VectorXd phi;          // Ad^i
+    Eigen::VectorXd cd;           // Bd1 sum_{k<i} Ad^k
+    Eigen::VectorXd g_x0, g_d;    // v-space linear-term coefficients of x0 and d
+    QpData qp;                    // decision space
+    std::unique_ptr<QpSolver> solver;
+  };
+  static std::size_t Index(Region r) { return static_cast<std::size_t>(r); }
+
+  void BuildRegion(const PlantConfig& plant, Region r, RegionQp& out);
+  void BuildWarmStart(const RegionQp& from, Region to) noexcept;
+  void UseFallback(MpcStep& step) noexcept;
+
+  MpcConfig cfg_;
+  int N_{};
+  int stage_vars_{};   // 2 (quadratic) or 3 (L1)
+  int stage_rows_{};   // general rows per stage
+  int n_{};            // decision variables (N stage_vars + slack)
+  int m_{};            // general rows
+  bool has_slack_{};
+  std::array<double, 2> v_lo_{}, v_hi_{};
+  double speed_limit_{};
+  double ts_{};
+  std::array<RegionQp, 2> regions_;
+  Region region_{Region::kPositive};
+  bool have_plan_{false};
+  Region plan_region_{Region::kPositive};
+
+  // Per-tick workspaces, sized at setup.
+  Eigen::VectorXd g_v_, g_, lb_, ub_, lbA_, ubA_, rho_, targets_, plan_v_, v_work_;
+  std::vector<ActiveSide> warm_;
+  MpcStep step_;
+};
+
+}  // namespace rigmpc

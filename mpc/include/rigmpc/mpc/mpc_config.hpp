@@ -1,0 +1,36 @@
+#pragma once
+// Settings of the condensed MPC (the `mpc:` section of config/rig.yaml).
+
+#include <array>
+#include <string>
+
+#include "rigmpc/model/yaml_node.hpp"
+
+namespace rigmpc {
+
+enum class Motor2Penalty { kQuadratic, kL1 };
+
+struct MpcConfig {
+  int horizon{20};                                // N [ticks]
+  std::string backend{"dense"};                   // QP backend (mpc/qp_solver.hpp)
+  double tracking_weight{1.0};                    // q on (y - r)^2 per stage
+  std::array<double, 2> input_weights{0.002, 0.04};  // R on (u - u_s)^2 (the report's 1 : 20)
+  std::array<double, 2> move_weights{0.001, 0.001};  // S on (u_k - u_k-1)^2 (smoothness, R2)
+  Motor2Penalty motor2_penalty{Motor2Penalty::kQuadratic};
+  double l1_weight{0.05};                         // linear penalty on |u2| (kL1)
+  double rate_limit{0.0};                         // |du/dt| per motor [V/s]; 0 = none
+  bool soft_speed_limit{false};                   // |y| <= speed_limit + s, exact penalty on s
+  double soft_limit_penalty{100.0};               // linear weight on the slack s
+  bool terminal_cost{true};                       // P from the Riccati equation at stage N
+  bool friction_feedforward{true};                // compensate the dead zones outside the QP
+  double friction_smoothing{0.05};                // [V] of effective command
+  // Motor 2's effective command below this is not sent: inside its dead zone it would only add
+  // command activity (R5) without torque [V].
+  double motor2_threshold{0.1};
+  double region_hysteresis{0.05};                 // speed band around 0 before the model switches [V]
+  int max_iterations{0};                          // QP iteration cap; 0 = from the time budget
+};
+
+MpcConfig ParseMpcConfig(const YamlNode& node);
+
+}  // namespace rigmpc

@@ -1,0 +1,323 @@
+#include "rigmpc/mpc/condensed_mpc.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "rigmpc/model/riccati.hpp"
+
+namespace rigmpc {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Keeps the L1 split's Hessian positive definite along p + n (where the cost is linear) and the
+// slack's; small against every other curvature of the problem.
+constexpr double kSplitCurvature = 1e-6;
+
+}  // namespace
+
+CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config) : cfg_(config) {
+  if (cfg_.horizon < 1) throw std::invalid_argument("mpc.horizon must be >= 1");
+  N_ = cfg_.horizon;
+  stage_vars_ = cfg_.motor2_penalty == Motor2Penalty::kL1 ? 3 : 2;
+  const bool rate = cfg_.rate_limit > 0;
+  has_slack_ = cfg_.soft_speed_limit;
+  stage_rows_ = (rate ? 2 : 0) + (has_slack_ ? 2 : 0);
+  n_ = N_ * stage_vars_ + (has_slack_ ? 1 : 0);
+  m_ = N_ * stage_rows_;
+  ts_ = plant.ts;
+  speed_limit_ = plant.speed_limit;
+  for (std::size_t i = 0; i < 2; ++i) {
+    const double dz = cfg_.friction_feedforward ? plant.motors[i].dead_zone : 0.0;
+    v_lo_[i] = plant.motors[i].command_min + dz;
+    v_hi_[i] = plant.motors[i].command_max - dz;
+    if (!(v_lo_[i] < 0 && v_hi_[i] > 0))
+      throw std::invalid_argument("mpc: the dead zone of motor " + std::to_string(i + 1) +
+                                  " leaves no command range inside the limits");
+  }
+  for (Region r : {Region::kPositive, Region::kNegative}) BuildRegion(plant, r, regions_[Index(r)]);
+
+  g_v_.setZero(2 * N_);
+  g_.setZero(n_);
+  lb_ = regions_[0].qp.lb;
+  ub_ = regions_[0].qp.ub;
+  lbA_ = regions_[0].qp.lbA;
+  ubA_ = regions_[0].qp.ubA;
+  rho_.setZero(N_);
+  targets_.setZero(2 * N_);
+  plan_v_.setZero(2 * N_);
+  v_work_.setZero(2 * N_);
+  warm_.assign(static_cast<std::size_t>(n_ + m_), ActiveSide::kInactive);
+}
+
+void CondensedMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out) {
+  out.model = Discretize(CombinedModel(plant, r), plant.ts);
+  const double A = out.model.Ad;
+  const double b[2] = {out.model.Bd(0), out.model.Bd(1)};
+  const double q = cfg_.tracking_weight;
+  const double R[2] = {cfg_.input_weights[0], cfg_.input_weights[1]};
+  const double S[2] = {cfg_.move_weights[0], cfg_.move_weights[1]};
+
+  out.terminal = q;
+  if (cfg_.terminal_cost) {
+    Eigen::MatrixXd Am(1, 1), Bm(1, 2), Qm(1, 1), Rm = Eigen::MatrixXd::Zero(2, 2);
+    Am << A;
+    Bm << b[0], b[1];
+    Qm << q;
+    Rm.diagonal() << R[0], R[1];
+    out.terminal = SolveDare(Am, Bm, Qm, Rm).P(0, 0);
+  }
+  const int N = N_;
+  out.qx = Eigen::VectorXd::Constant(N, q);
+  out.qx(N - 1) = out.terminal;
+  out.phi.resize(N);
+  out.cd.resize(N);
+  double a_pow = 1.0, sum = 0.0;
+  for (int i = 0; i < N; ++i) {
+    sum += a_pow;      // sum_{k<=i} A^k
+    a_pow *= A;        // A^{i+1}
+    out.phi(i) = a_pow;
+    out.cd(i) = b[0] * sum;
+  }
+  // Gamma(i, 2j+m) = A^{i-j} b_m for j <= i: x_{i+1} depends on v_0 .. v_i.
+  Eigen::MatrixXd gamma = Eigen::MatrixXd::Zero(N, 2 * N);
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j <= i; ++j)
+      for (int m = 0; m < 2; ++m) gamma(i, 2 * j + m) = std::pow(A, i - j) * b[m];
+
+  Eigen::MatrixXd Hv = 2.0 * gamma.transpose() * out.qx.asDiagonal() * gamma;
+  for (int j = 0; j < N; ++j)
+    for (int m = 0; m < 2; ++m) {
+      const int k = 2 * j + m;
+      Hv(k, k) += 2.0 * R[m];
+      // Move suppression: (v_j - v_{j-1})' S (v_j - v_{j-1}); v_{-1} is data, v_N does not exist.
+      Hv(k, k) += 2.0 * S[m] * (j + 1 < N ? 2.0 : 1.0);
+      if (j + 1 < N) {
+        Hv(k, k + 2) -= 2.0 * S[m];
+        Hv(k + 2, k) -= 2.0 * S[m];
+      }
+    }
+  out.g_x0 = 2.0 * gamma.transpose() * out.qx.cwiseProduct(out.phi);
+  out.g_d = 2.0 * gamma.transpose() * out.qx.cwiseProduct(out.cd);
+
+  // T maps the decision vector to the effective commands: v1 = w0, v2 = w1 (- w2 with L1).
+  Eigen::MatrixXd T = Eigen::MatrixXd::Zero(2 * N, n_);
+  for (int j = 0; j < N; ++j) {
+    T(2 * j, j * stage_vars_) = 1.0;
+    T(2 * j + 1, j * stage_vars_ + 1) = 1.0;
+    if (stage_vars_ == 3) T(2 * j + 1, j * stage_vars_ + 2) = -1.0;
+  }
+  QpData& qp = out.qp;
+  qp.H = T.transpose() * Hv * T;
+  const double scale = Hv.diagonal().maxCoeff();
+  if (stage_vars_ == 3)
+    for (int j = 0; j < N; ++j) {
+      qp.H(j * 3 + 1, j * 3 + 1) += kSplitCurvature * scale;
+      qp.H(j * 3 + 2, j * 3 + 2) += kSplitCurvature * scale;
+    }
+  if (has_slack_) qp.H(n_ - 1, n_ - 1) += kSplitCurvature * scale;
+  qp.H = 0.5 * (qp.H + qp.H.transpose());
+  qp.g.setZero(n_);
+
+  qp.lb.resize(n_);
+  qp.ub.resize(n_);
+  for (int j = 0; j < N; ++j) {
+    const int k = j * stage_vars_;
+    qp.lb(k) = v_lo_[0];
+    qp.ub(k) = v_hi_[0];
+    if (stage_vars_ == 3) {
+      qp.lb(k + 1) = 0.0;
+      qp.ub(k + 1) = v_hi_[1];
+      qp.lb(k + 2) = 0.0;
+      qp.ub(k + 2) = -v_lo_[1];
+    } else {
+      qp.lb(k + 1) = v_lo_[1];
+      qp.ub(k + 1) = v_hi_[1];
+    }
+  }
+  if (has_slack_) {
+    qp.lb(n_ - 1) = 0.0;
+    qp.ub(n_ - 1) = kInf;
+  }
+
+  // General rows, stage-major: [rate v1, rate v2][soft upper, soft lower] per stage.
+  qp.A = Eigen::MatrixXd::Zero(m_, n_);
+  qp.lbA = Eigen::VectorXd::Constant(m_, -kInf);
+  qp.ubA = Eigen::VectorXd::Constant(m_, kInf);
+  const Eigen::MatrixXd gammaT = gamma * T;
+  for (int j = 0; j < N; ++j) {
+    int row = j * stage_rows_;
+    if (cfg_.rate_limit > 0) {
+      for (int m = 0; m < 2; ++m, ++row) {
+        Eigen::RowVectorXd dv = Eigen::RowVectorXd::Zero(2 * N);
+        dv(2 * j + m) = 1.0;
+        if (j > 0) dv(2 * (j - 1) + m) = -1.0;
+        qp.A.row(row) = dv * T;
+      }
+    }
+    if (has_slack_) {
+      qp.A.row(row) = gammaT.row(j);
+      qp.A(row, n_ - 1) = -1.0;  // x_{j+1} - s <= ymax
+      qp.A.row(row + 1) = gammaT.row(j);
+      qp.A(row + 1, n_ - 1) = 1.0;  // x_{j+1} + s >= -ymax
+    }
+  }
+
+  QpSettings settings;
+  settings.max_iterations = cfg_.max_iterations;
+  out.solver = MakeQpSolver(cfg_.backend, settings);
+  out.solver->Setup(qp);
+}
+
+void CondensedMpc::Reset(double x0) noexcept {
+  region_ = RegionOf(x0);
+  have_plan_ = false;
+  plan_v_.setZero();
+  for (auto& r : regions_) r.solver->ClearWarmStart();
+}
+
+void CondensedMpc::SteadyStateTarget(Region reg, double r, double d, double out[2]) const noexcept {
+  const DiscreteScalarModel& m = regions_[Index(reg)].model;
+  const double need = (1.0 - m.Ad) * r;  // what the inputs must supply per tick to hold x = r
+  const double alone = need / m.Bd(0) - d;
+  out[0] = std::clamp(alone, v_lo_[0], v_hi_[0]);
+  // Motor 2 only takes what motor 1 at its limit cannot hold (exactly zero otherwise).
+  out[1] = out[0] == alone ? 0.0
+                           : std::clamp((need - m.Bd(0) * (out[0] + d)) / m.Bd(1), v_lo_[1], v_hi_[1]);
+}
+
+void CondensedMpc::DecisionToCommands(const Eigen::VectorXd& z, Eigen::VectorXd& v) const noexcept {
+  for (int j = 0; j < N_; ++j) {
+    const int k = j * stage_vars_;
+    v(2 * j) = z(k);
+    v(2 * j + 1) = stage_vars_ == 3 ? z(k + 1) - z(k + 2) : z(k + 1);
+  }
+}
+
+void CondensedMpc::BuildWarmStart(const RegionQp& from, Region to) noexcept {
+  // The previous active set shifted by one stage; the last stage repeats, the slack keeps its own.
+  const std::span<const ActiveSide> old = from.solver->active_set();
+  if (static_cast<int>(old.size()) != n_ + m_) return;
+  const int stage_n = N_ * stage_vars_;
+  for (int k = 0; k < stage_n; ++k) {
+    const int src = std::min(k + stage_vars_, stage_n - stage_vars_ + k % stage_vars_);
+    warm_[static_cast<std::size_t>(k)] = old[static_cast<std::size_t>(src)];
+  }
+  if (has_slack_) warm_[static_cast<std::size_t>(n_ - 1)] = old[static_cast<std::size_t>(n_ - 1)];
+  for (int k = 0; k < m_; ++k) {
+    const int src = std::min(k + stage_rows_, m_ - stage_rows_ + k % stage_rows_);
+    warm_[static_cast<std::size_t>(n_ + k)] = old[static_cast<std::size_t>(n_ + src)];
+  }
+  regions_[Index(to)].solver->SetWarmStart(warm_);
+}
+
+void CondensedMpc::UseFallback(MpcStep& step) noexcept {
+  // The previous plan shifted by one stage (its last stage repeated), or the target without one.
+  if (have_plan_) {
+    for (int k = 0; k + 2 < 2 * N_; ++k) plan_v_(k) = plan_v_(k + 2);
+  } else {
+    for (int k = 0; k < 2 * N_; ++k) plan_v_(k) = targets_(k);
+  }
+  step.v[0] = std::clamp(plan_v_(0), v_lo_[0], v_hi_[0]);
+  step.v[1] = std::clamp(plan_v_(1), v_lo_[1], v_hi_[1]);
+  step.fallback = true;
+}
+
+const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> r,
+                                   const double v_prev[2]) noexcept {
+  // Gain schedule with hysteresis around zero speed; the estimate carries over unchanged and the
+  // move suppression on v_prev keeps the command from jumping at the switch.
+  if (region_ == Region::kPositive && x0 < -cfg_.region_hysteresis) region_ = Region::kNegative;
+  if (region_ == Region::kNegative && x0 > cfg_.region_hysteresis) region_ = Region::kPositive;
+  RegionQp& reg = regions_[Index(region_)];
+  const double A = reg.model.Ad;
+  const double b[2] = {reg.model.Bd(0), reg.model.Bd(1)};
+  const double R[2] = {cfg_.input_weights[0], cfg_.input_weights[1]};
+  const double S[2] = {cfg_.move_weights[0], cfg_.move_weights[1]};
+  const int N = N_;
+  const std::size_t nr = r.size();
+  auto ref = [&](int i) { return nr == 0 ? x0 : r[std::min(static_cast<std::size_t>(i), nr - 1)]; };
+
+  for (int j = 0; j < N; ++j) {
+    double t[2];
+    SteadyStateTarget(region_, ref(j), d, t);
+    targets_(2 * j) = t[0];
+    targets_(2 * j + 1) = t[1];
+  }
+  rho_(N - 1) = reg.qx(N - 1) * ref(N - 1);
+  for (int j = N - 2; j >= 0; --j) rho_(j) = reg.qx(j) * ref(j) + A * rho_(j + 1);
+  for (int j = 0; j < N; ++j)
+    for (int m = 0; m < 2; ++m) {
+      const int k = 2 * j + m;
+      g_v_(k) = reg.g_x0(k) * x0 + reg.g_d(k) * d - 2.0 * b[m] * rho_(j) - 2.0 * R[m] * targets_(k);
+      if (j == 0) g_v_(k) -= 2.0 * S[m] * v_prev[m];
+    }
+  for (int j = 0; j < N; ++j) {
+    const int k = j * stage_vars_;
+    g_(k) = g_v_(2 * j);
+    g_(k + 1) = g_v_(2 * j + 1);
+    if (stage_vars_ == 3) {
+      g_(k + 1) += cfg_.l1_weight;
+      g_(k + 2) = -g_v_(2 * j + 1) + cfg_.l1_weight;
+    }
+  }
+  if (has_slack_) g_(n_ - 1) = cfg_.soft_limit_penalty;
+
+  if (m_ > 0) {
+    const double delta = cfg_.rate_limit * ts_;
+    for (int j = 0; j < N; ++j) {
+      int row = j * stage_rows_;
+      if (cfg_.rate_limit > 0) {
+        for (int m = 0; m < 2; ++m, ++row) {
+          lbA_(row) = (j == 0 ? v_prev[m] : 0.0) - delta;
+          ubA_(row) = (j == 0 ? v_prev[m] : 0.0) + delta;
+        }
+      }
+      if (has_slack_) {
+        const double c = reg.phi(j) * x0 + reg.cd(j) * d;
+        ubA_(row) = speed_limit_ - c;
+        lbA_(row + 1) = -speed_limit_ - c;
+      }
+    }
+  }
+
+  reg.qp.g = g_;
+  if (m_ > 0) {
+    reg.qp.lbA = lbA_;
+    reg.qp.ubA = ubA_;
+  }
+  reg.solver->UpdateVectors(g_, reg.qp.lb, reg.qp.ub, lbA_, ubA_);
+  if (have_plan_) BuildWarmStart(regions_[Index(plan_region_)], region_);
+
+  MpcStep& step = step_;
+  step.fallback = false;
+  step.region = region_;
+  step.qp = reg.solver->Solve();
+  const bool usable = (step.qp.status == QpStatus::kSolved || step.qp.status == QpStatus::kMaxIterations) &&
+                      reg.solver->solution().allFinite();
+  if (usable) {
+    DecisionToCommands(reg.solver->solution(), plan_v_);
+    if (stage_vars_ == 3) {
+      // With L1, u2 is exactly zero where both halves of the split sit on their zero bound; the
+      // solver's z holds them there only to rounding.
+      const std::span<const ActiveSide> active = reg.solver->active_set();
+      for (int j = 0; j < N; ++j) {
+        const auto k = static_cast<std::size_t>(j * 3);
+        if (active[k + 1] == ActiveSide::kLower && active[k + 2] == ActiveSide::kLower) plan_v_(2 * j + 1) = 0.0;
+      }
+    }
+    step.v[0] = plan_v_(0);
+    step.v[1] = plan_v_(1);
+    have_plan_ = true;
+    plan_region_ = region_;
+  } else {
+    UseFallback(step);
+  }
+  step.target[0] = targets_(0);
+  step.target[1] = targets_(1);
+  step.predicted_next = reg.phi(0) * x0 + reg.cd(0) * d + b[0] * step.v[0] + b[1] * step.v[1];
+  return step;
+}
+
+}  // namespace rigmpc

@@ -1,0 +1,47 @@
+#include "rigmpc/mpc/mpc_config.hpp"
+
+namespace rigmpc {
+namespace {
+
+std::array<double, 2> ReadPair(const YamlNode& map, const std::string& key) {
+  const YamlNode node = map[key];
+  const auto v = node.AsDoubles();
+  if (v.size() != 2) node.Fail("expected [motor1, motor2]");
+  if (!(v[0] >= 0 && v[1] >= 0)) node.Fail("weights must be >= 0");
+  return {v[0], v[1]};
+}
+
+}  // namespace
+
+MpcConfig ParseMpcConfig(const YamlNode& n) {
+  n.CheckKeys({"horizon", "backend", "tracking_weight", "input_weights", "move_weights", "motor2_penalty",
+               "l1_weight", "rate_limit", "soft_speed_limit", "soft_limit_penalty", "terminal_cost",
+               "friction_feedforward", "friction_smoothing", "motor2_threshold", "region_hysteresis", "max_iterations"});
+  MpcConfig c;
+  c.horizon = static_cast<int>(n["horizon"].AsInt());
+  if (c.horizon < 1 || c.horizon > 2000) n["horizon"].Fail("must be in [1, 2000], got " + std::to_string(c.horizon));
+  c.backend = n["backend"].AsString();
+  c.tracking_weight = ReadPositive(n, "tracking_weight");
+  c.input_weights = ReadPair(n, "input_weights");
+  if (!(c.input_weights[0] > 0 && c.input_weights[1] > 0))
+    n["input_weights"].Fail("must be > 0 (the QP's Hessian must stay positive definite)");
+  c.move_weights = ReadPair(n, "move_weights");
+  const std::string penalty = n["motor2_penalty"].AsString();
+  if (penalty == "quadratic") c.motor2_penalty = Motor2Penalty::kQuadratic;
+  else if (penalty == "l1") c.motor2_penalty = Motor2Penalty::kL1;
+  else n["motor2_penalty"].Fail("must be quadratic or l1, got '" + penalty + "'");
+  c.l1_weight = ReadNonNegative(n, "l1_weight");
+  c.rate_limit = ReadNonNegative(n, "rate_limit");
+  c.soft_speed_limit = n["soft_speed_limit"].AsBool();
+  c.soft_limit_penalty = ReadPositive(n, "soft_limit_penalty");
+  c.terminal_cost = n["terminal_cost"].AsBool();
+  c.friction_feedforward = n["friction_feedforward"].AsBool();
+  c.friction_smoothing = ReadPositive(n, "friction_smoothing");
+  c.motor2_threshold = ReadNonNegative(n, "motor2_threshold");
+  c.region_hysteresis = ReadNonNegative(n, "region_hysteresis");
+  c.max_iterations = static_cast<int>(n["max_iterations"].AsInt());
+  if (c.max_iterations < 0) n["max_iterations"].Fail("must be >= 0");
+  return c;
+}
+
+}  // namespace rigmpc
