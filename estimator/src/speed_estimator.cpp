@@ -1,75 +1,288 @@
 #include "rigmpc/estimator/speed_estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
 
 #include "rigmpc/model/riccati.hpp"
 #include "rigmpc/model/yaml_node.hpp"
 
 namespace rigmpc {
+namespace {
+
+void Require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("SpeedEstimator: ") + what);
+}
+
+void Validate(const EstimatorConfig& c) {
+  Require(c.measurement_std > 0 && std::isfinite(c.measurement_std), "measurement_std must be > 0");
+  Require(c.speed_process_std >= 0 && std::isfinite(c.speed_process_std), "speed_process_std must be >= 0");
+  Require(c.disturbance_process_std > 0 && std::isfinite(c.disturbance_process_std),
+          "disturbance_process_std must be > 0");
+  Require(c.outlier_sigmas >= 1.0 && c.outlier_sigmas <= 1000.0, "outlier_sigmas must be in [1, 1000]");
+  Require(c.fault_after_rejections >= 1, "fault_after_rejections must be >= 1");
+  Require(c.friction_smoothing > 0 && std::isfinite(c.friction_smoothing), "friction_smoothing must be > 0");
+  Require(c.initial_speed_std > 0 && std::isfinite(c.initial_speed_std), "initial_speed_std must be > 0");
+  Require(c.initial_disturbance_std > 0 && std::isfinite(c.initial_disturbance_std),
+          "initial_disturbance_std must be > 0");
+  Require(c.region_blend >= 0 && c.region_blend <= 1.0, "region_blend must be in [0, 1]");
+  const PositionFusionConfig& p = c.position;
+  Require(p.counts_per_volt_second > 0 && std::isfinite(p.counts_per_volt_second),
+          "position.counts_per_volt_second must be > 0");
+  Require(p.noise_counts > 0 && std::isfinite(p.noise_counts), "position.noise_counts must be > 0");
+  for (double s : p.signs) Require(s == 1.0 || s == -1.0, "position.signs must be 1 or -1");
+}
+
+}  // namespace
+
+KalmanDesign DesignKalman(const PlantConfig& plant, const EstimatorConfig& config, Region region) {
+  Validate(config);
+  const ScalarModel m = CombinedModel(plant, region);
+  const bool fused = config.position.enabled;
+  const Eigen::Index n = fused ? 3 : 2, w = fused ? 1 : 0, d = w + 1;
+  // Continuous augmented model: d enters like motor 1's command; theta' = w.
+  Eigen::MatrixXd Ac = Eigen::MatrixXd::Zero(n, n), Bc = Eigen::MatrixXd::Zero(n, 2);
+  Ac(w, w) = m.a;
+  Ac(w, d) = m.B(0);
+  if (fused) Ac(0, w) = 1.0;
+  Bc.row(w) = m.B;
+  KalmanDesign k;
+  std::tie(k.A, k.Bu) = DiscretizeZoh(Ac, Bc, plant.ts);
+  const Eigen::Index meas = fused ? 3 : 1;
+  k.C = Eigen::MatrixXd::Zero(meas, n);
+  k.C(0, w) = 1.0;
+  k.V = Eigen::MatrixXd::Zero(meas, meas);
+  k.V(0, 0) = config.measurement_std * config.measurement_std;
+  if (fused) {
+    k.C(1, 0) = k.C(2, 0) = 1.0;
+    const double rp = config.position.noise_counts / config.position.counts_per_volt_second;
+    k.V(1, 1) = k.V(2, 2) = rp * rp;
+  }
+  k.W = Eigen::MatrixXd::Zero(n, n);
+  k.W(w, w) = config.speed_process_std * config.speed_process_std;
+  k.W(d, d) = config.disturbance_process_std * config.disturbance_process_std;
+  const KalmanGain g = SteadyStateKalman(k.A, k.C, k.W, k.V);
+  k.P = g.P;
+  k.L = g.L;
+  k.innovation_std = (k.C * k.P * k.C.transpose() + k.V).diagonal().cwiseSqrt();
+  return k;
+}
 
 SpeedEstimator::SpeedEstimator(const PlantConfig& plant, const EstimatorConfig& config)
     : cfg_(config), friction_(plant, config.friction_smoothing) {
-  if (!(cfg_.measurement_std > 0) || !(cfg_.speed_process_std >= 0) || !(cfg_.disturbance_process_std > 0))
-    throw std::invalid_argument("SpeedEstimator: noise standard deviations must be positive");
+  Validate(cfg_);
+  const bool fused = cfg_.position.enabled;
+  n_ = fused ? 3 : 2;
+  const int off = fused ? 0 : 1;  // design state i is state i + off here
   for (Region r : {Region::kPositive, Region::kNegative}) {
-    RegionData& d = regions_[static_cast<int>(r)];
-    d.model = Discretize(CombinedModel(plant, r), plant.ts);
-    d.A << d.model.Ad, d.model.Bd(0), 0.0, 1.0;
-    Eigen::MatrixXd C(1, 2), W = Eigen::MatrixXd::Zero(2, 2), V(1, 1);
-    C << 1.0, 0.0;
-    W.diagonal() << std::pow(cfg_.speed_process_std, 2), std::pow(cfg_.disturbance_process_std, 2);
-    V << std::pow(cfg_.measurement_std, 2);
-    const KalmanGain k = SteadyStateKalman(d.A, C, W, V);
-    d.L = k.L.col(0);
-    d.innovation_std = std::sqrt(k.P(0, 0) + V(0, 0));
+    RegionData& rd = regions_[Index(r)];
+    rd.model = Discretize(CombinedModel(plant, r), plant.ts);
+    const KalmanDesign k = DesignKalman(plant, cfg_, r);
+    rd.A = Mat3::Zero();
+    rd.A.bottomRightCorner(n_, n_) = k.A;
+    rd.Bu.bottomRows(n_) = k.Bu;
+    rd.L.setZero();
+    rd.L.block(off, 0, n_, k.L.cols()) = k.L;
+    const Eigen::MatrixXd P_post =
+        (Eigen::MatrixXd::Identity(n_, n_) - k.L * k.C) * k.P;
+    rd.P_post.setZero();
+    rd.P_post.bottomRightCorner(n_, n_) = 0.5 * (P_post + P_post.transpose());
+    rd.tach_gain << rd.L(kW, 0), rd.L(kD, 0);
+    rd.tach_innovation_std = k.innovation_std(0);
   }
+  W_.setZero();
+  W_(kW, kW) = cfg_.speed_process_std * cfg_.speed_process_std;
+  W_(kD, kD) = cfg_.disturbance_process_std * cfg_.disturbance_process_std;
+  const double rp = cfg_.position.noise_counts / cfg_.position.counts_per_volt_second;
+  r2_ << cfg_.measurement_std * cfg_.measurement_std, rp * rp, rp * rp;
+  P0_.setZero();
+  P0_(kW, kW) = cfg_.initial_speed_std * cfg_.initial_speed_std;
+  P0_(kD, kD) = cfg_.initial_disturbance_std * cfg_.initial_disturbance_std;
+  Reset(0.0, 0.0);
+}
+
+double SpeedEstimator::BlendWeight(double w) const noexcept {
+  if (!(cfg_.region_blend > 0)) return w >= 0 ? 1.0 : 0.0;
+  return std::clamp(0.5 + w / (2.0 * cfg_.region_blend), 0.0, 1.0);
 }
 
 void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
-  x_ << speed, disturbance;
+  x_ << 0.0, speed, disturbance;
+  if (cfg_.gain == KalmanGainMode::kTimeVarying) {
+    P_ = P0_;
+  } else {
+    const double s = BlendWeight(speed);
+    P_ = s * regions_[0].P_post + (1.0 - s) * regions_[1].P_post;
+  }
+  last_t_ = std::numeric_limits<double>::quiet_NaN();
+  have_position_ = false;
+  last_raw_ = {};
+  unwrapped_ = {};
   consecutive_bad_ = 0;
   rejected_ = 0;
   missing_ = 0;
+  stale_ = 0;
+  position_rejected_ = 0;
 }
 
-EstimatorEvent SpeedEstimator::Update(double y, bool valid, double u1, double u2) noexcept {
-  const RegionData& reg = regions_[static_cast<int>(region())];
+double SpeedEstimator::speed_std() const noexcept { return std::sqrt(std::max(P_(kW, kW), 0.0)); }
+double SpeedEstimator::disturbance_std() const noexcept { return std::sqrt(std::max(P_(kD, kD), 0.0)); }
+
+EstimatorEvent SpeedEstimator::Update(double y, bool valid, double u1_prev, double u2_prev) noexcept {
+  EstimatorSample s;
+  s.speed = y;
+  s.speed_valid = valid;
+  return Step(s, u1_prev, u2_prev);
+}
+
+EstimatorEvent SpeedEstimator::Update(const EstimatorSample& sample, double u1_prev, double u2_prev) noexcept {
+  return Step(sample, u1_prev, u2_prev);
+}
+
+EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1, double u2) noexcept {
+  // 1. Time update with the blended model of the current speed.
+  const double s = BlendWeight(x_(kW));
+  const RegionData& pos = regions_[0];
+  const RegionData& neg = regions_[1];
+  const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
   double v1 = u1, v2 = u2;
   if (cfg_.friction_model) {
-    v1 -= friction_.Offset(0, x_(0));
-    v2 -= friction_.Offset(1, x_(0));
+    v1 = friction_.Effective(0, u1);
+    v2 = friction_.Effective(1, u2);
   }
-  const Eigen::Vector2d x_pred{reg.A(0, 0) * x_(0) + reg.A(0, 1) * x_(1) + reg.model.Bd(0) * v1 +
-                                   reg.model.Bd(1) * v2,
-                               x_(1)};
+  const Vec3 x_pred = A * x_ + (s * pos.Bu + (1.0 - s) * neg.Bu) * Eigen::Vector2d(v1, v2);
+  const Mat3 P_pred = A * P_ * A.transpose() + W_;
   x_ = x_pred;
-  if (!valid || !std::isfinite(y)) {
-    ++missing_;
-    ++consecutive_bad_;
-    return EstimatorEvent::kPredictedOnly;
+  P_ = P_pred;
+
+  // 2. Which measurements are usable: stale samples are dropped whole.
+  const bool stale = std::isfinite(sample.t) && std::isfinite(last_t_) && sample.t <= last_t_;
+  if (stale) ++stale_;
+  else if (std::isfinite(sample.t)) last_t_ = sample.t;
+  Vec3 z = Vec3::Zero();
+  std::array<bool, 3> have{!stale && sample.speed_valid && std::isfinite(sample.speed), false, false};
+  z(0) = sample.speed;
+  if (cfg_.position.enabled && !stale && sample.position_valid) {
+    const std::array<std::int16_t, 2> raw{sample.pos1, sample.pos2};
+    if (!have_position_) {
+      // The reference: theta counts from here. No position correction on this tick.
+      have_position_ = true;
+      last_raw_ = raw;
+      unwrapped_ = {};
+      x_(kTheta) = 0.0;
+      P_.row(kTheta).setZero();
+      P_.col(kTheta).setZero();
+      P_(kTheta, kTheta) = 0.5 * r2_(1);
+    } else {
+      for (std::size_t i = 0; i < 2; ++i) {
+        // The wrapped difference of two int16 readings is the motion since the last one.
+        const auto delta = static_cast<std::int16_t>(static_cast<std::uint16_t>(raw[i]) -
+                                                     static_cast<std::uint16_t>(last_raw_[i]));
+        unwrapped_[i] += delta;
+        last_raw_[i] = raw[i];
+        z(static_cast<Eigen::Index>(i) + 1) =
+            cfg_.position.signs[i] * unwrapped_[i] / cfg_.position.counts_per_volt_second;
+        have[i + 1] = true;
+      }
+    }
   }
-  const double innovation = y - x_pred(0);
-  if (std::abs(innovation) > cfg_.outlier_sigmas * reg.innovation_std) {
+
+  // 3. Innovation gate of each channel against the predicted covariance.
+  const Eigen::Index rows[3] = {kW, kTheta, kTheta};  // the state each channel measures
+  std::array<bool, 3> use{false, false, false};
+  bool all = true;
+  const int channels = cfg_.position.enabled ? 3 : 1;
+  for (int j = 0; j < channels; ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    if (!have[ju]) {
+      all = false;
+      continue;
+    }
+    const double nu = z(j) - x_pred(rows[j]);
+    const double S = P_pred(rows[j], rows[j]) + r2_(j);
+    use[ju] = std::abs(nu) <= cfg_.outlier_sigmas * std::sqrt(S);
+    if (!use[ju]) {
+      all = false;
+      if (j > 0) ++position_rejected_;
+    }
+  }
+  EstimatorEvent event = EstimatorEvent::kUpdated;
+  if (!have[0]) {
+    if (!stale) ++missing_;
+    ++consecutive_bad_;
+    event = EstimatorEvent::kPredictedOnly;
+  } else if (!use[0]) {
     ++rejected_;
     ++consecutive_bad_;
-    return EstimatorEvent::kRejected;
+    event = EstimatorEvent::kRejected;
+  } else {
+    consecutive_bad_ = 0;
   }
-  consecutive_bad_ = 0;
-  x_ = x_pred + reg.L * innovation;
-  return EstimatorEvent::kUpdated;
+
+  // 4. Measurement update: the steady-state gain when every channel passed, else the exact
+  //    sequential update of the channels that did (also the time-varying filter).
+  if (all && cfg_.gain == KalmanGainMode::kSteadyState) {
+    Vec3 nu = Vec3::Zero();
+    for (int j = 0; j < channels; ++j) nu(j) = z(j) - x_pred(rows[j]);
+    x_ = x_pred + (s * pos.L + (1.0 - s) * neg.L) * nu;
+    P_ = s * pos.P_post + (1.0 - s) * neg.P_post;
+    return event;
+  }
+  for (int j = 0; j < channels; ++j) {
+    if (!use[static_cast<std::size_t>(j)]) continue;
+    const Vec3 PC = P_.col(rows[j]);
+    const double S = PC(rows[j]) + r2_(j);
+    const Vec3 K = PC / S;
+    x_ += K * (z(j) - x_(rows[j]));
+    P_ -= K * PC.transpose();
+  }
+  P_ = 0.5 * (P_ + P_.transpose()).eval();
+  return event;
 }
 
 EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
-               "fault_after_rejections", "friction_smoothing"});
+               "fault_after_rejections", "friction_smoothing", "gain", "initial_speed_std",
+               "initial_disturbance_std", "region_blend", "position"});
   EstimatorConfig c;
-  c.measurement_std = ReadPositive(n, "measurement_std");
-  c.speed_process_std = ReadPositive(n, "speed_process_std");
-  c.disturbance_process_std = ReadPositive(n, "disturbance_process_std");
-  c.outlier_sigmas = ReadInRange(n, "outlier_sigmas", 1.0, 1000.0);
-  c.fault_after_rejections = static_cast<int>(ReadInRange(n, "fault_after_rejections", 1, 100000));
-  c.friction_smoothing = ReadPositive(n, "friction_smoothing");
+  if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
+  if (n.Has("speed_process_std")) c.speed_process_std = ReadNonNegative(n, "speed_process_std");
+  if (n.Has("disturbance_process_std")) c.disturbance_process_std = ReadPositive(n, "disturbance_process_std");
+  c.outlier_sigmas = ReadInRange(n, "outlier_sigmas", 1.0, 1000.0, c.outlier_sigmas);
+  if (const auto f = n.Optional("fault_after_rejections")) {
+    const long v = f->AsInt();
+    if (v < 1 || v > 100000) f->Fail("must be an integer in [1, 100000], got " + std::to_string(v));
+    c.fault_after_rejections = static_cast<int>(v);
+  }
+  if (n.Has("friction_smoothing")) c.friction_smoothing = ReadPositive(n, "friction_smoothing");
+  if (const auto g = n.Optional("gain")) {
+    const std::string v = g->AsString();
+    if (v == "steady_state") c.gain = KalmanGainMode::kSteadyState;
+    else if (v == "time_varying") c.gain = KalmanGainMode::kTimeVarying;
+    else g->Fail("expected steady_state or time_varying, got '" + v + "'");
+  }
+  if (n.Has("initial_speed_std")) c.initial_speed_std = ReadPositive(n, "initial_speed_std");
+  if (n.Has("initial_disturbance_std")) c.initial_disturbance_std = ReadPositive(n, "initial_disturbance_std");
+  c.region_blend = ReadInRange(n, "region_blend", 0.0, 1.0, c.region_blend);
+  if (const auto p = n.Optional("position")) {
+    p->CheckKeys({"enabled", "counts_per_volt_second", "signs", "noise_counts"});
+    if (const auto e = p->Optional("enabled")) c.position.enabled = e->AsBool();
+    if (p->Has("counts_per_volt_second"))
+      c.position.counts_per_volt_second = ReadPositive(*p, "counts_per_volt_second");
+    if (const auto s = p->Optional("signs")) {
+      const std::vector<YamlNode> items = s->Items();
+      if (items.size() != 2) s->Fail("expected 2 signs (pos1, pos2), got " + std::to_string(items.size()));
+      for (std::size_t i = 0; i < 2; ++i) {
+        const double v = items[i].AsDouble();
+        if (v != 1.0 && v != -1.0) items[i].Fail("must be 1 or -1, got " + items[i].AsString());
+        c.position.signs[i] = v;
+      }
+    }
+    if (p->Has("noise_counts")) c.position.noise_counts = ReadPositive(*p, "noise_counts");
+  }
   return c;
 }
 

@@ -1,18 +1,31 @@
 #pragma once
-// Kalman filter of the shaft speed w and an input disturbance d (DESIGN.md, estimator/).
+// Kalman filter of the shaft speed w and an input disturbance d (DESIGN.md, estimator/;
+// docs/estimator.md has the derivation, the tuning note and the measured numbers).
 //
-// Model, per region of the gain schedule (sign of the speed):
-//   w[k+1] = Ad w[k] + Bd1 (u1[k] - phi1 + d[k]) + Bd2 (u2[k] - phi2),   d[k+1] = d[k] + noise,
-//   y[k] = w[k] + v[k].
-// d is in motor-1 command volts: the command motor 1 would need to cancel it. A brake command of b V
-// shows up as d = -b (while moving forward). phi_i is the friction model (model/friction.hpp) when
-// it is enabled; otherwise d also carries the friction offset.
+// Model, per region of the gain schedule (sign of the speed), exact ZOH of
+//   w' = a w + B1 (v1 + d) + B2 v2,   d' = 0 (+ a random walk per tick),
+//   y = w + v                                   (tachometer [V])
+// and, with position fusion, theta' = w (theta in V*s, the integral of the speed) and
+//   p_i = sign_i * unwrapped_counts_i / counts_per_volt_second = theta + v_i   (i = 1, 2).
 //
-// Update() is real-time safe: no allocation, no exception.
+// Units of d: motor-1 command volts of the current region's model, i.e. the command motor 1 would
+// need to add to cancel it. A brake command of b V opposes the motion with the effort of b V on
+// motor 1 (DESIGN.md); in d that is d ~ -b * sign(w) * (gain_1 / tau) / B1, about 1.06 b with the
+// shipped emulator (its shaft pole and gain differ a little from eq. 3.9's). v_i is the command u_i
+// with the drive's dead zone taken off (FrictionModel::Effective) when the friction model is
+// enabled, else u_i itself; then d also carries the dead zones (about -1 V * sign(u)), the gain error
+// and every other offset of the linear model: a static inverse u1 = u1_model(r) - d is offset-free.
+//
+// Region switching: the two regions' models and steady-state gains are blended linearly over
+// |w^| < region_blend, so the filter is a continuous function of its state and the estimate never
+// jumps when the speed changes sign (region_blend = 0 switches hard; the state is carried over).
+//
+// Real-time: Reset() and Update() never allocate, lock or throw (tests/estimator proves it).
 
 #include <Eigen/Dense>
 #include <array>
 #include <cstdint>
+#include <limits>
 
 #include "rigmpc/model/friction.hpp"
 #include "rigmpc/model/linear_model.hpp"
@@ -21,57 +34,149 @@
 
 namespace rigmpc {
 
-struct EstimatorConfig {
-  double measurement_std{0.011};       // tachometer noise incl. quantization [V]
-  double speed_process_std{0.004};     // per tick [V]
-  double disturbance_process_std{0.02};// per tick [motor-1 command V]
-  double outlier_sigmas{6.0};          // innovations beyond this many standard deviations are rejected
-  int fault_after_rejections{20};      // consecutive rejected or missing samples that make a sensor fault
-  bool friction_model{false};          // subtract the friction model from the commands
-  double friction_smoothing{0.1};      // [V] of speed
+/// Steady-state gain (from the DARE, the default) or the Riccati recursion run each tick from the
+/// initial covariance (faster convergence at start-up; it tends to the same gain).
+enum class KalmanGainMode : std::uint8_t { kSteadyState, kTimeVarying };
+
+/// Optional fusion of the two position sensors (raw int16 counts, wrapping).
+struct PositionFusionConfig {
+  bool enabled{false};
+  double counts_per_volt_second{200.0};    // raw counts per (speed V * s)
+  std::array<double, 2> signs{1.0, -1.0};  // pos2 is mounted reversed
+  double noise_counts{0.577};              // per sensor: sqrt(0.5^2 + 1/12) (noise + 1-count rounding)
 };
 
-enum class EstimatorEvent : std::uint8_t { kUpdated, kPredictedOnly, kRejected };
+/// Defaults derived from config/emulator.yaml's sensors (docs/estimator.md, "Tuning").
+struct EstimatorConfig {
+  double measurement_std{0.0100};          // tachometer: sqrt(0.01^2 + 0.001^2/12) [V]
+  double speed_process_std{0.0005};        // model error per tick [V]
+  double disturbance_process_std{0.005};   // random-walk step of d per tick [motor-1 command V]
+  /// Innovations beyond this many std are rejected. Large on purpose: a brake step of b V makes
+  /// innovations up to ~17 b std (they are not Gaussian noise); 30 passes steps up to ~1.7 V and
+  /// rejects a 2 V spike (175 std).
+  double outlier_sigmas{30.0};
+  int fault_after_rejections{20};          // consecutive rejected or missing samples: sensor fault
+  bool friction_model{false};              // take the dead zones off the commands (set by the controller)
+  double friction_smoothing{0.05};         // FrictionModel's smoothing (not used by the estimator) [V]
+  KalmanGainMode gain{KalmanGainMode::kSteadyState};
+  double initial_speed_std{0.0100};        // time-varying start: std of the speed at Reset [V]
+  double initial_disturbance_std{1.0};     // time-varying start: std of d at Reset [command V]
+  double region_blend{0.05};               // |speed| band where the regions are blended [V]
+  PositionFusionConfig position{};
+};
+
+enum class EstimatorEvent : std::uint8_t {
+  kUpdated,        // the tachometer sample corrected the prediction
+  kPredictedOnly,  // no usable tachometer sample (missing, NaN, stale): prediction only
+  kRejected,       // the tachometer innovation failed the gate
+};
+
+/// One tick's measurements. The plain Update(y, valid, ...) overload fills speed only.
+struct EstimatorSample {
+  double speed{std::numeric_limits<double>::quiet_NaN()};  // tachometer [V]
+  bool speed_valid{false};
+  /// Sample time [s]; a sample not newer than the last used one is stale. NaN: not checked.
+  double t{std::numeric_limits<double>::quiet_NaN()};
+  bool position_valid{false};
+  std::int16_t pos1{};  // raw counts
+  std::int16_t pos2{};
+};
+
+/// The discrete filter design of one region (setup time; may allocate and throw).
+/// States: [w, d], or [theta, w, d] with position fusion. Measurements: [y], or [y, p1, p2].
+struct KalmanDesign {
+  Eigen::MatrixXd A;      // x+ = A x + Bu u
+  Eigen::MatrixXd Bu;
+  Eigen::MatrixXd C;
+  Eigen::MatrixXd W;      // process noise covariance per tick
+  Eigen::MatrixXd V;      // measurement noise covariance
+  Eigen::MatrixXd P;      // steady-state predicted covariance (the dual DARE's solution)
+  Eigen::MatrixXd L;      // x^ = x- + L (z - C x-)
+  Eigen::VectorXd innovation_std;  // sqrt(diag(C P C' + V))
+  int dare_iterations{};
+};
+
+/// Builds the augmented model of `region` and solves its DARE (model/riccati.hpp).
+/// Throws std::invalid_argument for a bad config.
+KalmanDesign DesignKalman(const PlantConfig& plant, const EstimatorConfig& config, Region region);
 
 class SpeedEstimator {
  public:
-  /// Precomputes the steady-state gains of both regions; throws on a bad config.
+  /// Precomputes both regions' models and steady-state gains; throws std::invalid_argument on a
+  /// bad config.
   SpeedEstimator(const PlantConfig& plant, const EstimatorConfig& config);
 
+  /// Restarts from a known speed (and disturbance); clears the counters, the position reference
+  /// and, for the time-varying gain, sets the initial covariance.
   void Reset(double speed, double disturbance = 0.0) noexcept;
   /// One tick: predict with the commands applied since the last tick, then correct with y if valid.
   EstimatorEvent Update(double y, bool valid, double u1_prev, double u2_prev) noexcept;
+  /// The same with every sensor (positions are used when fusion is enabled).
+  EstimatorEvent Update(const EstimatorSample& sample, double u1_prev, double u2_prev) noexcept;
 
-  double speed() const noexcept { return x_(0); }
-  double disturbance() const noexcept { return x_(1); }
-  Region region() const noexcept { return RegionOf(x_(0)); }
+  double speed() const noexcept { return x_(kW); }
+  double disturbance() const noexcept { return x_(kD); }
+  /// The integrated speed since the first position sample after Reset [V s] (fusion only).
+  double angle() const noexcept { return x_(kTheta); }
+  /// Posterior standard deviations of the speed and disturbance estimates.
+  double speed_std() const noexcept;
+  double disturbance_std() const noexcept;
+  Region region() const noexcept { return RegionOf(x_(kW)); }
   bool sensor_fault() const noexcept { return consecutive_bad_ >= cfg_.fault_after_rejections; }
   long rejected() const noexcept { return rejected_; }
   long missing() const noexcept { return missing_; }
-  /// The steady-state gain [L_w, L_d] of a region.
-  const Eigen::Vector2d& gain(Region r) const noexcept { return regions_[static_cast<int>(r)].L; }
-  /// The innovation standard deviation sqrt(C P C' + V) of a region.
-  double innovation_std(Region r) const noexcept { return regions_[static_cast<int>(r)].innovation_std; }
-  const DiscreteScalarModel& model(Region r) const noexcept { return regions_[static_cast<int>(r)].model; }
+  long stale() const noexcept { return stale_; }
+  long position_rejected() const noexcept { return position_rejected_; }
+  bool fusing_position() const noexcept { return cfg_.position.enabled; }
+  /// The steady-state tachometer gain [L_w, L_d] of a region (fusion: the tachometer column).
+  const Eigen::Vector2d& gain(Region r) const noexcept { return regions_[Index(r)].tach_gain; }
+  /// The innovation standard deviation sqrt(C P C' + V) of the tachometer, per region.
+  double innovation_std(Region r) const noexcept { return regions_[Index(r)].tach_innovation_std; }
+  const DiscreteScalarModel& model(Region r) const noexcept { return regions_[Index(r)].model; }
   const EstimatorConfig& config() const noexcept { return cfg_; }
 
  private:
+  // The state is always held as [theta, w, d]; without fusion theta is not used.
+  static constexpr int kTheta = 0, kW = 1, kD = 2;
+  using Vec3 = Eigen::Vector3d;
+  using Mat3 = Eigen::Matrix3d;
+  static constexpr std::size_t Index(Region r) noexcept { return static_cast<std::size_t>(r); }
+
   struct RegionData {
     DiscreteScalarModel model;
-    Eigen::Matrix2d A;   // augmented [[Ad, Bd1], [0, 1]]
-    Eigen::Vector2d L;
-    double innovation_std{};
+    Mat3 A{Mat3::Identity()};
+    Eigen::Matrix<double, 3, 2> Bu{Eigen::Matrix<double, 3, 2>::Zero()};
+    Mat3 L{Mat3::Zero()};        // columns: tachometer, pos1, pos2 (unused columns zero)
+    Mat3 P_post{Mat3::Zero()};   // steady-state posterior covariance
+    Eigen::Vector2d tach_gain{Eigen::Vector2d::Zero()};
+    double tach_innovation_std{};
   };
+
+  EstimatorEvent Step(const EstimatorSample& sample, double u1, double u2) noexcept;
+  double BlendWeight(double w) const noexcept;  // 1: positive region, 0: negative
 
   EstimatorConfig cfg_;
   FrictionModel friction_;
   std::array<RegionData, 2> regions_;
-  Eigen::Vector2d x_{Eigen::Vector2d::Zero()};
+  int n_{2};                        // states in use: 2 ([w, d]) or 3
+  Mat3 W_{Mat3::Zero()};            // process noise (theta row/column zero without fusion)
+  Vec3 r2_{Vec3::Zero()};           // measurement variances: tachometer, p1, p2
+  Mat3 P0_{Mat3::Zero()};           // time-varying start
+  Vec3 x_{Vec3::Zero()};
+  Mat3 P_{Mat3::Zero()};            // posterior covariance
+  double last_t_{std::numeric_limits<double>::quiet_NaN()};
+  bool have_position_{false};
+  std::array<std::int16_t, 2> last_raw_{};
+  std::array<double, 2> unwrapped_{};  // counts since the position reference
   int consecutive_bad_{};
   long rejected_{};
   long missing_{};
+  long stale_{};
+  long position_rejected_{};
 };
 
+/// Reads the `estimator` section of config/rig.yaml; every key is optional (EstimatorConfig's
+/// defaults) and every bad value is a ConfigError naming file:line:col and the key path.
 EstimatorConfig ParseEstimatorConfig(const YamlNode& node);
 
 }  // namespace rigmpc
