@@ -112,7 +112,7 @@ double SyntheticMpc::Plant(double x, const Eigen::Vector2d& u) const {
   return options_.a * x + options_.b1 * u(0) + options_.b2 * u(1) + options_.w;
 }
 
-void QpSequence::Load(int t, QpData* out) const {
+void SyntheticQpSequence::Load(int t, QpData* out) const {
   out->g = g[t];
   out->lb = lb[t];
   out->ub = ub[t];
@@ -120,7 +120,7 @@ void QpSequence::Load(int t, QpData* out) const {
   out->ubA = ubA[t];
 }
 
-QpSequence MakeClosedLoopSequence(const SyntheticMpcOptions& options, int ticks,
+SyntheticQpSequence MakeSyntheticSequence(const SyntheticMpcOptions& options, int ticks,
                                   std::uint32_t seed) {
   const SyntheticMpc mpc(options);
   const int N = options.horizon;
@@ -140,7 +140,7 @@ QpSequence MakeClosedLoopSequence(const SyntheticMpcOptions& options, int ticks,
     }
     sine = !sine && (rng() % 4 == 0);
   }
-  QpSequence seq;
+  SyntheticQpSequence seq;
   seq.qp = mpc.Fixed();
   seq.stage_vars = mpc.stage_vars();
   seq.stage_rows = mpc.stage_rows();

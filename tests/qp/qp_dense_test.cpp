@@ -25,7 +25,7 @@ SyntheticMpcOptions SequenceOptions(int horizon, bool soft) {
 TEST(DenseQpSolver, WarmStartFromShiftedSolutionSameAnswerFewerIterations) {
   for (bool soft : {false, true}) {
     SCOPED_TRACE(soft ? "soft limits" : "box and rate rows");
-    const QpSequence seq = MakeClosedLoopSequence(SequenceOptions(20, soft), 400, 5);
+    const SyntheticQpSequence seq = MakeSyntheticSequence(SequenceOptions(20, soft), 400, 5);
     DenseQpSolver cold, warm;
     cold.Setup(seq.qp);
     warm.Setup(seq.qp);
@@ -152,7 +152,7 @@ TEST(DenseQpSolver, NonFiniteGradientIsNumericalErrorWithFiniteSolution) {
 TEST(DenseQpSolver, UpdateSolveAndShiftDoNotAllocate) {
   if (!testing::AllocationCountingSupported()) GTEST_SKIP() << "allocation counting unsupported";
   for (bool soft : {false, true}) {
-    const QpSequence seq = MakeClosedLoopSequence(SequenceOptions(30, soft), 300, 11);
+    const SyntheticQpSequence seq = MakeSyntheticSequence(SequenceOptions(30, soft), 300, 11);
     DenseQpSolver solver;
     solver.Setup(seq.qp);
     long iterations = 0;

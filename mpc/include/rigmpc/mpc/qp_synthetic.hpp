@@ -52,7 +52,7 @@ class SyntheticMpc {
 };
 
 /// A closed-loop sequence: H and A in `qp`, then each tick's vectors.
-struct QpSequence {
+struct SyntheticQpSequence {
   QpData qp;
   int stage_vars{}, stage_rows{};
   std::vector<Eigen::VectorXd> g, lb, ub, lbA, ubA;
@@ -63,7 +63,7 @@ struct QpSequence {
 
 /// Runs the dense solver in closed loop on the model with a reference of random steps and a 4 Hz
 /// sine (seeded), recording each tick's QP vectors.
-QpSequence MakeClosedLoopSequence(const SyntheticMpcOptions& options, int ticks,
+SyntheticQpSequence MakeSyntheticSequence(const SyntheticMpcOptions& options, int ticks,
                                   std::uint32_t seed);
 
 }  // namespace rigmpc
