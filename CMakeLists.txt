@@ -11,9 +11,13 @@ endif()
 
 option(RIGMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RIGMPC_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(RIGMPC_NATIVE "Optimize for this machine's CPU (-march=native): AVX for Eigen's kernels" ON)
 option(RIGMPC_STATIC_TESTS "Link the vcan test binaries statically (for the qemu initramfs)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(RIGMPC_NATIVE)
+  add_compile_options(-march=native)
+endif()
 if(RIGMPC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
