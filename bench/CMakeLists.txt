@@ -1,6 +1,6 @@
 # The closed-loop harness (a library: app and tests use it) and all benchmarks in one Google
 # Benchmark executable; run with --benchmark_format=json.
-rigmpc_library(bench DEPS rigmpc_control rigmpc_io nlohmann_json::nlohmann_json)
+rigmpc_library(harness DEPS rigmpc_control rigmpc_io nlohmann_json::nlohmann_json)
 
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(bench_sources)

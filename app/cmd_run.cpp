@@ -1,0 +1,223 @@
+// rigmpc run: one scenario, one controller, one plant; live status, metrics, log, plot, JSON.
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+
+#include "command.hpp"
+#include "json_out.hpp"
+#include "live_status.hpp"
+#include "metrics_json.hpp"
+#include "plant_factory.hpp"
+#include "plotting.hpp"
+#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/control/controller_factory.hpp"
+#include "rigmpc/control/metrics.hpp"
+#include "rigmpc/control/time_optimal.hpp"
+#include "rigmpc/io/run_log.hpp"
+#include "rigmpc/model/rig_config.hpp"
+
+namespace rigmpc::app {
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnRunSignal(int) { g_stop.store(true); }
+
+struct RunOptions {
+  std::string config = "config/rig.yaml";
+  std::string emulator_config = "config/emulator.yaml";
+  std::string controller = "mpc";
+  std::string plant = "emulator";
+  std::string clock = "realtime";
+  std::string scenario = "config/scenarios/demo.yaml";
+  std::string log;
+  std::string plot;
+  std::string json;
+  int cpu = -1;
+  bool quiet = false;
+};
+
+// Every record to the CSV logger (when asked) and to memory for the metrics and the plot.
+class TeeSink final : public RecordSink {
+ public:
+  TeeSink(VectorSink& memory, RecordSink* log) : memory_(memory), log_(log) {}
+  void Push(const TickRecord& r) noexcept override {
+    memory_.Push(r);
+    if (log_) log_->Push(r);
+  }
+
+ private:
+  VectorSink& memory_;
+  RecordSink* log_;
+};
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())) - 1);
+  return v[std::min(i, v.size() - 1)];
+}
+
+std::string Num(double v, int prec = 3) {
+  if (std::isnan(v)) return "-";
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(prec) << v;
+  return s.str();
+}
+
+void PrintMetrics(const RunMetrics& m, std::ostream& os) {
+  if (!m.steps.empty()) {
+    os << "steps        from -> to      settling [s]   / bound   overshoot [%]\n";
+    for (const StepMetric& s : m.steps)
+      os << "  t " << std::setw(6) << Num(s.t, 2) << "  " << std::setw(6) << Num(s.from, 2) << " -> " << std::setw(6)
+         << Num(s.to, 2) << "   " << std::setw(10) << Num(s.settling_s) << "   " << std::setw(7)
+         << Num(s.settling_ratio, 2) << "   " << std::setw(10) << Num(s.overshoot_pct, 2) << "\n";
+  }
+  if (!m.brakes.empty()) {
+    os << "brakes       brake           recovery [s]   peak deviation [V]\n";
+    for (const BrakeMetric& b : m.brakes)
+      os << "  t " << std::setw(6) << Num(b.t, 2) << "  " << std::setw(6) << Num(b.from, 2) << " -> " << std::setw(6)
+         << Num(b.to, 2) << "   " << std::setw(10) << Num(b.recovery_s) << "   " << std::setw(10) << Num(b.peak_dev)
+         << "\n";
+  }
+  if (!m.sines.empty()) {
+    os << "sines        offset  freq     gain [dB]   phase [deg]\n";
+    for (const SineMetric& s : m.sines)
+      os << "  t " << std::setw(6) << Num(s.t, 2) << "  " << std::setw(6) << Num(s.offset, 2) << "  " << std::setw(4)
+         << Num(s.freq_hz, 1) << "   " << std::setw(9) << Num(s.gain_db, 2) << "   " << std::setw(9)
+         << Num(s.phase_deg, 1) << "\n";
+  }
+  os << "steady windows " << Num(m.steady_s, 2) << " s: rms(y - r) " << Num(m.rms_error_steady, 4)
+     << " V, TV(u) " << Num(m.u_tv_per_s, 2) << " V/s, motor-2 share " << Num(100 * m.motor2_share_steady, 2)
+     << " % (overall " << Num(100 * m.motor2_share_overall, 2) << " %)\n";
+}
+
+void Plot(const std::string& path, const std::string& title, const std::vector<TickRecord>& recs) {
+  Series r{"r", {}, {}}, y{"y (measured)", {}, {}}, yh{"y estimate", {}, {}}, u1{"u1", {}, {}}, u2{"u2", {}, {}},
+      br{"brake", {}, {}}, solve{"solve time", {}, {}};
+  for (const TickRecord& k : recs) {
+    for (Series* s : {&r, &y, &yh, &u1, &u2, &br, &solve}) s->x.push_back(k.t);
+    r.y.push_back(k.r);
+    y.y.push_back(k.y);
+    yh.y.push_back(k.y_hat);
+    u1.y.push_back(k.u1);
+    u2.y.push_back(k.u2);
+    br.y.push_back(k.brake);
+    solve.y.push_back(k.solve_us);
+  }
+  PlotPanels(path, title,
+             {{"speed [V]", {r, y, yh}}, {"command [V]", {u1, u2, br}}, {"compute [us]", {solve}}});
+}
+
+int Run(const RunOptions& opt) {
+  const RigConfigFile rig = LoadRigConfig(opt.config);
+  const SimulationSetup setup = LoadSimulationSetup(opt.config, opt.emulator_config);
+  const Scenario scenario = LoadScenario(opt.scenario);
+  const ClockMode clock = ParseClockMode(opt.clock);
+  std::unique_ptr<Controller> controller = MakeController(opt.controller, rig);
+
+  RigEmulator emulator(setup.emulator, setup.plant.ts);
+  std::unique_ptr<Plant> plant = MakePlant(opt.plant, rig, &emulator, clock);
+  EstimatorConfig ec = setup.estimator;
+  ec.friction_model = controller->uses_friction_model();
+  SpeedEstimator estimator(setup.plant, ec);
+  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+
+  const long ticks = scenario.Ticks(setup.plant.ts);
+  VectorSink memory(static_cast<std::size_t>(ticks) + 2000);
+  std::unique_ptr<RunLogger> logger;
+  if (!opt.log.empty()) logger = std::make_unique<RunLogger>(opt.log, LoggerConfigOf(rig.root));
+  TeeSink sink(memory, logger.get());
+
+  if (clock == ClockMode::kRealtime)
+    for (const std::string& w : RequestRealtime(opt.cpu, 80)) std::cerr << "rigmpc: warning: " << w << "\n";
+  std::signal(SIGINT, OnRunSignal);
+  std::signal(SIGTERM, OnRunSignal);
+
+  std::cerr << "rigmpc: " << controller->name() << " on " << plant->name() << ", " << scenario.name << " ("
+            << scenario.duration << " s, " << opt.clock << " clock)\n";
+  LiveStatus status(!opt.quiet && clock != ClockMode::kFast);
+  LoopOptions lo;
+  lo.clock = clock;
+  lo.ts = setup.plant.ts;
+  lo.stop_request = &g_stop;
+  lo.status = &status;
+  lo.truth = opt.plant == "emulator" ? &emulator : nullptr;
+  const LoopResult result = RunLoop(*plant, estimator, *controller, supervisor, scenario, lo, sink);
+  status.Finish();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (logger) logger->Close();
+
+  const std::vector<TickRecord>& recs = memory.records();
+  std::vector<TickRecord> in_scenario(recs.begin(), recs.begin() + std::min<long>(ticks, static_cast<long>(recs.size())));
+  MetricsOptions mo;
+  mo.ts = setup.plant.ts;
+  mo.step_bound = MakeTimeOptimalBound(setup.emulator, setup.plant);
+  const RunMetrics metrics = ComputeMetrics(in_scenario, scenario, mo);
+
+  std::vector<double> solve;
+  for (const TickRecord& r : in_scenario) solve.push_back(r.solve_us);
+  const double med = Percentile(solve, 0.5), p99 = Percentile(solve, 0.99), mx = Percentile(solve, 1.0);
+  PrintMetrics(metrics, std::cout);
+  std::cout << "ticks " << result.ticks << ", deadline misses " << result.deadline_misses << ", compute median "
+            << Num(med, 1) << " us, p99 " << Num(p99, 1) << " us, max " << Num(mx, 1) << " us; "
+            << "stopped: " << result.message << "\n";
+  if (logger)
+    std::cout << "log: " << opt.log << " (" << logger->written() << " rows, " << logger->dropped() << " dropped)\n";
+
+  if (!opt.plot.empty()) {
+    Plot(opt.plot, std::string(controller->name()) + " on " + scenario.name, recs);
+    std::cout << "plot: " << opt.plot << "\n";
+  }
+  if (!opt.json.empty()) {
+    nlohmann::json j;
+    j["controller"] = controller->name();
+    j["scenario"] = scenario.name;
+    j["plant"] = plant->name();
+    j["ticks"] = result.ticks;
+    j["deadline_misses"] = result.deadline_misses;
+    j["solve_us"] = {{"median", med}, {"p99", p99}, {"max", mx}};
+    j["stop_reason"] = ToString(result.reason);
+    j["metrics"] = MetricsJson(metrics);
+    WriteJson(j, opt.json);
+  }
+  if (IsFault(result.reason)) {
+    std::cerr << "rigmpc: safe stop: " << result.message << "\n";
+    return kExitRuntimeFault;
+  }
+  return kExitOk;
+}
+
+Runner SetUp(CLI::App& sub) {
+  auto opt = std::make_shared<RunOptions>();
+  sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
+  sub.add_option("--emulator-config", opt->emulator_config, "emulator parameters")->capture_default_str();
+  sub.add_option("--controller", opt->controller, "mpc, pi, pi_report, lqr or lqi")->capture_default_str();
+  sub.add_option("--plant", opt->plant, kPlantHelp)->capture_default_str();
+  sub.add_option("--clock", opt->clock,
+                 "realtime (5 ms ticks), lockstep (the plant paces), fast (as fast as it computes)")
+      ->capture_default_str();
+  sub.add_option("--scenario", opt->scenario, "scenario file (DESIGN.md format)")->capture_default_str();
+  sub.add_option("--log", opt->log, "CSV log, one row per tick");
+  sub.add_option("--plot", opt->plot, "PNG: speed and reference, u1 and u2, compute time");
+  sub.add_option("--json", opt->json, "run summary and metrics as JSON (FILE or -)");
+  sub.add_option("--cpu", opt->cpu, "pin the loop to this CPU (realtime clock)");
+  sub.add_flag("--quiet", opt->quiet, "no live status line");
+  sub.footer(
+      "Runs the scenario's reference and brake profile through the tick loop: read, supervisor,\n"
+      "Kalman update, controller, supervisor limits, write. Ends with the metrics of DESIGN.md.\n"
+      "Exit status: 0 done, 1 safe stop on a fault, 2 bad usage or config.\n"
+      "Examples:\n"
+      "  rigmpc run --plot out/run.png                      # the MPC on the emulator, 5 ms realtime\n"
+      "  rigmpc run --clock fast --controller lqi --scenario config/scenarios/sine_4hz_pos3.yaml\n"
+      "  rigmpc run --plant udp:127.0.0.1:15701,127.0.0.1:15710 --clock lockstep  # with rigmpc emulate");
+  return [opt] { return Run(*opt); };
+}
+
+const Registration kRegistration{"run", "Run a controller on a scenario (the MPC on the emulator by default)", &SetUp};
+
+}  // namespace
+}  // namespace rigmpc::app
