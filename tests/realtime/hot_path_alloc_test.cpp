@@ -1,0 +1,146 @@
+// The hot path allocates nothing: 10,000 ticks of the tick loop (emulator read, supervisor,
+// estimator, MPC with its dense QP, supervisor limits, write, log push) under a counting malloc.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/control/controller_factory.hpp"
+#include "rigmpc/io/emulator_plant.hpp"
+#include "rigmpc/io/run_log.hpp"
+#include "rigmpc/model/rig_config.hpp"
+
+#if defined(__SANITIZE_ADDRESS__)
+#define RIGMPC_COUNTING_MALLOC 0  // ASan owns malloc
+#else
+#define RIGMPC_COUNTING_MALLOC 1
+#endif
+
+namespace {
+// Allocations made by the thread that has counting on (the loop thread only; the logger's writer
+// thread may allocate its FILE buffer).
+thread_local bool t_counting = false;
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+#if RIGMPC_COUNTING_MALLOC
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t n) {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t a, std::size_t b) {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(a, b);
+}
+void* realloc(void* p, std::size_t n) {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+int posix_memalign(void** out, std::size_t align, std::size_t n) {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  *out = __libc_memalign(align, n);
+  return *out ? 0 : 12;
+}
+void* aligned_alloc(std::size_t align, std::size_t n) {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(align, n);
+}
+void free(void* p) { __libc_free(p); }
+}
+#endif
+
+namespace rigmpc {
+namespace {
+
+// Opens the counting window from tick `from` to tick `to` of the loop.
+class CountingWindow final : public StatusListener {
+ public:
+  CountingWindow(long from, long to) : from_(from), to_(to) {}
+  void OnTick(long k, const TickRecord& /*r*/, long /*misses*/) noexcept override {
+    if (k == from_) t_counting = true;
+    if (k == to_) t_counting = false;
+    if (t_counting) ++ticks_;
+  }
+  long ticks() const { return ticks_; }
+
+ private:
+  long from_, to_;
+  long ticks_{};
+};
+
+Scenario LongScenario() {
+  // 60 s: steps across the range, brake steps, a 4 Hz sine, repeated.
+  std::string yaml = "duration: 60.0\nreference:\n  - {t: 0.0, hold: 0.0}\n";
+  std::string brake = "brake:\n  - {t: 0.0, hold: 0.0}\n";
+  for (int i = 0; i < 6; ++i) {
+    const double t = 10.0 * i;
+    yaml += "  - {t: " + std::to_string(t + 0.5) + ", hold: 6.0}\n";
+    yaml += "  - {t: " + std::to_string(t + 2.5) + ", hold: -6.0}\n";
+    yaml += "  - {t: " + std::to_string(t + 4.5) + ", sine: {offset: 3.0, amplitude: 1.0, freq_hz: 4.0}}\n";
+    yaml += "  - {t: " + std::to_string(t + 7.0) + ", hold: 2.0}\n";
+    brake += "  - {t: " + std::to_string(t + 7.5) + ", hold: 0.6}\n";
+    brake += "  - {t: " + std::to_string(t + 9.0) + ", hold: 0.0}\n";
+  }
+  return ParseScenario(YamlNode::LoadString(yaml + brake, "long.yaml"), "long");
+}
+
+TEST(HotPath, TenThousandTicksAllocateNothing) {
+#if !RIGMPC_COUNTING_MALLOC
+  GTEST_SKIP() << "the sanitizer build replaces malloc; the Release build runs this test";
+#else
+  const std::string dir = RIGMPC_SOURCE_DIR;
+  const RigConfigFile rig = LoadRigConfig(dir + "/config/rig.yaml");
+  const SimulationSetup setup = LoadSimulationSetup(dir + "/config/rig.yaml", dir + "/config/emulator.yaml");
+  for (const char* name : {"mpc", "lqi", "lqr"}) {
+    std::unique_ptr<Controller> controller = MakeController(name, rig);
+    RigEmulator emulator(setup.emulator, setup.plant.ts);
+    EmulatorPlant plant(emulator);
+    EstimatorConfig ec = setup.estimator;
+    ec.friction_model = controller->uses_friction_model();
+    SpeedEstimator estimator(setup.plant, ec);
+    Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+    const std::string log = ::testing::TempDir() + "/hot_path_" + name + ".csv";
+    RunLogger logger(log);
+    CountingWindow window(100, 10100);
+    LoopOptions opt;
+    opt.clock = ClockMode::kFast;
+    opt.ts = setup.plant.ts;
+    opt.status = &window;
+    opt.truth = &emulator;
+    g_allocations = 0;
+    const LoopResult result = RunLoop(plant, estimator, *controller, supervisor, LongScenario(), opt, logger);
+    t_counting = false;
+    logger.Close();
+    EXPECT_EQ(result.reason, StopReason::kScenarioEnd) << name << ": " << result.message;
+    EXPECT_EQ(window.ticks(), 10000) << name;
+    EXPECT_EQ(g_allocations.load(), 0) << name << ": heap allocations in 10,000 ticks";
+    EXPECT_EQ(logger.dropped(), 0) << name;
+  }
+#endif
+}
+
+TEST(HotPath, CountingMallocSeesAnAllocation) {
+  // The counter itself works: a vector growing inside the window is seen.
+#if !RIGMPC_COUNTING_MALLOC
+  GTEST_SKIP() << "sanitizer build";
+#else
+  g_allocations = 0;
+  t_counting = true;
+  auto* volatile p = new std::vector<double>(100);
+  t_counting = false;
+  delete p;
+  EXPECT_GE(g_allocations.load(), 1);
+#endif
+}
+
+}  // namespace
+}  // namespace rigmpc
