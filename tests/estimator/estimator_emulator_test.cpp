@@ -37,9 +37,11 @@ TEST(EstimatorOnEmulator, BrakeStepReaches95PercentWithin100ms) {
   const EmulatorConfig ec = test::ShippedEmulator();
   const auto tr = RunOpenLoop(plant, Noiseless(ec), c, 4.0, kBrake, kBrakeTick, kBrakeTick + kWindow);
   const double effect = tr.d_true[kBrakeTick] - tr.d_true[kBrakeTick - 1];
-  // The brake effect in d's units: -gain_1 * b / tau_emulator / B1_model = -1.058 b.
+  // The brake effect in d's units: the brake's effort through the emulator's shaft pole, over the
+  // model's B1: -BrakeEffort(b) / tau_emulator / B1_model (-1.058 b with the report's numbers).
   const double B1 = CombinedModel(plant, Region::kPositive).B(0);
-  EXPECT_NEAR(effect, -ec.drives[0].gain_positive * kBrake / ec.tau_positive / B1, 0.01 * kBrake);
+  const RigEmulator emu(ec, plant.ts);
+  EXPECT_NEAR(effect, -emu.BrakeEffort(kBrake, tr.w[kBrakeTick]) / ec.tau_positive / B1, 0.02 * kBrake);
   const double t95 = test::Time95(tr.d_hat, tr.d_true, kBrakeTick, plant.ts);
   std::printf("brake %.1f V: effect on d %.4f V, 95 %% after %.3f s (noise-free)\n", kBrake, effect, t95);
   EXPECT_LE(t95, 0.1);

@@ -93,7 +93,6 @@ struct KalmanDesign {
   Eigen::MatrixXd P;      // steady-state predicted covariance (the dual DARE's solution)
   Eigen::MatrixXd L;      // x^ = x- + L (z - C x-)
   Eigen::VectorXd innovation_std;  // sqrt(diag(C P C' + V))
-  int dare_iterations{};
 };
 
 /// Builds the augmented model of `region` and solves its DARE (model/riccati.hpp).
