@@ -14,6 +14,8 @@ constexpr double kDependentTolerance = 1e-11;
 constexpr double kBudgetSeconds = 1e-3;
 constexpr double kIterationSecondsPerVariable = 1.3e-9;
 constexpr int kMaxCap = 20000;
+// WarmSign() of a constraint the warm set does not hold.
+constexpr std::int8_t kNotWanted = 2;
 
 }  // namespace
 
@@ -74,7 +76,9 @@ void DenseQpSolver::Setup(const QpData& qp) {
   column_.setZero(n_);
   row_.setZero(n_);
   warm_.assign(static_cast<std::size_t>(n_ + m_), ActiveSide::kInactive);
-  warm_count_ = 0;
+  warm_requested_ = false;
+  out_index_.assign(static_cast<std::size_t>(n_), -1);
+  out_count_ = 0;
   cap_ = settings_.max_iterations > 0 ? settings_.max_iterations : DefaultIterationCap(n_, m_);
   set_up_ = true;
 }
@@ -99,26 +103,24 @@ bool DenseQpSolver::UpdateVectors(const Eigen::Ref<const Eigen::VectorXd>& g,
 }
 
 void DenseQpSolver::SetWarmStart(std::span<const ActiveSide> active_set) noexcept {
-  warm_count_ = 0;
+  warm_requested_ = false;
   if (!set_up_ || active_set.size() != warm_.size()) return;
-  for (std::size_t k = 0; k < warm_.size(); ++k) {
-    warm_[k] = active_set[k];
-    if (warm_[k] != ActiveSide::kInactive) ++warm_count_;
-  }
+  std::copy(active_set.begin(), active_set.end(), warm_.begin());
+  warm_requested_ = true;
 }
 
 void DenseQpSolver::ShiftWarmStart(int stage_vars, int stage_rows) noexcept {
-  warm_count_ = 0;
+  warm_requested_ = false;
   if (!set_up_ || stage_vars < 0 || stage_vars > n_ || stage_rows < 0 || stage_rows > m_) return;
   auto shift = [&](int offset, int count, int stage) {
     for (int i = 0; i < count; ++i) {
       const int source = i + stage < count ? i + stage : i;
       warm_[offset + i] = active_set_[offset + source];
-      if (warm_[offset + i] != ActiveSide::kInactive) ++warm_count_;
     }
   };
   shift(0, n_, stage_vars);
   shift(n_, m_, stage_rows);
+  warm_requested_ = true;
 }
 
 void DenseQpSolver::SolveUnconstrained(Eigen::Ref<Eigen::VectorXd> z) const noexcept {
@@ -147,13 +149,16 @@ void DenseQpSolver::ComputePrimal() noexcept {
   for (int p = 0; p < w_size_; ++p) z_.noalias() -= y_(p) * G_.col(w_index_[p]);
 }
 
-int DenseQpSolver::MostViolated(double* violation, std::int8_t* sign) noexcept {
+int DenseQpSolver::MostViolated(bool skip_working_set, double* violation,
+                                std::int8_t* sign) noexcept {
   int best = -1;
   double worst = settings_.primal_tolerance;
+  double largest = 0.0;
   auto consider = [&](int k, double v) {
-    if (position_[k] >= 0) return;
+    if (skip_working_set && position_[k] >= 0) return;
     const double below = lo_(k) - v;
     const double above = v - hi_(k);
+    largest = std::max(largest, std::max(below, above));
     if (below > worst) {
       worst = below;
       best = k;
@@ -169,6 +174,7 @@ int DenseQpSolver::MostViolated(double* violation, std::int8_t* sign) noexcept {
   for (int j = 0; j < m_; ++j) consider(n_ + j, RowDot(n_ + j, z_));
   if (best >= 0 && lo_(best) == hi_(best)) *sign = 0;
   *violation = best >= 0 ? worst : 0.0;
+  max_violation_ = largest;
   return best;
 }
 
@@ -187,6 +193,42 @@ bool DenseQpSolver::TryAppend(int k, std::int8_t sign) noexcept {
   return true;
 }
 
+void DenseQpSolver::ClearWorkingSet() noexcept {
+  for (int p = 0; p < w_size_; ++p) position_[w_index_[p]] = -1;
+  w_size_ = 0;
+  chol_.Clear();
+}
+
+std::int8_t DenseQpSolver::WarmSign(int c) const noexcept {
+  if (warm_[c] == ActiveSide::kInactive) return kNotWanted;
+  const bool upper = warm_[c] == ActiveSide::kUpper;
+  if (std::isinf(upper ? hi_(c) : lo_(c))) return kNotWanted;
+  if (lo_(c) == hi_(c)) return 0;
+  return upper ? 1 : -1;
+}
+
+void DenseQpSolver::MoveToWarmSet() noexcept {
+  // Hot start: keep the factor of the previous working set, remove what the warm set drops and
+  // append what it adds; rebuild when most of the previous set goes.
+  int kept = 0;
+  for (int p = 0; p < w_size_; ++p) kept += WarmSign(w_index_[p]) != kNotWanted ? 1 : 0;
+  if (2 * kept < w_size_) ClearWorkingSet();
+  for (int p = w_size_ - 1; p >= 0; --p) {
+    const std::int8_t s = WarmSign(w_index_[p]);
+    if (s == kNotWanted) {
+      RemoveFromWorkingSet(p);
+    } else {
+      w_sign_[p] = s;
+    }
+  }
+  for (int c = 0; c < n_ + m_; ++c) {
+    if (position_[c] >= 0) continue;
+    const std::int8_t s = WarmSign(c);
+    if (s != kNotWanted) TryAppend(c, s);
+  }
+  y_.head(w_size_).setZero();
+}
+
 void DenseQpSolver::RemoveFromWorkingSet(int position) noexcept {
   chol_.Remove(position);
   position_[w_index_[position]] = -1;
@@ -202,17 +244,18 @@ void DenseQpSolver::RemoveFromWorkingSet(int position) noexcept {
 QpResult DenseQpSolver::Solve() noexcept {
   QpResult result;
   if (!set_up_) return result;
-  const bool warm = warm_count_ > 0;
-  warm_count_ = 0;
-  for (int k = 0; k < n_ + m_; ++k) position_[k] = -1;
-  w_size_ = 0;
-  chol_.Clear();
-  z_unc_.setZero();
+  const bool warm = warm_requested_;
+  warm_requested_ = false;
+  if (!warm) ClearWorkingSet();
   if ((lo_.array() > hi_.array()).any()) {
+    ClearWorkingSet();
+    z_unc_.setZero();
     FallbackOutputs(QpStatus::kInfeasible, &result);
     return result;
   }
   if (!g_.allFinite()) {
+    ClearWorkingSet();
+    z_unc_.setZero();
     FallbackOutputs(QpStatus::kNumericalError, &result);
     return result;
   }
@@ -220,21 +263,18 @@ QpResult DenseQpSolver::Solve() noexcept {
   z_ = z_unc_;
   double violation = 0.0;
   std::int8_t sign = 0;
-  int k = MostViolated(&violation, &sign);
+  int k = MostViolated(/*skip_working_set=*/false, &violation, &sign);
   if (k < 0) {
+    ClearWorkingSet();
     FinishOutputs(QpStatus::kSolved, &result);
     return result;
   }
 
   bool need_subproblem = false;
   if (warm) {
-    for (int c = 0; c < n_ + m_; ++c) {
-      if (warm_[c] == ActiveSide::kInactive) continue;
-      const std::int8_t s = lo_(c) == hi_(c) ? 0 : (warm_[c] == ActiveSide::kUpper ? 1 : -1);
-      if (std::isinf(s > 0 ? hi_(c) : lo_(c))) continue;
-      TryAppend(c, s);
-    }
+    MoveToWarmSet();
     need_subproblem = w_size_ > 0;
+    if (!need_subproblem) MostViolated(/*skip_working_set=*/true, &violation, &sign);
   }
 
   int iterations = 0;
@@ -267,7 +307,7 @@ QpResult DenseQpSolver::Solve() noexcept {
       }
       y_.head(w) = y_star_.head(w);
       ComputePrimal();
-      k = MostViolated(&violation, &sign);
+      k = MostViolated(/*skip_working_set=*/true, &violation, &sign);
       if (k < 0) {
         result.iterations = iterations;
         FinishOutputs(QpStatus::kSolved, &result);
@@ -319,11 +359,15 @@ QpResult DenseQpSolver::Solve() noexcept {
 
 void DenseQpSolver::FinishOutputs(QpStatus status, QpResult* result) noexcept {
   solution_ = z_;
-  multipliers_.setZero();
-  std::fill(active_set_.begin(), active_set_.end(), ActiveSide::kInactive);
+  for (int p = 0; p < out_count_; ++p) {
+    multipliers_(out_index_[p]) = 0.0;
+    active_set_[out_index_[p]] = ActiveSide::kInactive;
+  }
+  out_count_ = w_size_;
   double objective = 0.5 * g_.dot(z_);
   for (int p = 0; p < w_size_; ++p) {
     const int c = w_index_[p];
+    out_index_[p] = c;
     double y = y_(p);
     const std::int8_t s = w_sign_[p];
     if (s * y < 0.0) y = 0.0;
@@ -334,12 +378,7 @@ void DenseQpSolver::FinishOutputs(QpStatus status, QpResult* result) noexcept {
   result->status = status;
   result->objective = objective;
   result->active_constraints = w_size_;
-  double worst = 0.0;
-  for (int c = 0; c < n_ + m_; ++c) {
-    const double v = RowDot(c, z_);
-    worst = std::max({worst, lo_(c) - v, v - hi_(c)});
-  }
-  result->max_violation = worst;
+  result->max_violation = max_violation_;
 }
 
 void DenseQpSolver::FallbackOutputs(QpStatus status, QpResult* result) noexcept {
@@ -354,6 +393,12 @@ void DenseQpSolver::FallbackOutputs(QpStatus status, QpResult* result) noexcept 
     double v = std::min(std::max(z_(i), lo_(i)), hi_(i));
     z_(i) = std::isfinite(v) ? v : 0.0;
   }
+  double worst = 0.0;
+  for (int c = 0; c < n_ + m_; ++c) {
+    const double v = RowDot(c, z_);
+    worst = std::max({worst, lo_(c) - v, v - hi_(c)});
+  }
+  max_violation_ = worst;
   FinishOutputs(status, result);
   tmp_.noalias() = H_ * z_;
   result->objective = 0.5 * z_.dot(tmp_) + g_.dot(z_);

@@ -74,7 +74,7 @@ class DenseQpSolver final : public QpSolver {
                      const Eigen::Ref<const Eigen::VectorXd>& ubA) noexcept override;
   void SetWarmStart(std::span<const ActiveSide> active_set) noexcept override;
   void ShiftWarmStart(int stage_vars, int stage_rows) noexcept override;
-  void ClearWarmStart() noexcept override { warm_count_ = 0; }
+  void ClearWarmStart() noexcept override { warm_requested_ = false; }
   QpResult Solve() noexcept override;
 
   int iteration_cap() const noexcept { return cap_; }
@@ -86,7 +86,11 @@ class DenseQpSolver final : public QpSolver {
   double RowDot(int k, const Eigen::VectorXd& z) const noexcept;  // c_k' z
   double SchurEntry(int i, int k) const noexcept;                 // c_i' H^-1 c_k
   void ComputePrimal() noexcept;        // z = z_unc - G_W y_W
-  int MostViolated(double* violation, std::int8_t* sign) noexcept;
+  // The most violated constraint (-1 if none beyond the tolerance); sets max_violation_.
+  int MostViolated(bool skip_working_set, double* violation, std::int8_t* sign) noexcept;
+  void ClearWorkingSet() noexcept;
+  std::int8_t WarmSign(int c) const noexcept;  // working-set sign the warm set asks for
+  void MoveToWarmSet() noexcept;
   bool TryAppend(int k, std::int8_t sign) noexcept;  // false when the row depends on W
   void RemoveFromWorkingSet(int position) noexcept;
   void FinishOutputs(QpStatus status, QpResult* result) noexcept;
@@ -110,7 +114,10 @@ class DenseQpSolver final : public QpSolver {
   Eigen::VectorXd y_, y_star_, column_, row_;  // capacity n
 
   std::vector<ActiveSide> warm_;
-  int warm_count_{0};
+  bool warm_requested_{false};
+  std::vector<int> out_index_;  // constraints with a nonzero entry in the outputs
+  int out_count_{0};
+  double max_violation_{0.0};
 };
 
 }  // namespace rigmpc
