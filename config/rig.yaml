@@ -57,3 +57,42 @@ mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
   motor2_threshold: 0.1     # motor 2's effective commands below this are not sent (R5) [V]
   region_hysteresis: 0.05   # speed band [V] around 0 before the +/- models switch
   max_iterations: 0         # QP iteration cap; 0 = from the solver's time budget
+
+io:                         # device IO (io/io_config.hpp, docs/io.md): CANopen-style frame map and timing
+  rig_node: 0x10            # CANopen node ids
+  controller_node: 0x01
+  reply_timeout: 0.003      # realtime clock: wait this long for TPDO1 after SYNC [s]
+  lockstep_reply_timeout: 0.02  # lockstep/fast clocks [s]
+  heartbeat_period: 0.1     # own heartbeat [s]
+  heartbeat_timeout: 0.3    # the rig's heartbeat missing this long is a fault [s]
+  start_timeout: 1.0        # NMT start until the rig's heartbeat says operational [s]
+  bus_off_timeout: 0.1      # a bus-off not restarted within this is a fault [s]
+  udp: {controller: "127.0.0.1:15701", rig: "127.0.0.1:15710"}   # defaults of --plant udp
+  frames:                   # every COB-ID, length, offset, type, scale (physical = raw * scale) and valid range
+    sync: {id: 0x080, len: 1, fields: {counter: {offset: 0, type: uint8, range: [1, 240]}}}
+    sensors:                # TPDO1, the rig's answer to each SYNC
+      id: 0x190
+      len: 8
+      fields:
+        speed: {offset: 0, type: int16, scale: 0.001, range: [-12.0, 12.0]}   # [V], mV on the wire
+        pos1: {offset: 2, type: int16}
+        pos2: {offset: 4, type: int16}
+        status: {offset: 6, type: uint8}
+        sync: {offset: 7, type: uint8, range: [1, 240]}
+    commands:               # RPDO1, the controller's command after each SYNC
+      id: 0x210
+      len: 8
+      enable_bit: 0         # bit of flags
+      fields:
+        u1: {offset: 0, type: int16, scale: 0.001, range: [-10.0, 10.0]}
+        u2: {offset: 2, type: int16, scale: 0.001, range: [-10.0, 10.0]}
+        brake: {offset: 4, type: int16, scale: 0.001, range: [-10.0, 10.0]}
+        flags: {offset: 6, type: uint8}
+        sync: {offset: 7, type: uint8, range: [1, 240]}
+    heartbeat: {base: 0x700}  # COB-ID = base + node id: 0x701 controller, 0x710 rig
+    nmt: {id: 0x000}
+    emcy: {id: 0x090, len: 8}
+
+logger:                     # the run log writer (io/run_log.hpp)
+  ring_capacity: 16384      # records between the tick and the writer thread (~80 s of ticks); a full ring drops
+  drain_period: 0.02        # the writer thread wakes this often [s]

@@ -1,0 +1,24 @@
+# The vcan test (label vcan): SocketCAN for real under qemu (run_vcan_test.sh; prepare.sh installs
+# qemu and busybox-static and caches the kernel). The guest program is linked statically, so it is
+# built only with -DRIGMPC_STATIC_TESTS=ON; otherwise the test reports itself skipped.
+set(runner ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_test.sh)
+if(RIGMPC_STATIC_TESTS)
+  find_library(RIGMPC_YAML_CPP_STATIC NAMES libyaml-cpp.a)
+  if(NOT RIGMPC_YAML_CPP_STATIC)
+    message(FATAL_ERROR "RIGMPC_STATIC_TESTS needs the static libyaml-cpp.a (Debian: libyaml-cpp-dev)")
+  endif()
+  # io and the parts of model it uses, compiled again for the static binary (the libraries link
+  # yaml-cpp's shared object).
+  file(GLOB io_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/src/*.cpp)
+  add_executable(vcan_selftest guest/vcan_selftest.cpp ${io_sources}
+    ${PROJECT_SOURCE_DIR}/model/src/emulator.cpp
+    ${PROJECT_SOURCE_DIR}/model/src/emulator_config.cpp
+    ${PROJECT_SOURCE_DIR}/model/src/yaml_node.cpp)
+  target_include_directories(vcan_selftest PRIVATE ${PROJECT_SOURCE_DIR}/io/include ${PROJECT_SOURCE_DIR}/model/include)
+  target_link_libraries(vcan_selftest PRIVATE Eigen3::Eigen ${RIGMPC_YAML_CPP_STATIC} Threads::Threads)
+  target_link_options(vcan_selftest PRIVATE -static)
+  add_test(NAME vcan COMMAND ${runner} $<TARGET_FILE:vcan_selftest>)
+else()
+  add_test(NAME vcan COMMAND ${runner} --not-built)
+endif()
+set_tests_properties(vcan PROPERTIES LABELS vcan SKIP_RETURN_CODE 77 TIMEOUT 400)
