@@ -9,7 +9,10 @@ if(RIGMPC_STATIC_TESTS)
   endif()
   # io and the parts of model it uses, compiled again for the static binary (the libraries link
   # yaml-cpp's shared object).
-  file(GLOB io_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/src/*.cpp)
+  set(io_sources)
+  foreach(f codec io_config transport can_plant rig_node run_log)
+    list(APPEND io_sources ${PROJECT_SOURCE_DIR}/io/src/${f}.cpp)
+  endforeach()
   add_executable(vcan_selftest guest/vcan_selftest.cpp ${io_sources}
     ${PROJECT_SOURCE_DIR}/model/src/emulator.cpp
     ${PROJECT_SOURCE_DIR}/model/src/emulator_config.cpp
@@ -17,6 +20,8 @@ if(RIGMPC_STATIC_TESTS)
   target_include_directories(vcan_selftest PRIVATE ${PROJECT_SOURCE_DIR}/io/include ${PROJECT_SOURCE_DIR}/model/include)
   target_link_libraries(vcan_selftest PRIVATE Eigen3::Eigen ${RIGMPC_YAML_CPP_STATIC} Threads::Threads)
   target_link_options(vcan_selftest PRIVATE -static)
+  # qemu's software CPU has no AVX-512: build for the baseline, whatever RIGMPC_NATIVE says.
+  target_compile_options(vcan_selftest PRIVATE -march=x86-64 -mtune=generic)
   add_test(NAME vcan COMMAND ${runner} $<TARGET_FILE:vcan_selftest>)
 else()
   add_test(NAME vcan COMMAND ${runner} --not-built)
