@@ -1,2 +1,12 @@
 # The condensed MPC and its QP solvers (DESIGN.md, "Layout"). Sources are globbed from src/.
-rigmpc_library(mpc DEPS rigmpc_model Eigen3::Eigen PkgConfig::IPOPT)
+# The sparse backend (qp_sparse.hpp) factors with SuiteSparse's LDL, ordered by AMD. Debian 12's
+# libsuitesparse-dev ships no CMake package for them, so they are found as plain libraries.
+find_path(SUITESPARSE_INCLUDE_DIR ldl.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(SUITESPARSE_LDL_LIBRARY ldl REQUIRED)
+find_library(SUITESPARSE_AMD_LIBRARY amd REQUIRED)
+find_library(SUITESPARSE_CONFIG_LIBRARY suitesparseconfig REQUIRED)
+add_library(rigmpc_suitesparse INTERFACE)
+target_include_directories(rigmpc_suitesparse SYSTEM INTERFACE ${SUITESPARSE_INCLUDE_DIR})
+target_link_libraries(rigmpc_suitesparse INTERFACE ${SUITESPARSE_LDL_LIBRARY} ${SUITESPARSE_AMD_LIBRARY}
+                      ${SUITESPARSE_CONFIG_LIBRARY})
+rigmpc_library(mpc DEPS rigmpc_model Eigen3::Eigen PkgConfig::IPOPT rigmpc_suitesparse)

@@ -4,6 +4,7 @@
 
 #include "rigmpc/mpc/qp_dense.hpp"
 #include "rigmpc/mpc/qp_ipopt.hpp"
+#include "rigmpc/mpc/qp_sparse.hpp"
 
 namespace rigmpc {
 
@@ -31,6 +32,10 @@ const Backend kBackends[] = {
     {IpoptQpSolver::kName, [] { return IpoptQpSolver::available(); },
      [](const QpSettings& s) -> std::unique_ptr<QpSolver> {
        return std::make_unique<IpoptQpSolver>(s);
+     }},
+    {SparseQpSolver::kName, [] { return SparseQpSolver::available(); },
+     [](const QpSettings& s) -> std::unique_ptr<QpSolver> {
+       return std::make_unique<SparseQpSolver>(s);
      }},
 };
 

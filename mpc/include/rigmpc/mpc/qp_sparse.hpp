@@ -1,0 +1,152 @@
+#pragma once
+// "sparse": an interior-point QP backend whose linear algebra is SuiteSparse's LDL (Davis 2005),
+// for QPs with sparse H and A, such as the sparse (non-condensed) MPC of sparse_mpc.hpp.
+//
+// Problem and conventions: those of qp_problem.hpp, with H and A held as sparse matrices
+// (SparseQpData). A general row with lbA == ubA is an equality (the MPC's dynamics).
+//
+// Method: Mehrotra's predictor-corrector primal-dual interior point with an infeasible start.
+// Every finite side of an inequality gets a slack t >= 0 and a multiplier lambda >= 0
+// (a_c z - l_c = t_l, u_c - a_c z = t_u); the multiplier of qp_problem.hpp is y_c = lambda_u -
+// lambda_l. Each iteration solves one quasi-definite KKT system twice (predictor and corrector):
+//
+//   [ H + rho I + D_box    S'  ] [dz]   [ . ]      D_box: lambda/t of the bounds, on the diagonal
+//   [ S                   -W   ] [dy] = [ . ]      S:     the general rows (and bounds fixed at Setup)
+//
+// with W = 1/(lambda_l/t_l + lambda_u/t_u) for an inequality row and W = delta (a small
+// regularization) for an equality; a few steps of iterative refinement against the unregularized
+// system remove rho and delta from the answer. The matrix has the same pattern at every iteration
+// (only its diagonal changes), so Setup orders it once (AMD), permutes it once and runs
+// ldl_symbolic once (elimination tree, column counts, the factor's storage); Solve only fills the
+// diagonal and calls ldl_numeric, ldl_lsolve/dsolve/ltsolve, which work in preallocated arrays.
+// Quasi-definiteness makes the LDL' factor exist for any symmetric ordering (Vanderbei 1995), so
+// no pivoting is needed.
+//
+// For the sparse MPC the matrix is block-tridiagonal in stage order (the slack of the soft limits
+// adds one dense row, which AMD orders last): the factorization and the solves cost O(N) per
+// iteration, and the iteration count grows slowly with N.
+//
+// Solve() allocates nothing (allocation_free() is true; tests/sparse proves it). It starts cold
+// every time: warm starts are ignored (an interior point gains little from them).
+//
+// Termination: kSolved when the primal residual <= QpSettings::primal_tolerance / 10, the dual
+// residual <= kDualTolerance and every complementarity product <= kComplementarityTolerance;
+// kInfeasible for lb > ub, lbA > ubA, or when the diverging multipliers form a Farkas certificate;
+// kMaxIterations at the cap (QpSettings::max_iterations, or kDefaultIterationCap when 0): the
+// solution is the last iterate clipped to the box; kNumericalError for non-finite data or a failed
+// factorization (zero pivot): the solution is 0 clipped to the box.
+//
+// The active set reported: a side is active when its multiplier exceeds its slack (the
+// complementarity partition at the solution); equalities are always active.
+// QpResult::iterations counts interior-point iterations.
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCore>
+
+#include <vector>
+
+#include "rigmpc/mpc/qp_solver.hpp"
+
+namespace rigmpc {
+
+/// The QP family of qp_problem.hpp with sparse H (symmetric: both triangles, or only the upper
+/// one, are accepted; the upper triangle is used) and sparse A.
+struct SparseQpData {
+  Eigen::SparseMatrix<double> H;  // n x n
+  Eigen::VectorXd g;              // n
+  Eigen::VectorXd lb, ub;         // n
+  Eigen::SparseMatrix<double> A;  // m x n
+  Eigen::VectorXd lbA, ubA;       // m
+
+  QpDims dims() const { return {static_cast<int>(H.rows()), static_cast<int>(A.rows())}; }
+};
+
+/// Throws std::invalid_argument naming the field for mismatched sizes, non-finite H or A, NaN
+/// vectors. (Positive definiteness is not checked: a singular H shows as kNumericalError.)
+void ValidateSparseQpData(const SparseQpData& qp);
+/// The dense QP as sparse matrices (exact zeros dropped).
+SparseQpData ToSparse(const QpData& qp);
+/// 0.5 z'Hz + g'z with H's upper triangle.
+double SparseQpObjective(const SparseQpData& qp, const Eigen::VectorXd& z);
+
+class SparseQpSolver final : public QpSolver {
+ public:
+  SparseQpSolver() = default;
+  explicit SparseQpSolver(const QpSettings& settings) { settings_ = settings; }
+  ~SparseQpSolver() override = default;
+
+  static constexpr const char* kName = "sparse";
+  static bool available() noexcept { return true; }
+  static constexpr int kDefaultIterationCap = 100;
+  static constexpr double kDualTolerance = 1e-10;
+  static constexpr double kComplementarityTolerance = 1e-11;
+
+  std::string_view name() const noexcept override { return kName; }
+  bool allocation_free() const noexcept override { return true; }
+
+  /// The dense QP through ToSparse() (works for any QP; fast only when H and A are sparse).
+  void Setup(const QpData& qp) override;
+  /// Validates, orders, permutes and analyses the KKT pattern, sizes every buffer.
+  void Setup(const SparseQpData& qp);
+  bool UpdateVectors(const Eigen::Ref<const Eigen::VectorXd>& g,
+                     const Eigen::Ref<const Eigen::VectorXd>& lb,
+                     const Eigen::Ref<const Eigen::VectorXd>& ub,
+                     const Eigen::Ref<const Eigen::VectorXd>& lbA,
+                     const Eigen::Ref<const Eigen::VectorXd>& ubA) noexcept override;
+  QpResult Solve() noexcept override;
+
+  /// The KKT matrix's dimension and the nonzeros of its LDL' factor (for the docs and tests).
+  int kkt_dimension() const noexcept { return nk_; }
+  int factor_nonzeros() const noexcept { return lp_.empty() ? 0 : lp_.back(); }
+
+ private:
+  void Factor() noexcept;  // fills the diagonal from t, lambda and factors; sets factor_ok_
+  void SolveKkt(Eigen::VectorXd& rhs_sol) noexcept;  // in the original ordering, with refinement
+  void KktTimes(const Eigen::VectorXd& x, Eigen::VectorXd& out) const noexcept;  // unregularized
+  void ConstraintValues(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept;  // C z
+  void AddCTranspose(const Eigen::VectorXd& y, Eigen::VectorXd& out) const noexcept;  // out += C'y
+  void HTimes(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept;
+  // The Newton direction for the complementarity targets rc_l, rc_u: fills dz_, dy_, dtl_, dtu_,
+  // dll_, dlu_. Returns false on a non-finite result.
+  bool Direction(const Eigen::VectorXd& rc_l, const Eigen::VectorXd& rc_u) noexcept;
+  double StepToBoundary(double fraction) const noexcept;
+  bool Infeasible() noexcept;
+  void Finish(QpStatus status, int iterations, QpResult* result) noexcept;
+
+  bool set_up_{false};
+  int n_{0}, m_{0}, nc_{0};  // variables, rows, constraints (n + m)
+  int nk_{0};                // KKT dimension n + slots
+  // H upper triangle (CSC, with every diagonal entry present) and A by rows (CSR).
+  std::vector<int> h_col_, h_row_;
+  std::vector<double> h_val_;
+  std::vector<int> a_start_, a_col_;
+  std::vector<double> a_val_;
+  Eigen::VectorXd g_, lo_, hi_;  // size nc: bounds then rows
+  // Slots: the constraints that own a row of the KKT matrix (every general row, the bounds fixed
+  // at Setup). slot_of_[c] is c's slot or -1.
+  std::vector<int> slot_constraint_, slot_of_;
+
+  // The permuted upper-triangular KKT matrix (CSC) and the positions of its entries.
+  std::vector<int> perm_, pinv_;  // new index -> original, original -> new
+  std::vector<int> k_col_, k_row_;
+  std::vector<double> k_val_, k_base_;  // values, and the fixed part (H, A entries; H's diagonal)
+  std::vector<int> diag_pos_;           // original index -> position of its diagonal in k_val_
+  // LDL's factor and workspace (sized by ldl_symbolic at Setup).
+  std::vector<int> lp_, parent_, lnz_, li_, pattern_, flag_;
+  std::vector<double> lx_, d_, y_work_;
+  bool factor_ok_{false};
+  Eigen::VectorXd w_diag_;
+  Eigen::VectorXd true_diag_;  // the unregularized diagonal, permuted (for the refinement)
+
+  // Interior-point state, per constraint c (size nc): which sides are finite this solve.
+  std::vector<char> has_l_, has_u_, is_eq_;
+  Eigen::VectorXd l_eff_, u_eff_;
+  Eigen::VectorXd z_, y_, cz_, tl_, tu_, ll_, lu_, rd_, rpl_, rpu_;
+  Eigen::VectorXd dz_, dy_, dtl_, dtu_, dll_, dlu_, e_, dd_;
+  Eigen::VectorXd rcl_, rcu_, rhs_, sol_, res_, corr_, tmp_n_, tmp_k_;
+  Eigen::VectorXd atl_, atu_, all_, alu_;  // the predictor's slack and multiplier steps
+  Eigen::VectorXd ymult_;                  // multipliers in the convention of qp_problem.hpp
+  Eigen::VectorXd perm_x_;
+};
+
+}  // namespace rigmpc
