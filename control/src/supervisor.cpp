@@ -21,12 +21,13 @@ const char* ToString(StopReason r) noexcept {
 }
 
 SupervisorConfig ParseSupervisorConfig(const YamlNode& n) {
-  n.CheckKeys({"bridge_ticks", "overspeed", "max_sample_speed", "ramp_rate"});
+  n.CheckKeys({"bridge_ticks", "overspeed", "max_sample_speed", "ramp_rate", "stuck_ticks"});
   SupervisorConfig c;
   c.bridge_ticks = static_cast<int>(ReadInRange(n, "bridge_ticks", 0, 1000));
   c.overspeed = ReadPositive(n, "overspeed");
   c.max_sample_speed = ReadPositive(n, "max_sample_speed");
   c.ramp_rate = ReadPositive(n, "ramp_rate");
+  c.stuck_ticks = static_cast<int>(ReadInRange(n, "stuck_ticks", 0, 100000, c.stuck_ticks));
   return c;
 }
 
@@ -42,6 +43,8 @@ void Supervisor::Reset() noexcept {
   state_ = SupervisorState::kRunning;
   reason_ = StopReason::kNone;
   consecutive_bad_ = 0;
+  repeats_ = 0;
+  last_speed_ = 0.0;
   bad_samples_ = 0;
   clamped_ = 0;
 }
@@ -53,6 +56,12 @@ bool Supervisor::AcceptSample(const PlantSample& s) noexcept {
     consecutive_bad_ = 0;
     if (state_ == SupervisorState::kBridging) state_ = SupervisorState::kRunning;
     if (std::abs(s.m.speed) > cfg_.overspeed) RequestStop(StopReason::kOverspeed);
+    repeats_ = s.m.speed == last_speed_ ? repeats_ + 1 : 0;
+    last_speed_ = s.m.speed;
+    if (cfg_.stuck_ticks > 0 && repeats_ + 1 >= cfg_.stuck_ticks) {
+      RequestStop(StopReason::kSensorFault);  // a stuck tachometer
+      return false;
+    }
     return true;
   }
   ++bad_samples_;

@@ -81,7 +81,7 @@ void Scenario::Preview(double t0, double ts, std::span<double> out) const noexce
 long Scenario::Ticks(double ts) const noexcept { return std::lround(duration / ts); }
 
 Scenario ParseScenario(const YamlNode& root, const std::string& name) {
-  root.CheckKeys({"duration", "description", "reference", "brake"});
+  root.CheckKeys({"duration", "description", "reference", "brake", "faults"});
   Scenario s;
   s.name = name;
   s.duration = ReadInRange(root, "duration", 0.01, 3600.0);
@@ -89,6 +89,7 @@ Scenario ParseScenario(const YamlNode& root, const std::string& name) {
   // Speeds past 10 V and brake commands past 5 V are typos, not experiments.
   s.reference = ParseProfile(root["reference"], 10.0);
   s.brake = root.Has("brake") ? ParseProfile(root["brake"], 5.0) : Profile({Segment{}});
+  if (root.Has("faults")) s.faults = ParseFaultSchedule(root["faults"]);
   return s;
 }
 

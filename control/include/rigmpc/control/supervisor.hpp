@@ -18,6 +18,9 @@ struct SupervisorConfig {
   double overspeed{7.5};         // |speed| that stops the run [V]
   double max_sample_speed{10.0}; // a sample beyond this is invalid [V]
   double ramp_rate{50.0};        // command ramp to zero in a safe stop [V/s]
+  // Fresh samples with exactly the same speed this many ticks in a row: a stuck sensor (the
+  // tachometer's noise makes repeats rare: ~1 in 35 at 10 mV noise and 1 mV steps). 0 = off.
+  int stuck_ticks{20};
 };
 SupervisorConfig ParseSupervisorConfig(const YamlNode& node);
 
@@ -70,6 +73,8 @@ class Supervisor {
   SupervisorState state_{SupervisorState::kRunning};
   StopReason reason_{StopReason::kNone};
   int consecutive_bad_{};
+  int repeats_{};                // consecutive fresh samples equal to the previous one
+  double last_speed_{};
   long bad_samples_{};
   long clamped_{};
 };

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "rigmpc/model/fault_schedule.hpp"
 #include "rigmpc/model/yaml_node.hpp"
 
 namespace rigmpc {
@@ -43,6 +44,7 @@ struct Scenario {
   double duration{};      // [s]
   Profile reference;      // speed reference [V]
   Profile brake;          // brake command [V]
+  std::vector<Fault> faults;  // injected faults (model/fault_schedule.hpp); empty: none
 
   /// r(t0 + ts), ..., r(t0 + N ts) into out (N = out.size()); no allocation.
   void Preview(double t0, double ts, std::span<double> out) const noexcept;

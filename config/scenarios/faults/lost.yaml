@@ -1,0 +1,10 @@
+description: "10 % of the samples lost at random for 2 s: ride through"
+duration: 5.0
+reference:
+  - {t: 0.0, hold: 0.0}
+  - {t: 0.2, hold: 3.0}
+  - {t: 3.0, hold: 5.0}
+brake:
+  - {t: 0.0, hold: 0.0}
+faults:
+  - {t: 2.0, duration: 2.0, kind: lost, magnitude: 0.1}

@@ -1,0 +1,10 @@
+description: "motor 2 stops responding at 1 s: motor 1 alone holds 3 V and 5 V, ride through"
+duration: 5.0
+reference:
+  - {t: 0.0, hold: 0.0}
+  - {t: 0.2, hold: 3.0}
+  - {t: 3.0, hold: 5.0}
+brake:
+  - {t: 0.0, hold: 0.0}
+faults:
+  - {t: 1.0, kind: motor_dead, magnitude: 2}
