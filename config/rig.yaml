@@ -58,6 +58,23 @@ mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
   region_hysteresis: 0.05   # speed band [V] around 0 before the +/- models switch
   max_iterations: 0         # QP iteration cap; 0 = from the solver's time budget
 
+pi:                         # the report's PI (section 2; control/pi.hpp, docs/baselines.md)
+  gain_margin_db: 6.0       # kp from this gain margin of the DISCRETE loop (ZOH plant, Tustin PI)
+  report_kp: 24.0           # the report's kp: the "pi_report" tuning (2.1 dB margin on the discrete loop)
+  sharing: overflow         # motor1 (u2 = 0) | split (u2 = motor2_fraction of v) | overflow (motor 2 adds what motor 1 cannot)
+  motor2_fraction: 0.5      # split only
+  tracking_ratio: 1.0       # anti-windup back-calculation time constant Tt = tracking_ratio * Ti (control/pi.hpp)
+
+lqr:                        # the report's state feedback (section 3.4; control/lqr.hpp)
+  Q: 1.0
+  R: [1.0, 5.0]             # diagonal: motor 2 five times dearer
+
+lqi:                        # the report's final LQI (section 3.4, figure 3.5; control/lqi.hpp)
+  Q: [1.0, 1.0]             # diagonal on [speed, Ki * integrator]
+  R: [1.0, 20.0]
+  Ki: 500.0                 # the multiplier on the Tustin integrator's output
+  tracking_time: 0.005      # anti-windup back-calculation time constant [s]
+
 io:                         # device IO (io/io_config.hpp, docs/io.md): CANopen-style frame map and timing
   rig_node: 0x10            # CANopen node ids
   controller_node: 0x01
