@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -111,7 +112,15 @@ void Plot(const std::string& path, const std::string& title, const std::vector<T
              {{"speed [V]", {r, y, yh}}, {"command [V]", {u1, u2, br}}, {"compute [us]", {solve}}});
 }
 
+// Output files may name a directory that does not exist yet (out/run.png).
+void MakeParentDirectory(const std::string& path) {
+  if (path.empty() || path == "-") return;
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) std::filesystem::create_directories(parent);
+}
+
 int Run(const RunOptions& opt) {
+  for (const std::string* p : {&opt.log, &opt.plot, &opt.json}) MakeParentDirectory(*p);
   const RigConfigFile rig = LoadRigConfig(opt.config);
   const SimulationSetup setup = LoadSimulationSetup(opt.config, opt.emulator_config);
   const Scenario scenario = LoadScenario(opt.scenario);
