@@ -22,7 +22,7 @@ constexpr double kPrimalReg = 1e-10;   // rho on the H block
 constexpr double kDualReg = 1e-9;      // delta on the equality rows
 constexpr double kFreeRowW = 1e30;     // W of a row with no finite side (its multiplier stays 0)
 constexpr double kFractionToBoundary = 0.995;
-constexpr int kRefinementSteps = 4;
+constexpr int kRefinementSteps = 3;
 
 void CheckVector(const Eigen::VectorXd& v, Eigen::Index size, const char* field) {
   if (v.size() != size) {
@@ -379,7 +379,7 @@ void SparseQpSolver::SolveKkt(Eigen::VectorXd& rhs_sol) noexcept {
   for (int step = 0; step < kRefinementSteps; ++step) {
     KktTimes(sol_, res_);
     res_ = perm_x_ - res_;
-    if (res_.lpNorm<Eigen::Infinity>() <= 1e-15 * scale) break;
+    if (res_.lpNorm<Eigen::Infinity>() <= 1e-14 * scale) break;
     ldl_lsolve(nk_, res_.data(), lp_.data(), li_.data(), lx_.data());
     ldl_dsolve(nk_, res_.data(), d_.data());
     ldl_ltsolve(nk_, res_.data(), lp_.data(), li_.data(), lx_.data());
