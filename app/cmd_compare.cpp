@@ -15,6 +15,7 @@
 #include "command.hpp"
 #include "json_out.hpp"
 #include "metrics_json.hpp"
+#include "plant_factory.hpp"
 #include "plotting.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
@@ -34,6 +35,7 @@ struct CompareOptions {
   std::string config = "config/rig.yaml";
   std::string emulator_config = "config/emulator.yaml";
   std::string plant = "emulator";
+  std::string clock = "lockstep";
   std::string out = "out/compare";
   bool no_plots = false;
 };
@@ -92,6 +94,45 @@ class Progress {
   long total_;
   bool tty_;
 };
+
+// ---- One run ----------------------------------------------------------------------------------
+
+// Updates the progress bar from the loop thread every 100 ticks (only for plants that take time).
+class ProgressListener final : public StatusListener {
+ public:
+  ProgressListener(Progress& p, long base, std::string what) : p_(p), base_(base), what_(std::move(what)) {}
+  void OnTick(long k, const TickRecord&, long) noexcept override {
+    if (k % 100 == 0) p_.Update(base_ + k, what_);
+  }
+
+ private:
+  Progress& p_;
+  long base_;
+  std::string what_;
+};
+
+// The emulator in process with the fast clock (Simulate), or any other plant through the tick
+// loop with `clock` (lockstep for udp: with `rigmpc emulate`, realtime for a rig on CAN).
+SimulationRun RunScenario(Controller& controller, const SimulationSetup& setup, const RigConfigFile& rig,
+                          const Scenario& sc, const CompareOptions& opt, StatusListener* status) {
+  if (opt.plant == "emulator") return Simulate(controller, setup, sc);
+  const ClockMode clock = ParseClockMode(opt.clock);
+  std::unique_ptr<Plant> plant = MakePlant(opt.plant, rig, nullptr, clock);
+  EstimatorConfig ec = setup.estimator;
+  ec.friction_model = controller.uses_friction_model();
+  SpeedEstimator estimator(setup.plant, ec);
+  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+  VectorSink sink(static_cast<std::size_t>(sc.Ticks(setup.plant.ts)) + 2000);
+  LoopOptions lo;
+  lo.clock = clock;
+  lo.ts = setup.plant.ts;
+  lo.realtime_setup = clock == ClockMode::kRealtime;
+  lo.status = status;
+  SimulationRun run;
+  run.loop = RunLoop(*plant, estimator, controller, supervisor, sc, lo, sink);
+  run.records = sink.records();
+  return run;
+}
 
 // ---- The table ---------------------------------------------------------------------------------
 
@@ -273,9 +314,7 @@ void PlotSummary(const std::vector<ScenarioResult>& results, const std::vector<s
 // ---- The command -------------------------------------------------------------------------------
 
 int Run(const CompareOptions& opt) {
-  if (opt.plant != "emulator")
-    throw std::invalid_argument("compare: --plant " + opt.plant +
-                                " is not supported yet (the emulator runs every scenario from rest)");
+  if (opt.plant != "emulator") (void)ParseClockMode(opt.clock);
   const RigConfigFile rig = LoadRigConfig(opt.config);
   const SimulationSetup setup = LoadSimulationSetup(opt.config, opt.emulator_config);
   const std::vector<std::string> controllers = opt.controllers.empty() ? ControllerNames() : SplitList(opt.controllers);
@@ -298,7 +337,8 @@ int Run(const CompareOptions& opt) {
     for (const std::string& name : controllers) {
       progress.Update(done, sr.scenario.name + " / " + name);
       const std::unique_ptr<Controller> controller = MakeController(name, rig);
-      RunResult rr{name, Simulate(*controller, setup, sr.scenario), {}};
+      ProgressListener listener(progress, done, sr.scenario.name + " / " + name);
+      RunResult rr{name, RunScenario(*controller, setup, rig, sr.scenario, opt, &listener), {}};
       rr.metrics = ComputeMetrics(rr.run.records, sr.scenario, mo);
       sr.runs.push_back(std::move(rr));
       done += sr.scenario.Ticks(setup.plant.ts);
@@ -339,13 +379,18 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--scenarios", opt->scenarios, "scenario files (default: every *.yaml in the config's scenarios/)");
   sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
   sub.add_option("--emulator-config", opt->emulator_config, "emulator configuration")->capture_default_str();
-  sub.add_option("--plant", opt->plant, "the plant: emulator (others to come)")->capture_default_str();
+  sub.add_option("--plant", opt->plant, kPlantHelp)->capture_default_str();
+  sub.add_option("--clock", opt->clock, "for plants other than the emulator: lockstep or realtime")
+      ->capture_default_str();
   sub.add_option("--out", opt->out, "output directory: report.json, SCENARIO.png, summary.png")->capture_default_str();
   sub.add_flag("--no-plots", opt->no_plots, "skip the PNG plots");
   sub.footer(
       "Example: rigmpc compare --controllers pi,lqi --scenarios config/scenarios/steps_large.yaml --out out/cmp\n"
-      "Every controller runs every scenario on the emulator from rest (fast clock); metrics as in DESIGN.md\n"
-      "(control/metrics.hpp). Exit 1 if any run ended in a safe stop.");
+      "         rigmpc compare --plant udp:127.0.0.1:15701,127.0.0.1:15710   # with `rigmpc emulate` as the peer\n"
+      "The in-process emulator runs each scenario from rest with the fast clock (the whole default comparison\n"
+      "takes a few seconds); other plants run through the tick loop with --clock. Metrics as in DESIGN.md\n"
+      "(control/metrics.hpp); the time-optimal bound comes from the emulator config. Exit 1 if any run\n"
+      "ended in a safe stop.");
   return [opt] { return Run(*opt); };
 }
 

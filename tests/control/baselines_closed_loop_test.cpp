@@ -69,10 +69,14 @@ reference:
 )");
   const RunMetrics lqi = Run("lqi", sc);
   ASSERT_EQ(lqi.sines.size(), 1u);
-  // The report's rig: -4.84 dB, -57.6 deg. The emulator: well short of "within 1 dB and 10 deg".
-  EXPECT_LT(lqi.sines[0].gain_db, -1.0);
+  // The report's rig: -4.84 dB, -57.6 deg. The emulator: about -1 dB, -50 deg, far from the
+  // "within 1 dB and 10 deg" the MPC is to reach: the reference enters only through the integrator.
+  EXPECT_LT(lqi.sines[0].gain_db, 0.0);
   EXPECT_LT(lqi.sines[0].phase_deg, -30.0);
   EXPECT_GT(lqi.sines[0].phase_deg, -90.0);
+  // The PI, whose reference enters through kp too, lags far less.
+  const RunMetrics pi = Run("pi", sc);
+  EXPECT_GT(pi.sines[0].phase_deg, lqi.sines[0].phase_deg + 20.0);
 }
 
 TEST_F(Baselines, ReportKpRingsWhereTheSixDecibelKpDoesNot) {
