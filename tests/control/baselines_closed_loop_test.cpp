@@ -122,11 +122,14 @@ TEST_F(Baselines, TimeOptimalBoundIsALowerBound) {
   const double b66 = TimeOptimalSettling(setup_->emulator, p, -6.0, 6.0, 0.0, 0.24);
   EXPECT_GT(b06, 0.05);
   EXPECT_GT(b66, b06);
+  EXPECT_LT(b66, 0.5);  // both motors together can meet R1 on the hardest step
   // Motor 1 alone is much slower (DESIGN.md: R1 and R5 pull against each other).
   PlantConfig one = p;
   one.motors[1].command_min = -1e-9;
   one.motors[1].command_max = 1e-9;
-  EXPECT_GT(TimeOptimalSettling(setup_->emulator, one, -6.0, 6.0, 0.0, 0.24), 1.3 * b66);
+  const double b66_one = TimeOptimalSettling(setup_->emulator, one, -6.0, 6.0, 0.0, 0.24);
+  EXPECT_GT(b66_one, 1.3 * b66);
+  EXPECT_GT(b66_one, 0.5);
   const Scenario sc = Make("duration: 1.5\nreference:\n  - {t: 0.0, hold: 0.0}\n  - {t: 0.1, hold: 6.0}\n");
   for (const char* c : {"pi", "lqi"}) {
     const RunMetrics m = Run(c, sc);
