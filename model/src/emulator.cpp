@@ -24,7 +24,8 @@ RigEmulator::RigEmulator(const EmulatorConfig& config, double ts) : cfg_(config)
   if (cfg_.substeps < 1) throw std::invalid_argument("RigEmulator: substeps must be >= 1");
   if (cfg_.command_delay_ticks < 0 || cfg_.command_delay_ticks > kMaxDelayTicks)
     throw std::invalid_argument("RigEmulator: command_delay_ticks out of range");
-  breakaway_effort_ = DriveEffort(0, cfg_.breakaway_command, 0.0);
+  // Static friction: what motor 1 alone must push at rest to free the shaft (never below Coulomb).
+  breakaway_effort_ = std::max(DriveEffort(0, cfg_.breakaway_command, 0.0), cfg_.coulomb_effort);
   Reset();
 }
 
@@ -48,18 +49,23 @@ void RigEmulator::SetSpeed(double w) noexcept {
 
 double RigEmulator::DriveEffort(int i, double u, double w) const noexcept {
   const DriveParams& d = cfg_.drives[static_cast<std::size_t>(i)];
-  const bool positive = w >= 0;
+  const double s = Sign(u);
   const double dead_zone = u >= 0 ? d.dead_zone_positive : d.dead_zone_negative;
   const double excess = std::max(std::abs(u) - dead_zone, 0.0);
   if (excess == 0.0) return 0.0;
+  const bool positive = w >= 0;
   const double g0 = positive ? d.gain_positive : d.gain_negative;
   const double w_ref = positive ? d.reference_speed_positive : d.reference_speed_negative;
-  const double rise = std::clamp(1.0 + cfg_.gain_rise_per_volt * (std::abs(w) - std::abs(w_ref)), 0.5, 2.0);
-  const double effort = Sign(u) * g0 * rise * excess;
-  // Voltage headroom against the back-EMF: pushing with the motion runs out near saturation_speed.
-  const double hi = cfg_.saturation_stiffness * std::max(cfg_.saturation_speed - w, 0.0);
-  const double lo = -cfg_.saturation_stiffness * std::max(cfg_.saturation_speed + w, 0.0);
-  return std::clamp(effort, lo, hi);
+  const double rise = positive ? d.gain_rise_positive : d.gain_rise_negative;
+  const double factor = std::clamp(1.0 + rise * (std::abs(w) - std::abs(w_ref)), 0.5, 2.0);
+  const double demand = g0 * factor * excess;
+  // Voltage headroom against the back-EMF in the direction of the push: the drive's current loop
+  // runs out of voltage as the speed approaches saturation_speed; a smooth minimum of demand and
+  // headroom, sharper for larger sharpness.
+  const double headroom = cfg_.saturation_stiffness * (cfg_.saturation_speed - s * w);
+  if (headroom <= 0.0) return 0.0;
+  const double p = cfg_.saturation_sharpness;
+  return s * demand / std::pow(1.0 + std::pow(demand / headroom, p), 1.0 / p);
 }
 
 double RigEmulator::BrakeEffort(double b, double w) const noexcept {
@@ -69,7 +75,7 @@ double RigEmulator::BrakeEffort(double b, double w) const noexcept {
 
 double RigEmulator::Derivative(double w, double effort, double brake_effort) const noexcept {
   const double tau = w >= 0 ? cfg_.tau_positive : cfg_.tau_negative;
-  return (-w + effort - Sign(w) * brake_effort) / tau;
+  return (-w - cfg_.quadratic_drag * w * std::abs(w) + effort - Sign(w) * (cfg_.coulomb_effort + brake_effort)) / tau;
 }
 
 void RigEmulator::Step(const RigCommand& cmd_in) noexcept {

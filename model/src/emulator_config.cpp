@@ -1,11 +1,31 @@
 #include "rigmpc/model/emulator_config.hpp"
 
 namespace rigmpc {
+namespace {
+
+// An integer key (a number with a fraction is a wrong type, not silently truncated) in [lo, hi].
+int ReadIntInRange(const YamlNode& map, const std::string& key, long lo, long hi) {
+  const YamlNode node = map[key];
+  const long v = node.AsInt();
+  if (v < lo || v > hi)
+    node.Fail("must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v));
+  return static_cast<int>(v);
+}
+
+}  // namespace
 
 EmulatorConfig DefaultEmulatorConfig() {
+  // config/emulator.yaml's calibrated values (docs/identify.md).
   EmulatorConfig c;
-  c.drives[0] = {24.88, 24.31, 2.15, -1.494, 1.0436, 1.0385};
-  c.drives[1] = {19.51, 26.86, 2.4, -2.51, 0.977, 1.0066};
+  c.tau_positive = 1.6394;
+  c.tau_negative = 1.9311;
+  c.coulomb_effort = 0.3;
+  c.quadratic_drag = 0.02394;
+  c.saturation_speed = 6.8531;
+  c.saturation_stiffness = 25.0;
+  c.saturation_sharpness = 20.0;
+  c.drives[0] = {21.320, 25.006, 2.15, -1.494, 1.0099, 1.0266, 0.0686, 0.0243};
+  c.drives[1] = {18.737, 24.266, 2.4, -2.51, 0.9487, 0.9784, 0.0444, 0.0526};
   return c;
 }
 
@@ -16,26 +36,28 @@ EmulatorConfig ParseEmulatorConfig(const YamlNode& e) {
   const long seed = e["seed"].AsInt();
   if (seed < 0) e["seed"].Fail("must be >= 0");
   c.seed = static_cast<std::uint64_t>(seed);
-  c.substeps = static_cast<int>(ReadInRange(e, "substeps", 1, 1000));
+  c.substeps = ReadIntInRange(e, "substeps", 1, 1000);
 
   const YamlNode shaft = e["shaft"];
-  shaft.CheckKeys({"tau_positive", "tau_negative", "gain_rise_per_volt", "breakaway_command"});
+  shaft.CheckKeys({"tau_positive", "tau_negative", "breakaway_command", "coulomb_effort", "quadratic_drag"});
   c.tau_positive = ReadPositive(shaft, "tau_positive");
   c.tau_negative = ReadPositive(shaft, "tau_negative");
-  c.gain_rise_per_volt = ReadInRange(shaft, "gain_rise_per_volt", 0.0, 1.0);
   c.breakaway_command = ReadInRange(shaft, "breakaway_command", 0.0, 10.0);
+  c.coulomb_effort = ReadInRange(shaft, "coulomb_effort", 0.0, 10.0);
+  c.quadratic_drag = ReadInRange(shaft, "quadratic_drag", 0.0, 1.0);
 
   const YamlNode sat = e["saturation"];
-  sat.CheckKeys({"speed", "stiffness"});
+  sat.CheckKeys({"speed", "stiffness", "sharpness"});
   c.saturation_speed = ReadPositive(sat, "speed");
   c.saturation_stiffness = ReadPositive(sat, "stiffness");
+  c.saturation_sharpness = ReadInRange(sat, "sharpness", 0.5, 100.0);
 
   const auto drives = e["drives"].Items();
   if (drives.size() != 2) e["drives"].Fail("expected 2 drives, got " + std::to_string(drives.size()));
   for (std::size_t i = 0; i < 2; ++i) {
     const YamlNode& d = drives[i];
     d.CheckKeys({"gain_positive", "gain_negative", "reference_speed_positive", "reference_speed_negative",
-                 "dead_zone_positive", "dead_zone_negative"});
+                 "dead_zone_positive", "dead_zone_negative", "gain_rise_positive", "gain_rise_negative"});
     DriveParams& p = c.drives[i];
     p.gain_positive = ReadPositive(d, "gain_positive");
     p.gain_negative = ReadPositive(d, "gain_negative");
@@ -43,6 +65,8 @@ EmulatorConfig ParseEmulatorConfig(const YamlNode& e) {
     p.reference_speed_negative = ReadInRange(d, "reference_speed_negative", -20.0, 0.0);
     p.dead_zone_positive = ReadInRange(d, "dead_zone_positive", 0.0, 5.0);
     p.dead_zone_negative = ReadInRange(d, "dead_zone_negative", 0.0, 5.0);
+    p.gain_rise_positive = ReadInRange(d, "gain_rise_positive", -0.5, 1.0);
+    p.gain_rise_negative = ReadInRange(d, "gain_rise_negative", -0.5, 1.0);
   }
 
   const YamlNode tach = e["tachometer"];
@@ -55,7 +79,7 @@ EmulatorConfig ParseEmulatorConfig(const YamlNode& e) {
   c.counts_per_volt_second = ReadPositive(pos, "counts_per_volt_second");
   c.position_noise_counts = ReadNonNegative(pos, "noise_counts");
 
-  c.command_delay_ticks = static_cast<int>(ReadInRange(e, "command_delay_ticks", 0, 64));
+  c.command_delay_ticks = ReadIntInRange(e, "command_delay_ticks", 0, 64);
   c.heartbeat_timeout = ReadPositive(e, "heartbeat_timeout");
   return c;
 }

@@ -1,16 +1,23 @@
 #pragma once
 // The rig emulator: the nonlinear plant that every closed-loop test and comparison runs on.
 //
-// Shaft: tau_d * w' = -w + e1 + e2 - brake, with tau_d by the sign of w. Drive i turns its command
-// into an effort e_i = sign(u_i) * G_i(w) * max(|u_i| - dead_zone_i, 0): a dead band (the Coulomb
-// friction the report saw as the +-1.04 V / +-1.0 V dead zones), a gain that rises with |w|, and a
-// voltage headroom against the back-EMF, |e_i| <= stiffness * (saturation_speed -+ w), that makes the
-// speed saturate near 6.5 V. At rest the shaft sticks until the net effort exceeds the breakaway
-// effort (1.5 V of motor-1 command) plus the brake's holding effort; a zero crossing ends in that
-// stuck state, which is how it avoids chattering. The brake opposes motion with the effort that its
-// command b produces on motor 1 beyond the dead zone, gain_1 * b (and holds the shaft up to it).
+// Shaft: tau_d * w' = -w - drag * w|w| + e1 + e2 - sign(w) * (coulomb + brake), tau_d by the sign of
+// w. Drive i turns its command into an effort (in speed volts):
+//   demand  = G_i(w) * max(|u_i| - dead_zone_i, 0),  G_i(w) = gain_i * (1 + rise_i (|w| - |w_ref_i|))
+//   e_i     = sign(u_i) * smooth_min(demand, stiffness * (saturation_speed - sign(u_i) w))
+// a dead band of the command (the +-1.04 V / +-1.0 V dead zones the report saw), a gain that rises
+// with |w|, and a voltage headroom against the back-EMF that makes the speed saturate near 6.5 V
+// with one drive and near 6.7 V with both (smooth_min(a, h) = a / (1 + (a/h)^p)^(1/p), p the
+// sharpness). Gains, rises and taus differ per drive and per sign, which gives G1+ / G1- / G2+ / G2-
+// their differences. At rest the shaft sticks until the net effort exceeds the breakaway effort
+// (motor 1's effort at 1.5 V of command) plus the brake's holding effort; a zero crossing ends in
+// that stuck state, which is how it avoids chattering. The brake opposes motion with
+// gain_1 * |b| (motor 1's gain at its reference speed; it holds the shaft up to that at rest).
 // Sensors: tachometer with Gaussian noise and mV quantization; two position sensors that integrate
 // the speed into wrapping int16 counts. Seeded, so runs are reproducible.
+//
+// The parameters in config/emulator.yaml are calibrated so that the report's identification
+// experiments on the emulator return the report's models (docs/identify.md).
 //
 // Real-time safe: Step and Measure allocate nothing and never throw.
 

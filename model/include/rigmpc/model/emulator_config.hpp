@@ -22,6 +22,10 @@ struct DriveParams {
   // Commands inside +-dead_zone move nothing (drive dead band and the friction seen from it) [V].
   double dead_zone_positive{1.04};
   double dead_zone_negative{1.04};
+  // Relative rise of the gain per V of |w| above |reference_speed|, per sign of w [1/V]; the factor
+  // 1 + rise (|w| - |w_ref|) is kept within [0.5, 2].
+  double gain_rise_positive{0.0};
+  double gain_rise_negative{0.0};
 };
 
 struct EmulatorConfig {
@@ -29,12 +33,15 @@ struct EmulatorConfig {
   int substeps{10};                     // integration steps per tick
   double tau_positive{1.81};            // shaft time constant, w >= 0 [s]
   double tau_negative{1.97};            // shaft time constant, w < 0 [s]
-  double gain_rise_per_volt{0.078};     // relative rise of every drive's gain per V of |w| above reference
   double breakaway_command{1.5};        // motor-1 command that frees the shaft from rest [V]
-  // Speed saturation: each drive's effort is limited to stiffness * (saturation_speed -+ w), its
-  // voltage headroom against the back-EMF; one drive alone then saturates near 6.5 V.
+  double coulomb_effort{0.3};           // kinetic friction of the shaft, opposes motion [effort V]
+  double quadratic_drag{0.0};           // windage: a loss of quadratic_drag * w * |w| [effort V / V^2]
+  // Speed saturation: each drive's effort is the smooth minimum of its demand and its voltage
+  // headroom against the back-EMF, stiffness * (saturation_speed -+ w), with the given sharpness
+  // (larger is closer to a hard minimum); one drive alone then saturates near 6.5 V.
   double saturation_speed{6.85};
   double saturation_stiffness{20.0};
+  double saturation_sharpness{2.0};
   std::array<DriveParams, 2> drives{};
   double tach_noise_std{0.01};          // [V]
   double tach_quantum{0.001};           // [V] (the CAN frame carries mV)

@@ -1,0 +1,87 @@
+#pragma once
+// The report's identification experiments run on a plant (model/plant.hpp: the emulator, and the rig
+// through io/ when it is there):
+// - the static characteristic (figure 1.1): a sweep of commands on one motor, the steady speed read
+//   once from rest and once from motion, so that the stiction hysteresis shows;
+// - the step experiment (section 1.3, figure 1.2): saturate, lower the command to the operating
+//   point, wait until the speed settles, step by a small amount; the log is then fitted
+//   (identify.hpp).
+// Both drive the plant tick by tick (Read, then Write) and log t, u1, u2, y.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "rigmpc/model/identify.hpp"
+#include "rigmpc/model/identify_log.hpp"
+#include "rigmpc/model/plant.hpp"
+
+namespace rigmpc {
+
+struct StepExperiment {
+  int motor{1};                  // 1 or 2
+  int direction{+1};             // +1 or -1: the sign of every command (and of the speed)
+  double saturate_command{2.0};  // |u| that breaks the stiction and saturates the speed [V]
+  double saturate_time{3.0};     // [s]
+  double op_command{1.13};       // |u| of the operating point [V]
+  double settle_time{12.0};      // time at the operating point before the step [s]
+  double step{0.13};             // step of |u|: > 0 away from zero [V]
+  double response_time{14.0};    // time after the step [s]
+
+  /// "G1+", ...
+  std::string name() const;
+  /// The signed command of the operating point and after the step.
+  double u0() const { return direction * op_command; }
+  double u1() const { return direction * (op_command + step); }
+};
+
+/// The report's experiments: G1+ as section 1.3 (1.13 V, +0.13 V); G1-, G2+ and G2- from section
+/// 1.5's operating points (-1.1, 1.1, -1.1 V) with steps of 0.1 V away from zero (the report does not
+/// give their size; 0.1 V keeps G2- clear of the saturation). In the order G1+, G1-, G2+, G2-.
+std::array<StepExperiment, 4> ReportStepExperiments();
+/// The validation of section 1.4: from 1.2 V on motor 1 a downward step of 0.05 V.
+StepExperiment ReportValidationExperiment();
+
+/// Runs the experiment from the plant's current state (start from rest); returns the log.
+IdentLog RunStepExperiment(Plant& plant, double ts, const StepExperiment& experiment);
+/// Runs it and fits it: the step of the experiment found in its log (throws std::runtime_error if
+/// the plant did not settle into a usable operating point).
+IdentifiedStep IdentifyStep(Plant& plant, double ts, const StepExperiment& experiment,
+                            IdentLog* log_out = nullptr);
+
+struct StaticExperiment {
+  int motor{1};
+  double command_max{2.5};       // the sweep covers [-command_max, command_max] [V]
+  double command_step{0.05};     // [V]
+  double settle_time{12.0};      // at each command before the speed is read [s]
+  double average_time{1.0};      // the speed is the mean over the last average_time [s]
+  double kick_command{2.0};      // "from motion": |u| held before each point [V]
+  double kick_time{3.0};         // [s]
+  double rest_speed{0.05};       // "from rest": zero command until |y| stays below this ... [V]
+  double rest_hold{0.5};         // ... for this long [s]
+  double rest_timeout{30.0};     // then the point is read anyway [s]
+};
+
+struct StaticPoint {
+  double command{};
+  double speed_from_rest{};      // steady speed when the command is applied to the shaft at rest
+  double speed_from_motion{};    // ... when applied to the shaft moving (saturated) the same way
+};
+
+struct StaticCharacteristic {
+  int motor{1};
+  std::vector<StaticPoint> points;   // by increasing command
+  // Derived: the smallest |u| that frees the shaft from rest (stiction breakaway) and the smallest
+  // |u| that keeps it moving once it moves, per sign; NaN when the sweep never sees it.
+  double breakaway_positive{};
+  double breakaway_negative{};
+  double hold_positive{};
+  double hold_negative{};
+  double max_speed{};                // the largest steady speed of the sweep (saturation) [V]
+  double min_speed{};                // the most negative one [V]
+  double moving_speed{0.1};          // |speed| above which a point counts as moving [V]
+};
+
+StaticCharacteristic RunStaticExperiment(Plant& plant, double ts, const StaticExperiment& experiment);
+
+}  // namespace rigmpc
