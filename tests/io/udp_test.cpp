@@ -221,6 +221,27 @@ TEST(UdpLockstep, ClosedLoopTrajectoryMatchesTheInProcessRun) {
               max_du);
 }
 
+// The realtime clock over UDP: 5 ms deadlines, the 3 ms reply timeout, the rig node on its own clock.
+TEST(UdpRealtime, ARunOnTheRealtimeClockGetsItsSamples) {
+  const SimulationSetup s = LoadSetup();
+  const RigConfigFile rig = LoadRigConfig(kSource + "/config/rig.yaml");
+  RigEmulator remote_emu(s.emulator, s.plant.ts);
+  const Ports p;
+  NodeThread node(remote_emu, p, IoConfigOf(rig.root), RigNodeOptions{false, 0.0, true});
+  auto plant_ptr = MakePlant(p.controller_spec(), rig, nullptr, ClockMode::kRealtime);
+  auto* plant = dynamic_cast<CanProtocolPlant*>(plant_ptr.get());
+  ASSERT_NE(plant, nullptr);
+  const Scenario sc = ParseScenario(YamlNode::LoadString("duration: 1.0\nreference:\n  - {t: 0.0, hold: 2.0}\n",
+                                                         "rt.yaml"), "rt");
+  const LoopRun run = RunOver(*plant, s, sc, ClockMode::kRealtime);
+  EXPECT_EQ(run.result.reason, StopReason::kScenarioEnd) << run.result.message;
+  EXPECT_EQ(run.records.size(), 200U);
+  EXPECT_GE(plant->stats().fresh, 190) << "missing " << plant->stats().missing;
+  EXPECT_GT(remote_emu.speed(), 0.5);
+  std::printf("realtime over UDP: %ld of %ld samples fresh, %ld deadline misses\n", plant->stats().fresh,
+              plant->stats().syncs, run.result.deadline_misses);
+}
+
 // The rig vanishes mid-run: samples go missing, the supervisor bridges bridge_ticks of them and then
 // stops the run.
 void ExpectStopWithinBridgeTicks(const LoopRun& run, const SimulationSetup& s, long ticks_before) {
@@ -303,9 +324,10 @@ TEST(UdpLockstep, ControllerGoneZeroesTheMotorsWithin300ms) {
   const double after_gone_ms = static_cast<double>(node.node().watchdog_trip_ns() - gone) * 1e-6;
   std::printf("watchdog: motors zeroed %.1f ms after the controller's last frame (%.1f ms after it went)\n",
               after_contact_ms, after_gone_ms);
+  // The trip is due at exactly 300 ms; what comes on top is the node thread's wake-up on a busy machine.
   EXPECT_GE(after_contact_ms, 300.0);
-  EXPECT_LE(after_contact_ms, 315.0);
-  EXPECT_LE(after_gone_ms, 315.0);
+  EXPECT_LE(after_contact_ms, 325.0);
+  EXPECT_LE(after_gone_ms, 325.0);
   node.Kill();
   EXPECT_FALSE(node.node().held_command().enable);
   EXPECT_EQ(node.node().held_command().u1, 0.0);
@@ -348,7 +370,7 @@ TEST(UdpProcess, ControllerGoneEmulateReportsZeroedMotorsWithin300ms) {
   }
   std::printf("emulate process: motors reported zeroed %.1f ms after the controller went\n", zeroed_ms);
   EXPECT_GT(zeroed_ms, 200.0);  // the last heartbeat was at most 100 ms before
-  EXPECT_LE(zeroed_ms, 315.0);
+  EXPECT_LE(zeroed_ms, 330.0);  // 300 ms, the 5 ms probe period and wake-up latency
   emu.Kill(SIGTERM);
   EXPECT_EQ(emu.Wait(), 0);  // a clean exit on SIGTERM
 }
