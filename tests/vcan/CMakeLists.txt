@@ -1,12 +1,13 @@
 # The vcan test (label vcan): SocketCAN for real under qemu (run_vcan_test.sh; prepare.sh installs
-# qemu and busybox-static and caches the kernel). The guest program is linked statically, so it is
-# built only with -DRIGMPC_STATIC_TESTS=ON; otherwise the test reports itself skipped.
+# qemu and busybox-static and caches the kernel). The guest program is linked statically. It is
+# built whenever the static libraries are there (RIGMPC_STATIC_TESTS=ON insists on it), but not in
+# sanitizer or fuzzer builds (those cannot link statically); otherwise the test reports itself skipped.
 set(runner ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_test.sh)
-if(RIGMPC_STATIC_TESTS)
-  find_library(RIGMPC_YAML_CPP_STATIC NAMES libyaml-cpp.a)
-  if(NOT RIGMPC_YAML_CPP_STATIC)
-    message(FATAL_ERROR "RIGMPC_STATIC_TESTS needs the static libyaml-cpp.a (Debian: libyaml-cpp-dev)")
-  endif()
+find_library(RIGMPC_YAML_CPP_STATIC NAMES libyaml-cpp.a)
+if(RIGMPC_STATIC_TESTS AND NOT RIGMPC_YAML_CPP_STATIC)
+  message(FATAL_ERROR "RIGMPC_STATIC_TESTS needs the static libyaml-cpp.a (Debian: libyaml-cpp-dev)")
+endif()
+if(RIGMPC_YAML_CPP_STATIC AND NOT RIGMPC_SANITIZE AND NOT RIGMPC_FUZZ)
   # io and the parts of model it uses, compiled again for the static binary (the libraries link
   # yaml-cpp's shared object).
   set(io_sources)

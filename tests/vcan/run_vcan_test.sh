@@ -12,7 +12,7 @@ set -uo pipefail
 skip() { echo "SKIPPED: vcan test: $*"; exit 77; }
 here=$(cd "$(dirname "$0")" && pwd)
 if [ "${1:-}" = "--not-built" ] || [ -z "${1:-}" ]; then
-  skip "the static test binary is not built: configure with -DRIGMPC_STATIC_TESTS=ON"
+  skip "the static test binary is not built (a sanitizer or fuzzer build, or no libyaml-cpp.a; -DRIGMPC_STATIC_TESTS=ON insists)"
 fi
 selftest=$1
 [ -x "$selftest" ] || skip "no test binary at $selftest"
