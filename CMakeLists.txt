@@ -22,6 +22,10 @@ if(RIGMPC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(RIGMPC_FUZZ)
+  # Coverage instrumentation for every library the fuzzers link; fuzz/ adds libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -51,3 +55,6 @@ add_subdirectory(app)
 
 enable_testing()
 add_subdirectory(tests)
+if(RIGMPC_FUZZ)
+  add_subdirectory(fuzz)
+endif()

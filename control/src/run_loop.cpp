@@ -109,12 +109,20 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
 
     // 3. estimator
     const auto t0 = std::chrono::steady_clock::now();
+    bool gated = false;
     if (!initialized && valid) {
       estimator.Reset(sample.m.speed);
       controller.Reset(sample.m.speed);
       initialized = true;
     } else {
-      estimator.Update(valid ? sample.m.speed : kNaN, valid && initialized, command.u1, command.u2);
+      const EstimatorEvent ev =
+          estimator.Update(valid ? sample.m.speed : kNaN, valid && initialized, command.u1, command.u2);
+      // An outlier the innovation gate rejected must not reach controllers that read y (PI, LQI):
+      // they see the prediction instead, as while bridging (tests/faults, SpikesAreRejectedByTheGate).
+      if (ev == EstimatorEvent::kRejected) {
+        last_valid_y = estimator.speed();
+        gated = true;
+      }
     }
     if (estimator.sensor_fault()) supervisor.RequestStop(StopReason::kSensorFault);
     rec.y_hat = estimator.speed();
@@ -134,7 +142,7 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
       in.preview = preview;
       in.u_prev[0] = command.u1;
       in.u_prev[1] = command.u2;
-      in.measurement_valid = valid;
+      in.measurement_valid = valid && !gated;
       ControlOutput out = controller.Compute(in);
       supervisor.LimitCommand(out);
       rec.qp_status = out.qp_status;

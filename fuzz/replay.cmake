@@ -1,0 +1,11 @@
+# Replays every regression input of one fuzzer: cmake -DFUZZER=... -DDIR=... -P replay.cmake
+file(GLOB inputs ${DIR}/*)
+list(FILTER inputs EXCLUDE REGEX "README")
+if(NOT inputs)
+  message(STATUS "no regression inputs in ${DIR}")
+  return()
+endif()
+execute_process(COMMAND ${FUZZER} ${inputs} RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "a regression input fails again (${rc})")
+endif()
