@@ -8,20 +8,17 @@ if(RIGMPC_STATIC_TESTS AND NOT RIGMPC_YAML_CPP_STATIC)
   message(FATAL_ERROR "RIGMPC_STATIC_TESTS needs the static libyaml-cpp.a (Debian: libyaml-cpp-dev)")
 endif()
 if(RIGMPC_YAML_CPP_STATIC AND NOT RIGMPC_SANITIZE AND NOT RIGMPC_FUZZ)
-  # io and the parts of model it uses, compiled again for the static binary (the libraries link
-  # yaml-cpp's shared object).
-  set(io_sources)
-  foreach(f codec io_config transport can_plant rig_node run_log)
-    list(APPEND io_sources ${PROJECT_SOURCE_DIR}/io/src/${f}.cpp)
-  endforeach()
-  add_executable(vcan_selftest guest/vcan_selftest.cpp ${io_sources}
-    ${PROJECT_SOURCE_DIR}/model/src/emulator.cpp
-    ${PROJECT_SOURCE_DIR}/model/src/emulator_config.cpp
-    ${PROJECT_SOURCE_DIR}/model/src/yaml_node.cpp)
-  target_include_directories(vcan_selftest PRIVATE ${PROJECT_SOURCE_DIR}/io/include ${PROJECT_SOURCE_DIR}/model/include)
-  target_link_libraries(vcan_selftest PRIVATE Eigen3::Eigen ${RIGMPC_YAML_CPP_STATIC} Threads::Threads)
-  target_link_options(vcan_selftest PRIVATE -static)
+  # io and model compiled again, into a static archive of their own (the libraries link yaml-cpp's
+  # shared object and may be built for this CPU); the linker takes only the objects the guest uses.
+  file(GLOB vcan_lib_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/src/*.cpp ${PROJECT_SOURCE_DIR}/model/src/*.cpp)
+  add_library(rigmpc_vcan_guest_libs STATIC EXCLUDE_FROM_ALL ${vcan_lib_sources})
+  target_include_directories(rigmpc_vcan_guest_libs PUBLIC ${PROJECT_SOURCE_DIR}/io/include ${PROJECT_SOURCE_DIR}/model/include)
+  target_link_libraries(rigmpc_vcan_guest_libs PUBLIC Eigen3::Eigen)
   # qemu's software CPU has no AVX-512: build for the baseline, whatever RIGMPC_NATIVE says.
+  target_compile_options(rigmpc_vcan_guest_libs PRIVATE -march=x86-64 -mtune=generic)
+  add_executable(vcan_selftest guest/vcan_selftest.cpp)
+  target_link_libraries(vcan_selftest PRIVATE rigmpc_vcan_guest_libs ${RIGMPC_YAML_CPP_STATIC} Threads::Threads)
+  target_link_options(vcan_selftest PRIVATE -static)
   target_compile_options(vcan_selftest PRIVATE -march=x86-64 -mtune=generic)
   add_test(NAME vcan COMMAND ${runner} $<TARGET_FILE:vcan_selftest>)
 else()
