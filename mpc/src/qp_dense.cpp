@@ -10,9 +10,11 @@ namespace {
 
 // A new row whose Schur pivot is below this fraction of its diagonal depends on the working set.
 constexpr double kDependentTolerance = 1e-11;
-// Time budget of one solve and the measured per-iteration cost per variable (qp_dense.hpp).
-constexpr double kBudgetSeconds = 1e-3;
-constexpr double kIterationSecondsPerVariable = 1.3e-9;
+// Time budget of one solve and the measured cost of one iteration (qp_dense.hpp):
+// t(n, w) = 0.5 us + 0.011 us * n + 0.0008 us * w^2, evaluated at w = n / 2.
+constexpr double kBudgetUs = 1000.0;
+constexpr double kIterationUs0 = 0.5, kIterationUsPerVar = 0.011, kIterationUsPerW2 = 0.0008;
+constexpr int kMinCap = 8;
 constexpr int kMaxCap = 20000;
 // WarmSign() of a constraint the warm set does not hold.
 constexpr std::int8_t kNotWanted = 2;
@@ -20,9 +22,10 @@ constexpr std::int8_t kNotWanted = 2;
 }  // namespace
 
 int DenseQpSolver::DefaultIterationCap(int n, int m) noexcept {
-  const double by_time = kBudgetSeconds / (kIterationSecondsPerVariable * 2.0 * std::max(n, 1));
-  const int floor_cap = 4 * (n + m);
-  return std::clamp(std::max(static_cast<int>(by_time), floor_cap), 1, kMaxCap);
+  (void)m;  // the rows enter through the working-set size, bounded by n
+  const double w = 0.5 * std::max(n, 1);
+  const double t = kIterationUs0 + kIterationUsPerVar * n + kIterationUsPerW2 * w * w;
+  return std::clamp(static_cast<int>(kBudgetUs / t), kMinCap, kMaxCap);
 }
 
 void DenseQpSolver::Setup(const QpData& qp) {

@@ -35,7 +35,11 @@ class QpBackendTest : public ::testing::TestWithParam<std::string> {
  protected:
   void ExpectMatchesReference(const NamedQp& p) {
     SCOPED_TRACE(p.name);
-    auto solver = MakeQpSolver(GetParam());
+    // Accuracy, not the real-time budget: cold solves of the larger random QPs may need more
+    // iterations than the default (time-budget) cap allows.
+    QpSettings settings;
+    settings.max_iterations = 20000;
+    auto solver = MakeQpSolver(GetParam(), settings);
     solver->Setup(p.qp);
     const QpResult r = solver->Solve();
     ASSERT_EQ(r.status, QpStatus::kSolved) << ToString(r.status);

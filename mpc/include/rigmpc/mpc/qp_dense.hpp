@@ -23,19 +23,27 @@
 // exact KKT point (up to rounding; primal tolerance QpSettings::primal_tolerance). Equalities
 // (lb == ub) never leave the working set.
 //
-// Warm start: SetWarmStart()/ShiftWarmStart() seed W with a previous active set; the factor of the
-// seeded set is built by appends (dependent rows are skipped) and the iteration starts from y = 0,
-// which is dual feasible for any W. A good seed makes the number of iterations the number of
-// active-set changes between ticks.
+// Warm start: SetWarmStart()/ShiftWarmStart() seed W with a previous active set. Hot start: the
+// factor of the previous solve's working set is kept and moved to the seed by removals and appends
+// (dependent rows are skipped; rebuilt when most of it goes), so an unchanged set costs no
+// factorization. The iteration starts from y = 0, which is dual feasible for any W. A good seed
+// makes the number of iterations the number of active-set changes between ticks. Without a warm
+// start call before Solve(), the solve is cold.
 //
 // Iteration cap and time budget: active-set methods have no useful polynomial worst-case bound
-// (Klee-Minty-like sequences exist), so the cap is set from a time budget instead. Budget: 1 ms of
-// the 5 ms tick for the QP. One iteration costs O(n |W| + |W|^2 + nnz(A)); measured on the
-// project machine (AMD EPYC, 2 cores, bench/qp_bench.cpp BM_DenseIteration) as at most about
-// 0.05 us + 1.3 ns * n * (1 + |W|/n) per iteration, i.e. <= 0.15 us at n = 40 and <= 3 us at
-// n = 600 with |W| = n/2. DefaultIterationCap(n, m) = clamp(1 ms / (1.3 ns * 2n), 4(n + m), 20000)
-// keeps the capped worst case near 1 ms at n >= 400 and is never below 4 (n + m) iterations,
-// several times what the cold-started bench sequences need (see bench/qp_bench.cpp).
+// (Klee-Minty-like sequences exist), so the cap comes from a time budget: 1 ms of the 5 ms tick
+// for the QP. One iteration (an append or a removal, the subproblem solve, the primal update and
+// the violation scan) costs O(n |W| + |W|^2 + nnz(A)); measured with bench/qp_bench.cpp
+// (BM_DenseIteration, cold solves of the constrained ticks, AMD EPYC 2 cores, -O3 -march=native,
+// machine shared, load ~15) at 0.91 / 1.6 / 2.5 / 4.9 us per iteration for n = 40 / 100 / 200 /
+// 400 with box constraints (|W| <= 44), and 4.2 / 15 / 49 / 169 us for n = 60 / 150 / 300 / 600
+// with rate rows and soft limits (|W| up to 60 / 122 / 222 / 427). The fit
+//   t(n, w) = 0.5 us + 0.011 us * n + 0.0008 us * w^2
+// matches both within 20 %. DefaultIterationCap(n, m) = clamp(1 ms / t(n, n/2), 8, 20000):
+// 793 iterations at n = 40, 212 at n = 120, 27 at n = 400, 12 at n = 600. Warm-started from the
+// shifted previous active set the bench sequences need 0.1 (box) to 0.75 (rows) iterations per
+// tick on average, so the cap only binds on large transients at large n; QpSettings::max_iterations
+// overrides it.
 //
 // When the cap is hit: status kMaxIterations, the solution is the current dual iterate's primal
 // z clipped to the box (finite; box-feasible; general rows may be violated by
