@@ -67,4 +67,4 @@ BENCHMARK(BM_EstimatorUpdateFused);
 
 // rigmpc_bench links benchmark::benchmark (not benchmark_main), so one bench file holds main();
 // a second bench file must not add another (or bench/CMakeLists.txt switches to benchmark_main).
-BENCHMARK_MAIN();
+

@@ -123,6 +123,9 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   unwrapped_ = {};
   consecutive_bad_ = 0;
   rejected_ = 0;
+  reacquired_ = 0;
+  reject_run_ = 0;
+  reject_sign_ = 0;
   missing_ = 0;
   stale_ = 0;
   position_rejected_ = 0;
@@ -215,11 +218,24 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1, do
     ++consecutive_bad_;
     event = EstimatorEvent::kPredictedOnly;
   } else if (!use[0]) {
+    const double nu = z(0) - x_pred(kW);
+    const int sign = nu > 0 ? 1 : -1;
+    reject_run_ = sign == reject_sign_ ? reject_run_ + 1 : 1;
+    reject_sign_ = sign;
+    if (cfg_.reacquire_after > 0 && reject_run_ >= cfg_.reacquire_after) {
+      // Not a spike: the shaft really is there. Take the measurement and go on.
+      x_(kW) = z(0);
+      reject_run_ = 0;
+      consecutive_bad_ = 0;
+      ++reacquired_;
+      return EstimatorEvent::kReacquired;
+    }
     ++rejected_;
     ++consecutive_bad_;
     event = EstimatorEvent::kRejected;
   } else {
     consecutive_bad_ = 0;
+    reject_run_ = 0;
   }
 
   // 4. Measurement update: the steady-state gain when every channel passed, else the exact
@@ -245,7 +261,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1, do
 
 EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
-               "fault_after_rejections", "friction_smoothing", "gain", "initial_speed_std",
+               "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
@@ -256,6 +272,11 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
     const long v = f->AsInt();
     if (v < 1 || v > 100000) f->Fail("must be an integer in [1, 100000], got " + std::to_string(v));
     c.fault_after_rejections = static_cast<int>(v);
+  }
+  if (const auto f = n.Optional("reacquire_after")) {
+    const long v = f->AsInt();
+    if (v < 0 || v > 1000) f->Fail("must be an integer in [0, 1000], got " + std::to_string(v));
+    c.reacquire_after = static_cast<int>(v);
   }
   if (n.Has("friction_smoothing")) c.friction_smoothing = ReadPositive(n, "friction_smoothing");
   if (const auto g = n.Optional("gain")) {

@@ -170,14 +170,14 @@ TEST(EstimatorOnEmulator, TimeVaryingCovarianceTendsToTheSteadyState) {
   EXPECT_NEAR(b.disturbance_std(), a.disturbance_std(), 1e-6 * a.disturbance_std());
 }
 
-// Position fusion: the raw int16 counts wrap (6 V for 30 s is 36000 counts); the unwrapped angle
+// Position fusion: the raw int16 counts wrap (~5-6 V for 40 s is over 32768 counts); the unwrapped angle
 // follows the true one, and the measurement says whether fusion helps.
 TEST(EstimatorOnEmulator, PositionFusionUnwrapsAndIsMeasured) {
   const PlantConfig plant = test::ShippedPlant();
   const EmulatorConfig ec = test::ShippedEmulator();
   EstimatorConfig fused = test::ShippedEstimator();
   fused.position.enabled = true;
-  const auto tr = RunOpenLoop(plant, ec, fused, 6.0, 0.0, -1, 6000);
+  const auto tr = RunOpenLoop(plant, ec, fused, 6.0, 0.0, -1, 8000);  // 40 s
   EXPECT_GT(tr.angle.back() * ec.counts_per_volt_second, 32768.0);  // the counters wrapped
   EXPECT_NEAR(tr.angle_hat.back(), tr.angle.back(), 0.01);
 

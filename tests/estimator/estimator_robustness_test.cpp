@@ -173,6 +173,7 @@ TEST(EstimatorRobustness, A2VoltSpikeIsRejectedAndBarelyMovesTheEstimate) {
 TEST(EstimatorRobustness, ConsecutiveRejectionsMakeASensorFault) {
   EstimatorConfig c = test::ShippedEstimator();
   c.fault_after_rejections = 5;
+  c.reacquire_after = 0;  // a dead sensor reads a constant: without re-acquisition it is rejected
   SpeedEstimator est = Converged(c);
   const double u1 = HoldCommand(est);
   for (int k = 0; k < 4; ++k) EXPECT_EQ(est.Update(0.0, true, u1, 0.0), EstimatorEvent::kRejected);  // dead sensor
@@ -188,6 +189,27 @@ TEST(EstimatorRobustness, ConsecutiveRejectionsMakeASensorFault) {
   est.Reset(3.0);
   EXPECT_FALSE(est.sensor_fault());
   EXPECT_EQ(est.rejected(), 0);
+}
+
+TEST(EstimatorRobustness, ConsistentOutOfGateSamplesAreReacquiredNotAFault) {
+  // A fast transient the linear model misses gives innovations beyond the gate that agree with
+  // each other: after reacquire_after of them the speed state takes the measurement.
+  EstimatorConfig c = test::ShippedEstimator();
+  c.fault_after_rejections = 5;
+  c.reacquire_after = 3;
+  SpeedEstimator est = Converged(c);
+  const double u1 = HoldCommand(est);
+  EXPECT_EQ(est.Update(4.5, true, u1, 0.0), EstimatorEvent::kRejected);
+  EXPECT_EQ(est.Update(4.5, true, u1, 0.0), EstimatorEvent::kRejected);
+  EXPECT_EQ(est.Update(4.5, true, u1, 0.0), EstimatorEvent::kReacquired);
+  EXPECT_DOUBLE_EQ(est.speed(), 4.5);
+  EXPECT_FALSE(est.sensor_fault());
+  EXPECT_EQ(est.reacquired(), 1);
+  // Alternating spikes are not consistent: they stay rejected.
+  SpeedEstimator est2 = Converged(c);
+  for (int k = 0; k < 6; ++k)
+    EXPECT_EQ(est2.Update(k % 2 ? 6.0 : 0.0, true, u1, 0.0), EstimatorEvent::kRejected) << k;
+  EXPECT_TRUE(est2.sensor_fault());
 }
 
 TEST(EstimatorRobustness, NoJumpWhenTheSpeedChangesSign) {

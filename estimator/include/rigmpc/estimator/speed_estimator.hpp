@@ -56,6 +56,10 @@ struct EstimatorConfig {
   /// rejects a 2 V spike (175 std).
   double outlier_sigmas{30.0};
   int fault_after_rejections{20};          // consecutive rejected or missing samples: sensor fault
+  // This many consecutive tachometer innovations beyond the gate with the same sign are a real
+  // change (a fast transient the linear model misses), not a spike: the speed state takes the
+  // measurement and the filter goes on. 0 disables it.
+  int reacquire_after{3};
   bool friction_model{false};              // take the dead zones off the commands (set by the controller)
   double friction_smoothing{0.05};         // FrictionModel's smoothing (not used by the estimator) [V]
   KalmanGainMode gain{KalmanGainMode::kSteadyState};
@@ -69,6 +73,7 @@ enum class EstimatorEvent : std::uint8_t {
   kUpdated,        // the tachometer sample corrected the prediction
   kPredictedOnly,  // no usable tachometer sample (missing, NaN, stale): prediction only
   kRejected,       // the tachometer innovation failed the gate
+  kReacquired,     // consistent out-of-gate samples: the speed state was reset to the measurement
 };
 
 /// One tick's measurements. The plain Update(y, valid, ...) overload fills speed only.
@@ -123,6 +128,7 @@ class SpeedEstimator {
   Region region() const noexcept { return RegionOf(x_(kW)); }
   bool sensor_fault() const noexcept { return consecutive_bad_ >= cfg_.fault_after_rejections; }
   long rejected() const noexcept { return rejected_; }
+  long reacquired() const noexcept { return reacquired_; }
   long missing() const noexcept { return missing_; }
   long stale() const noexcept { return stale_; }
   long position_rejected() const noexcept { return position_rejected_; }
@@ -169,6 +175,9 @@ class SpeedEstimator {
   std::array<double, 2> unwrapped_{};  // counts since the position reference
   int consecutive_bad_{};
   long rejected_{};
+  long reacquired_{};
+  int reject_run_{};     // consecutive out-of-gate tachometer innovations of one sign
+  int reject_sign_{};
   long missing_{};
   long stale_{};
   long position_rejected_{};
