@@ -23,6 +23,7 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
   disturbance_process_std: 0.005  # random-walk step of d per tick [command V]: raise for a faster d, costs speed noise
   outlier_sigmas: 30.0      # innovation gate [std]: passes brake steps up to ~1.7 V, rejects a 2 V spike
   fault_after_rejections: 20  # consecutive rejected or missing samples that make a sensor fault
+  reacquire_after: 3        # consecutive same-sign out-of-gate samples are a real transient, not a spike
   friction_smoothing: 0.05  # the friction model's smoothing [V] (the estimator uses the exact dead zones)
   gain: steady_state        # steady_state (DARE) or time_varying (Riccati recursion from the initial covariance)
   initial_speed_std: 0.0100 # time-varying start [V]
