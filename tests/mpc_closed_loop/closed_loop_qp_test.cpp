@@ -1,0 +1,69 @@
+// The QP sequence of a closed-loop run of the requirement scenarios (issue 4, item 7): every
+// backend solves the very QPs the MPC met on the emulator; the dense solver agrees with Ipopt to
+// 1e-6 in objective and 1e-5 in u and meets the KKT conditions to 1e-8.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rigmpc/bench/qp_sequence.hpp"
+#include "rigmpc/model/rig_config.hpp"
+#include "rigmpc/mpc/qp_kkt.hpp"
+
+namespace rigmpc {
+namespace {
+
+const std::string kDir = RIGMPC_SOURCE_DIR;
+
+TEST(ClosedLoopQpSequence, DenseAgreesWithIpoptAndMeetsKkt) {
+  const SimulationSetup setup = LoadSimulationSetup(kDir + "/config/rig.yaml", kDir + "/config/emulator.yaml");
+  MpcConfig mpc = ParseMpcConfig(LoadRigConfig(kDir + "/config/rig.yaml").root["mpc"]);
+  const std::vector<Scenario> scenarios = {LoadScenario(kDir + "/config/scenarios/step_m6_to_6.yaml"),
+                                           LoadScenario(kDir + "/config/scenarios/brake_steps.yaml")};
+  const QpSequence seq = RecordQpSequence(setup, mpc, scenarios);
+  ASSERT_GT(seq.ticks.size(), 1000u);
+
+  QpSettings uncapped;
+  uncapped.max_iterations = 20000;
+  std::vector<std::unique_ptr<QpSolver>> dense, ipopt;
+  for (const QpData& qp : seq.problems) {
+    dense.push_back(MakeQpSolver("dense", uncapped));
+    dense.back()->Setup(qp);
+    ipopt.push_back(MakeQpSolver("ipopt"));
+    ipopt.back()->Setup(qp);
+  }
+  int active_ticks = 0, compared = 0;
+  for (std::size_t k = 0; k < seq.ticks.size(); ++k) {
+    const QpSequenceTick& t = seq.ticks[k];
+    QpData qp = seq.problems[static_cast<std::size_t>(t.qp)];
+    qp.g = t.g;
+    qp.lb = t.lb;
+    qp.ub = t.ub;
+    qp.lbA = t.lbA;
+    qp.ubA = t.ubA;
+    QpSolver& d = *dense[static_cast<std::size_t>(t.qp)];
+    d.UpdateVectors(t.g, t.lb, t.ub, t.lbA, t.ubA);
+    const QpResult rd = d.Solve();
+    ASSERT_EQ(rd.status, QpStatus::kSolved) << "tick " << k;
+    const QpKkt kkt = CheckKkt(qp, d.solution(), d.multipliers());
+    ASSERT_LE(kkt.max(), 1e-8) << "tick " << k;
+    // The closed loop's own solution (warm-started, capped) is the same optimum.
+    EXPECT_NEAR(QpObjective(qp, t.z), QpObjective(qp, d.solution()), 1e-6 * (1 + std::abs(rd.objective)));
+    const bool active = rd.active_constraints > 0;
+    active_ticks += active;
+    // Ipopt is slow (milliseconds a QP): every constrained tick, and every 25th of the others.
+    if (!active && k % 25 != 0) continue;
+    QpSolver& p = *ipopt[static_cast<std::size_t>(t.qp)];
+    p.UpdateVectors(t.g, t.lb, t.ub, t.lbA, t.ubA);
+    const QpResult rp = p.Solve();
+    ASSERT_EQ(rp.status, QpStatus::kSolved) << "tick " << k;
+    EXPECT_NEAR(rd.objective, rp.objective, 1e-6 * (1 + std::abs(rp.objective))) << "tick " << k;
+    EXPECT_LE((d.solution() - p.solution()).lpNorm<Eigen::Infinity>(), 1e-5) << "tick " << k;
+    ++compared;
+  }
+  EXPECT_GT(active_ticks, 20) << "the sequence must exercise the constraints";
+  std::printf("closed-loop QPs: %zu ticks, %d with active constraints, %d compared with Ipopt\n", seq.ticks.size(),
+              active_ticks, compared);
+}
+
+}  // namespace
+}  // namespace rigmpc
