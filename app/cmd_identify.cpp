@@ -51,18 +51,21 @@ const FirstOrderModel* ReferenceModel(const PlantConfig& plant, const std::strin
 
 void PrintTable(std::ostream& out, const std::vector<IdentifiedStep>& steps, const PlantConfig& reference,
                 const std::string& reference_name) {
-  out << "model  op command  step     A0      tau [s]  op speed  dead zone  R^2      | " << reference_name
-      << ": A0     tau    op speed | dA0      dtau     d op speed\n";
+  char line[256];
+  std::snprintf(line, sizeof line, "%-5s  %8s  %7s  %6s  %7s  %8s  %9s  %7s  |  %-6s %6s  %7s  %8s  |  %7s  %7s  %8s\n",
+                "model", "op u [V]", "step", "A0", "tau [s]", "op y [V]", "dead zone", "R^2", reference_name.c_str(),
+                "A0", "tau [s]", "op y [V]", "dA0", "dtau", "d op y");
+  out << line;
   for (const IdentifiedStep& s : steps) {
     const FirstOrderModel& m = s.model;
-    out << m.name << "    " << Fmt("%+7.3f", m.op_command) << "     " << Fmt("%+6.3f", s.du) << "  "
-        << Fmt("%6.2f", m.A0) << "  " << Fmt("%6.3f", m.tau) << "   " << Fmt("%+7.3f", m.op_speed) << "   "
-        << Fmt("%6.3f", s.implied_dead_zone()) << "     " << Fmt("%.5f", s.fit.r2) << "  | ";
+    std::snprintf(line, sizeof line, "%-5s  %+8.3f  %+7.3f  %6.2f  %7.3f  %+8.3f  %9.3f  %7.5f  |", m.name.c_str(),
+                  m.op_command, s.du, m.A0, m.tau, m.op_speed, s.implied_dead_zone(), s.fit.r2);
+    out << line;
     if (const FirstOrderModel* r = ReferenceModel(reference, m.name)) {
-      out << std::string(reference_name.size() > 6 ? reference_name.size() - 6 : 0, ' ') << Fmt("%6.2f", r->A0)
-          << "  " << Fmt("%5.3f", r->tau) << "  " << Fmt("%+7.3f", r->op_speed) << "  | "
-          << Fmt("%+6.1f %%", 100.0 * (m.A0 - r->A0) / r->A0) << "  " << Fmt("%+6.1f %%", 100.0 * (m.tau - r->tau) / r->tau)
-          << "  " << Fmt("%+6.3f V", m.op_speed - r->op_speed);
+      std::snprintf(line, sizeof line, "  %-6s %6.2f  %7.3f  %+8.3f  |  %+6.1f%%  %+6.1f%%  %+6.3f V", "", r->A0, r->tau,
+                    r->op_speed, 100.0 * (m.A0 - r->A0) / r->A0, 100.0 * (m.tau - r->tau) / r->tau,
+                    m.op_speed - r->op_speed);
+      out << line;
     }
     out << "\n";
   }

@@ -17,7 +17,7 @@ std::string Fmt(const char* format, double a, double b = 0, double c = 0) {
 
 // The step window in shifted coordinates (t - t0, y - y0): measured and fitted.
 Panel ShiftedPanel(const IdentLog& log, const IdentifiedStep& s) {
-  Series measured{"measured " + s.model.name, {}, {}, "lines"};
+  Series measured{"measured " + s.model.name + Fmt(", step %+.3f V", s.du), {}, {}, "lines"};
   Series fitted{Fmt("fit: %.2f / (%.3f s + 1), R^2 %.4f", s.model.A0, s.model.tau, s.fit.r2), {}, {}, "lines lw 2"};
   for (std::size_t k = s.first; k < s.last; ++k) {
     const double t = log.t[k] - s.t_step;
@@ -26,8 +26,7 @@ Panel ShiftedPanel(const IdentLog& log, const IdentifiedStep& s) {
     fitted.x.push_back(t);
     fitted.y.push_back(FirstOrderStep(log.t[k], s.t_step, s.du, s.fit.A0, s.fit.tau, s.fit.y0) - s.fit.y0);
   }
-  Panel p{s.model.name + Fmt(": speed - %.3f V after a %+.3f V step [V]", s.fit.y0, s.du), {measured, fitted},
-          "t - t_step [s]"};
+  Panel p{s.model.name + Fmt(": speed - %.3f V [V]", s.fit.y0), {measured, fitted}, "t - t_step [s]"};
   return p;
 }
 

@@ -31,18 +31,20 @@ struct DriveParams {
 struct EmulatorConfig {
   std::uint64_t seed{1};
   int substeps{10};                     // integration steps per tick
-  double tau_positive{1.81};            // shaft time constant, w >= 0 [s]
-  double tau_negative{1.97};            // shaft time constant, w < 0 [s]
+  double tau_positive{1.6394};            // shaft time constant, w >= 0 [s]
+  double tau_negative{1.9311};            // shaft time constant, w < 0 [s]
   double breakaway_command{1.5};        // motor-1 command that frees the shaft from rest [V]
   double coulomb_effort{0.3};           // kinetic friction of the shaft, opposes motion [effort V]
-  double quadratic_drag{0.0};           // windage: a loss of quadratic_drag * w * |w| [effort V / V^2]
+  double quadratic_drag{0.02394};           // windage: a loss of quadratic_drag * w * |w| [effort V / V^2]
   // Speed saturation: each drive's effort is the smooth minimum of its demand and its voltage
   // headroom against the back-EMF, stiffness * (saturation_speed -+ w), with the given sharpness
   // (larger is closer to a hard minimum); one drive alone then saturates near 6.5 V.
-  double saturation_speed{6.85};
-  double saturation_stiffness{20.0};
-  double saturation_sharpness{2.0};
-  std::array<DriveParams, 2> drives{};
+  double saturation_speed{6.8531};
+  double saturation_stiffness{25.0};
+  double saturation_sharpness{20.0};
+  // config/emulator.yaml's calibrated drives (docs/identify.md).
+  std::array<DriveParams, 2> drives{DriveParams{21.320, 25.006, 2.15, -1.494, 1.0099, 1.0266, 0.0686, 0.0243},
+                                    DriveParams{18.737, 24.266, 2.4, -2.51, 0.9487, 0.9784, 0.0444, 0.0526}};
   double tach_noise_std{0.01};          // [V]
   double tach_quantum{0.001};           // [V] (the CAN frame carries mV)
   double counts_per_volt_second{200.0}; // position sensors: raw counts per (speed V * s)
