@@ -2,6 +2,7 @@
 
 #include <gnuplot-iostream.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
@@ -46,8 +47,19 @@ void PlotPanels(const std::string& path, const std::string& title, const std::ve
             break;
           }
       if (drawn.empty()) {
-        gp << "set label 1 'no data' at graph 0.5, graph 0.5 center\nplot [0:1] [0:1] NaN notitle\nunset label 1\n";
+        gp << "set label 1 'no data' at graph 0.5, graph 0.5 center\nset xrange [0:1]\nset yrange [0:1]\n"
+              "plot NaN notitle\nunset label 1\n";
         continue;
+      }
+      // A single abscissa or ordinate (one event, a constant) would make gnuplot warn: pad it.
+      for (const bool is_x : {true, false}) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (const Series* s : drawn)
+          for (double v : is_x ? s->x : s->y)
+            if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+        const char* axis = is_x ? "x" : "y";
+        if (hi - lo > 1e-12 * std::max(1.0, std::abs(hi))) gp << "set autoscale " << axis << "\n";
+        else gp << "set " << axis << "range [" << lo - 1.0 << ":" << hi + 1.0 << "]\n";
       }
       gp << "plot ";
       for (std::size_t i = 0; i < drawn.size(); ++i)
