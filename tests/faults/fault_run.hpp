@@ -35,7 +35,8 @@ struct FaultRunResult {
 };
 
 inline FaultRunResult RunWithFaults(const FaultRig& rig, Controller& controller, const Scenario& scenario,
-                                    RecordSink* extra_sink = nullptr, std::uint64_t seed = 1) {
+                                    RecordSink* extra_sink = nullptr, std::uint64_t seed = 1,
+                                    StatusListener* status = nullptr) {
   const SimulationSetup& setup = rig.setup;
   EmulatorConfig ec = setup.emulator;
   ec.seed = seed;
@@ -55,6 +56,7 @@ inline FaultRunResult RunWithFaults(const FaultRig& rig, Controller& controller,
   opt.ts = setup.plant.ts;
   opt.realtime_setup = false;
   opt.truth = &emulator;
+  opt.status = status;
   VectorSink sink(static_cast<std::size_t>(scenario.Ticks(setup.plant.ts)) + 1000);
   struct Tee final : RecordSink {
     RecordSink* a;
