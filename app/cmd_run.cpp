@@ -17,6 +17,7 @@
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
 #include "rigmpc/control/time_optimal.hpp"
+#include "rigmpc/io/fault_plant.hpp"
 #include "rigmpc/io/run_log.hpp"
 #include "rigmpc/model/rig_config.hpp"
 
@@ -129,6 +130,12 @@ int Run(const RunOptions& opt) {
 
   RigEmulator emulator(setup.emulator, setup.plant.ts);
   std::unique_ptr<Plant> plant = MakePlant(opt.plant, rig, &emulator, clock);
+  if (!scenario.faults.empty()) {  // the scenario's `faults:` (docs/robustness.md)
+    FaultPlantOptions fo;
+    fo.ts = setup.plant.ts;
+    fo.dead_zone = {setup.plant.motors[0].dead_zone, setup.plant.motors[1].dead_zone};
+    plant = std::make_unique<OwningFaultPlant>(std::move(plant), scenario.faults, fo);
+  }
   EstimatorConfig ec = setup.estimator;
   ec.friction_model = controller->uses_friction_model();
   SpeedEstimator estimator(setup.plant, ec);

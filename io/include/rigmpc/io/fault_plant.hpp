@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -72,6 +73,24 @@ class FaultPlant final : public Plant {
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::uniform_real_distribution<double> uniform_{0.0, 1.0};
+};
+
+/// A FaultPlant that owns the plant it wraps (`rigmpc run` with a scenario that has faults).
+class OwningFaultPlant final : public Plant {
+ public:
+  OwningFaultPlant(std::unique_ptr<Plant> inner, std::vector<Fault> faults, const FaultPlantOptions& options = {})
+      : inner_(std::move(inner)), faults_(*inner_, std::move(faults), options) {}
+  void Start() override { faults_.Start(); }
+  PlantSample Read(long k) noexcept override { return faults_.Read(k); }
+  void Write(long k, const RigCommand& cmd) noexcept override { faults_.Write(k, cmd); }
+  void Stop() noexcept override { faults_.Stop(); }
+  std::string fault() const override { return faults_.fault(); }
+  std::string name() const override { return faults_.name(); }
+  FaultPlant& faults() noexcept { return faults_; }
+
+ private:
+  std::unique_ptr<Plant> inner_;
+  FaultPlant faults_;
 };
 
 }  // namespace rigmpc
