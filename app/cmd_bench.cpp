@@ -77,8 +77,10 @@ Runner SetUp(CLI::App& sub) {
       names.insert(names.end(), opt->backends.begin(), opt->backends.end());
       for (const auto& b : names) {
         std::cerr << "\rbench: N = " << seq.horizon << ", " << b << "...        " << std::flush;
-        // Ipopt takes milliseconds a QP: one pass is enough to see it.
-        const SolveTiming t = TimeBackend(seq, b, b == "ipopt" ? 1 : opt->passes);
+        // Ipopt takes milliseconds a QP: one pass over about 200 of the ticks.
+        const bool slow = b == "ipopt";
+        const int stride = slow ? std::max(1, static_cast<int>(seq.ticks.size()) / 200) : 1;
+        const SolveTiming t = TimeBackend(seq, b, slow ? 1 : opt->passes, stride);
         std::cerr << "\r" << std::string(50, ' ') << "\r";
         PrintRow(t);
         out["results"].push_back({{"backend", t.backend}, {"horizon", t.horizon}, {"median_us", t.median_us},

@@ -182,7 +182,7 @@ QpSequence ReadQpSequence(const std::string& path) {
   return seq;
 }
 
-SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int passes) {
+SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int passes, int stride) {
   using Clock = std::chrono::steady_clock;
   SolveTiming out;
   out.backend = backend;
@@ -211,6 +211,7 @@ SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int p
   for (int pass = 0; pass < passes; ++pass) {
     int last_qp = -1;
     for (std::size_t k = 0; k < seq.ticks.size(); ++k) {
+      if (stride > 1 && k % static_cast<std::size_t>(stride) != 0) continue;
       const QpSequenceTick& t = seq.ticks[k];
       QpSolver& s = *solvers[static_cast<std::size_t>(t.qp)];
       s.UpdateVectors(t.g, t.lb, t.ub, t.lbA, t.ubA);
@@ -239,6 +240,16 @@ SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int p
     }
   }
   if (sink == 12345.678) out.failures = -1;  // keeps the floors from being optimized away
+  if (stride > 1) {  // only the timed ticks
+    std::vector<double> timed, its;
+    for (std::size_t k = 0; k < best.size(); k += static_cast<std::size_t>(stride)) {
+      timed.push_back(best[k]);
+      its.push_back(iterations[k]);
+    }
+    best.swap(timed);
+    iterations.swap(its);
+    out.ticks = static_cast<int>(best.size());
+  }
   out.median_us = Percentile(best, 0.5);
   out.p99_us = Percentile(best, 0.99);
   out.max_us = Percentile(best, 1.0);

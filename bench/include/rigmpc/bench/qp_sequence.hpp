@@ -50,6 +50,7 @@ struct SolveTiming {
 /// Times `backend` on every tick of the sequence (`passes` times; per-tick minimum over passes),
 /// warm-started from the previous tick's active set as the MPC does. "matvec" and "unconstrained"
 /// time the floors: one Hessian-vector product and the unconstrained solve.
-SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int passes);
+/// `stride` > 1 times every stride-th tick only (Ipopt takes milliseconds a QP).
+SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int passes, int stride = 1);
 
 }  // namespace rigmpc
