@@ -1,5 +1,6 @@
 #include "rigmpc/bench/closed_loop.hpp"
 
+#include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 #include "rigmpc/model/rig_config.hpp"
 
@@ -15,23 +16,13 @@ SimulationSetup LoadSimulationSetup(const std::string& rig_yaml, const std::stri
   return s;
 }
 
-ControlLimits LimitsOf(const PlantConfig& plant) {
-  ControlLimits l;
-  for (int i = 0; i < 2; ++i) {
-    l.u_min[i] = plant.motors[static_cast<std::size_t>(i)].command_min;
-    l.u_max[i] = plant.motors[static_cast<std::size_t>(i)].command_max;
-  }
-  l.speed_limit = plant.speed_limit;
-  return l;
-}
-
 SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, const Scenario& scenario) {
   RigEmulator emulator(setup.emulator, setup.plant.ts);
   EmulatorPlant plant(emulator);
   EstimatorConfig ec = setup.estimator;
   ec.friction_model = controller.uses_friction_model();
   SpeedEstimator estimator(setup.plant, ec);
-  Supervisor supervisor(setup.supervisor, LimitsOf(setup.plant), setup.plant.ts);
+  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
   LoopOptions opt;
   opt.clock = ClockMode::kFast;
   opt.ts = setup.plant.ts;

@@ -8,6 +8,7 @@
 
 #include "plant_factory.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/run_loop.hpp"
 #include "rigmpc/io/can_plant.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
@@ -170,7 +171,7 @@ LoopRun RunOver(Plant& plant, const SimulationSetup& s, const Scenario& sc, Cloc
   EstimatorConfig ec = s.estimator;
   ec.friction_model = controller.uses_friction_model();
   SpeedEstimator estimator(s.plant, ec);
-  Supervisor supervisor(s.supervisor, LimitsOf(s.plant), s.plant.ts);
+  Supervisor supervisor(s.supervisor, CommandLimits(s.plant), s.plant.ts);
   LoopOptions opt;
   opt.clock = clock;
   opt.ts = s.plant.ts;

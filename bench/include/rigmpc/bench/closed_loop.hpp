@@ -34,7 +34,5 @@ struct SimulationRun {
 /// model follows controller.uses_friction_model().
 SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, const Scenario& scenario);
 
-/// The limits every controller runs under, from the plant config.
-ControlLimits LimitsOf(const PlantConfig& plant);
 
 }  // namespace rigmpc
