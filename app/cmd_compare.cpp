@@ -33,6 +33,7 @@ struct CompareOptions {
   std::string controllers;
   std::vector<std::string> scenarios;
   std::string config = "config/rig.yaml";
+  std::vector<std::string> sets;   // --set KEY=VALUE overrides of the config
   std::string emulator_config = "config/emulator.yaml";
   std::string plant = "emulator";
   std::string clock = "lockstep";
@@ -315,8 +316,10 @@ void PlotSummary(const std::vector<ScenarioResult>& results, const std::vector<s
 
 int Run(const CompareOptions& opt) {
   if (opt.plant != "emulator") (void)ParseClockMode(opt.clock);
-  const RigConfigFile rig = LoadRigConfig(opt.config);
-  const SimulationSetup setup = LoadSimulationSetup(opt.config, opt.emulator_config);
+  std::vector<ConfigOverride> overrides;
+  for (const std::string& s : opt.sets) overrides.push_back(ParseConfigOverride(s));
+  const RigConfigFile rig = LoadRigConfig(opt.config, overrides);
+  const SimulationSetup setup = LoadSimulationSetup(rig, opt.emulator_config);
   const std::vector<std::string> controllers = opt.controllers.empty() ? ControllerNames() : SplitList(opt.controllers);
   if (controllers.empty()) throw std::invalid_argument("compare: --controllers is empty");
   for (const std::string& c : controllers) (void)MakeController(c, rig);  // bad names and sections fail now
@@ -378,6 +381,7 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--controllers", opt->controllers, "comma-separated controllers (default: all, " + known + ")");
   sub.add_option("--scenarios", opt->scenarios, "scenario files (default: every *.yaml in the config's scenarios/)");
   sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
+  sub.add_option("--set", opt->sets, "KEY=VALUE: override one config value, e.g. --set mpc.horizon=50 (repeatable)");
   sub.add_option("--emulator-config", opt->emulator_config, "emulator configuration")->capture_default_str();
   sub.add_option("--plant", opt->plant, kPlantHelp)->capture_default_str();
   sub.add_option("--clock", opt->clock, "for plants other than the emulator: lockstep or realtime")

@@ -29,6 +29,7 @@ void OnRunSignal(int) { g_stop.store(true); }
 
 struct RunOptions {
   std::string config = "config/rig.yaml";
+  std::vector<std::string> sets;   // --set KEY=VALUE overrides of the config
   std::string emulator_config = "config/emulator.yaml";
   std::string controller = "mpc";
   std::string plant = "emulator";
@@ -122,8 +123,10 @@ void MakeParentDirectory(const std::string& path) {
 
 int Run(const RunOptions& opt) {
   for (const std::string* p : {&opt.log, &opt.plot, &opt.json}) MakeParentDirectory(*p);
-  const RigConfigFile rig = LoadRigConfig(opt.config);
-  const SimulationSetup setup = LoadSimulationSetup(opt.config, opt.emulator_config);
+  std::vector<ConfigOverride> overrides;
+  for (const std::string& s : opt.sets) overrides.push_back(ParseConfigOverride(s));
+  const RigConfigFile rig = LoadRigConfig(opt.config, overrides);
+  const SimulationSetup setup = LoadSimulationSetup(rig, opt.emulator_config);
   const Scenario scenario = LoadScenario(opt.scenario);
   const ClockMode clock = ParseClockMode(opt.clock);
   std::unique_ptr<Controller> controller = MakeController(opt.controller, rig);
@@ -210,6 +213,7 @@ int Run(const RunOptions& opt) {
 Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<RunOptions>();
   sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
+  sub.add_option("--set", opt->sets, "KEY=VALUE: override one config value, e.g. --set mpc.horizon=50 (repeatable)");
   sub.add_option("--emulator-config", opt->emulator_config, "emulator parameters")->capture_default_str();
   sub.add_option("--controller", opt->controller, "mpc, pi, pi_report, lqr or lqi")->capture_default_str();
   sub.add_option("--plant", opt->plant, kPlantHelp)->capture_default_str();

@@ -7,7 +7,10 @@
 namespace rigmpc {
 
 SimulationSetup LoadSimulationSetup(const std::string& rig_yaml, const std::string& emulator_yaml) {
-  const RigConfigFile rig = LoadRigConfig(rig_yaml);
+  return LoadSimulationSetup(LoadRigConfig(rig_yaml), emulator_yaml);
+}
+
+SimulationSetup LoadSimulationSetup(const RigConfigFile& rig, const std::string& emulator_yaml) {
   SimulationSetup s;
   s.plant = rig.plant;
   s.estimator = ParseEstimatorConfig(rig.root["estimator"]);

@@ -11,4 +11,4 @@ reference:
 brake:
   - {t: 0.0, hold: 0.0}
   - {t: 1.2, hold: 0.5}
-  - {t: 1.8, hold: 0.0}
+  - {t: 1.6, hold: 0.0}

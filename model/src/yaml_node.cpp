@@ -52,6 +52,63 @@ void YamlNode::Fail(const std::string& message) const {
   throw ConfigError(s.str());
 }
 
+void YamlNode::Override(const std::string& dotted_path, const std::string& value) {
+  // Split "a.b[1].c" into the keys a, b, [1], c; an index is kept as "[1]".
+  std::vector<std::string> parts;
+  std::string cur;
+  for (char ch : dotted_path) {
+    if (ch == '.' || ch == '[') {
+      if (!cur.empty()) parts.push_back(cur);
+      cur = ch == '[' ? "[" : "";
+    } else if (ch == ']') {
+      parts.push_back(cur + "]");
+      cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
+  if (!cur.empty()) parts.push_back(cur);
+  if (parts.empty()) throw ConfigError(file_ + ": override: empty key path");
+  const auto parse_index = [&](const std::string& part) -> std::size_t {
+    const std::string digits = part.substr(1, part.size() - 2);
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos)
+      throw ConfigError("override " + dotted_path + ": bad index '" + part + "'");
+    return std::stoul(digits);
+  };
+  YAML::Node replacement;
+  try {
+    replacement = YAML::Load(value);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError("override " + dotted_path + "=" + value + ": YAML syntax error: " + e.msg);
+  }
+  // YAML::Node's assignment writes through to the tree, so the walk re-seats an optional instead.
+  std::optional<YamlNode> at(*this);
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    const std::string& part = parts[i];
+    if (part.front() == '[') {
+      const std::size_t index = parse_index(part);
+      const std::vector<YamlNode> items = at->Items();
+      if (index >= items.size())
+        at->Fail("override " + dotted_path + ": no element " + std::to_string(index) + " (it has " +
+                 std::to_string(items.size()) + ")");
+      at.emplace(items[index]);
+    } else {
+      at.emplace((*at)[part]);
+    }
+  }
+  const std::string& last = parts.back();
+  YAML::Node target = at->node_;
+  if (last.front() == '[') {
+    const std::size_t index = parse_index(last);
+    if (!target.IsSequence() || index >= target.size())
+      at->Fail("override " + dotted_path + ": no element " + std::to_string(index));
+    target[index] = replacement;
+  } else {
+    if (!target.IsMap()) at->Fail("override " + dotted_path + ": expected a map");
+    target[last] = replacement;
+  }
+}
+
 bool YamlNode::Has(const std::string& key) const {
   if (!node_.IsMap()) return false;
   for (const auto& kv : node_)

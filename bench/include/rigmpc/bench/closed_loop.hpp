@@ -10,6 +10,7 @@
 #include "rigmpc/estimator/speed_estimator.hpp"
 #include "rigmpc/model/emulator_config.hpp"
 #include "rigmpc/model/plant_config.hpp"
+#include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/model/scenario.hpp"
 #include "rigmpc/model/tick_record.hpp"
 
@@ -24,6 +25,8 @@ struct SimulationSetup {
 
 /// The shipped config/rig.yaml and config/emulator.yaml under `source_dir`.
 SimulationSetup LoadSimulationSetup(const std::string& rig_yaml, const std::string& emulator_yaml);
+/// The same from a loaded (possibly overridden) rig config.
+SimulationSetup LoadSimulationSetup(const RigConfigFile& rig, const std::string& emulator_yaml);
 
 struct SimulationRun {
   std::vector<TickRecord> records;

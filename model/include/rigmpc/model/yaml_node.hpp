@@ -46,6 +46,12 @@ class YamlNode {
   bool IsSequence() const { return node_.IsSequence(); }
   bool IsScalar() const { return node_.IsScalar(); }
 
+  /// A command-line override: replaces (or adds) the value at a dotted key path such as
+  /// "mpc.horizon" or "plant.motors[1].tau" with the YAML text `value` ("50", "[0.002, 0.4]").
+  /// Every map and sequence on the way must exist; the parsers that read the tree afterwards
+  /// reject unknown keys and bad values as they do for the file.
+  void Override(const std::string& dotted_path, const std::string& value);
+
   /// Throws ConfigError "file:line:col: path: message" at this node.
   [[noreturn]] void Fail(const std::string& message) const;
   const std::string& path() const { return path_; }
