@@ -22,7 +22,9 @@ constexpr double kPrimalReg = 1e-10;   // rho on the H block
 constexpr double kDualReg = 1e-9;      // delta on the equality rows
 constexpr double kFreeRowW = 1e30;     // W of a row with no finite side (its multiplier stays 0)
 constexpr double kFractionToBoundary = 0.995;
-constexpr int kRefinementSteps = 3;
+constexpr int kRefinementSteps = 2;
+constexpr double kRefinementTolerance = 1e-9;
+constexpr double kWarmFloor = 1e-4;
 
 void CheckVector(const Eigen::VectorXd& v, Eigen::Index size, const char* field) {
   if (v.size() != size) {
@@ -243,25 +245,70 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
   li_.assign(static_cast<std::size_t>(std::max(lp_[nk], 1)), 0);
   lx_.assign(static_cast<std::size_t>(std::max(lp_[nk], 1)), 0.0);
   d_.assign(nk, 0.0);
+  inv_d_.assign(nk, 0.0);
   y_work_.assign(nk, 0.0);
+  // The rest of the symbolic work, once: ldl_numeric finds the nonzero pattern of each row of L
+  // (by walking the elimination tree from the row's entries) at every call; the pattern is that of
+  // the matrix, so record it here, in ldl_numeric's order, with each entry's position in L
+  // (ldl_numeric puts L(k, i) at the next free place of column i, rows ascending), and L's row
+  // indices. Factor() then replays ldl_numeric's arithmetic only.
+  sched_start_.assign(nk + 1, 0);
+  sched_col_.clear();
+  sched_pos_.clear();
+  {
+    std::vector<int> used(nk, 0);
+    for (int k = 0; k < nk_; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      int top = nk_;
+      flag_[kk] = k;
+      for (int p = k_col_[kk]; p < k_col_[kk + 1]; ++p) {
+        int i = k_row_[static_cast<std::size_t>(p)];
+        if (i > k) continue;
+        int len = 0;
+        for (; flag_[static_cast<std::size_t>(i)] != k; i = parent_[static_cast<std::size_t>(i)]) {
+          pattern_[static_cast<std::size_t>(len++)] = i;
+          flag_[static_cast<std::size_t>(i)] = k;
+        }
+        while (len > 0) pattern_[static_cast<std::size_t>(--top)] = pattern_[static_cast<std::size_t>(--len)];
+      }
+      for (; top < nk_; ++top) {
+        const auto i = static_cast<std::size_t>(pattern_[static_cast<std::size_t>(top)]);
+        const int pos = lp_[i] + used[i]++;
+        sched_col_.push_back(static_cast<int>(i));
+        sched_pos_.push_back(pos);
+        li_[static_cast<std::size_t>(pos)] = k;
+      }
+      sched_start_[kk + 1] = static_cast<int>(sched_col_.size());
+    }
+    for (int k = 0; k < nk_; ++k)
+      if (used[static_cast<std::size_t>(k)] != lnz_[static_cast<std::size_t>(k)])
+        throw std::logic_error("SparseQpSolver: the recorded factor pattern disagrees with ldl_symbolic");
+  }
   w_diag_.setZero(nk_);
 
   const auto nc = static_cast<std::size_t>(nc_);
   has_l_.assign(nc, 0);
   has_u_.assign(nc, 0);
   is_eq_.assign(nc, 0);
-  for (Eigen::VectorXd* v : {&l_eff_, &u_eff_, &y_, &cz_, &tl_, &tu_, &ll_, &lu_, &rpl_, &rpu_, &dy_,
-                             &dtl_, &dtu_, &dll_, &dlu_, &e_, &dd_, &rcl_, &rcu_, &corr_,
-                             &atl_, &atu_, &all_, &alu_, &ymult_}) {
+  side_l_.assign(nc, -1);
+  side_u_.assign(nc, -1);
+  side_c_.assign(2 * nc, 0);
+  eq_c_.assign(nc, 0);
+  ns_ = neq_ = 0;
+  for (Eigen::VectorXd* v : {&side_sig_, &side_b_, &t_, &lam_, &dt_, &dlam_, &rps_, &rcs_, &its_, &at_, &al_})
+    v->setZero(2 * nc_);
+  for (Eigen::VectorXd* v : {&l_eff_, &u_eff_, &y_, &cz_, &tl_, &tu_, &ll_, &lu_, &dy_, &e_, &dd_, &corr_,
+                             &ymult_, &prev_tl_, &prev_tu_, &prev_ll_, &prev_lu_, &prev_y_}) {
     v->setZero(nc_);
   }
-  for (Eigen::VectorXd* v : {&z_, &rd_, &dz_, &tmp_n_}) v->setZero(n_);
+  for (Eigen::VectorXd* v : {&z_, &rd_, &dz_, &tmp_n_, &prev_z_}) v->setZero(n_);
   for (Eigen::VectorXd* v : {&rhs_, &sol_, &res_, &tmp_k_, &perm_x_, &true_diag_}) v->setZero(nk_);
+  have_prev_ = false;
+  warm_requested_ = false;
 
   ResizeOutputs({n_, m_});
   set_up_ = true;
 }
-
 bool SparseQpSolver::UpdateVectors(const Eigen::Ref<const Eigen::VectorXd>& g,
                                    const Eigen::Ref<const Eigen::VectorXd>& lb,
                                    const Eigen::Ref<const Eigen::VectorXd>& ub,
@@ -314,63 +361,125 @@ void SparseQpSolver::AddCTranspose(const Eigen::VectorXd& y, Eigen::VectorXd& ou
 }
 
 void SparseQpSolver::Factor() noexcept {
-  // D per constraint from the current slacks and multipliers.
-  for (int c = 0; c < nc_; ++c) {
-    const auto k = static_cast<std::size_t>(c);
-    double d = 0.0;
-    if (has_l_[k]) d += ll_(c) / tl_(c);
-    if (has_u_[k]) d += lu_(c) / tu_(c);
-    dd_(c) = d;
+  // D per constraint from the current slacks and multipliers; 1/t per side (reused by both
+  // directions of the iteration).
+  double* dd = dd_.data();
+  std::fill(dd, dd + nc_, 0.0);
+  const int* sc = side_c_.data();
+  const double* t = t_.data();
+  const double* lam = lam_.data();
+  double* it = its_.data();
+  for (int s = 0; s < ns_; ++s) {
+    it[s] = 1.0 / t[s];
+    dd[sc[s]] += lam[s] * it[s];
   }
   for (int k = 0; k < n_; ++k) {
-    const double h = h_val_[static_cast<std::size_t>(h_col_[static_cast<std::size_t>(k) + 1] - 1)];
-    const double box = slot_of_[static_cast<std::size_t>(k)] < 0 ? dd_(k) : 0.0;
-    const int pos = diag_pos_[static_cast<std::size_t>(k)];
-    k_val_[static_cast<std::size_t>(pos)] = h + box + kPrimalReg;
-    true_diag_(pinv_[static_cast<std::size_t>(k)]) = h + box;
+    const auto kk = static_cast<std::size_t>(k);
+    const double h = h_val_[static_cast<std::size_t>(h_col_[kk + 1] - 1)];
+    const double box = slot_of_[kk] < 0 ? dd[k] : 0.0;
+    k_val_[static_cast<std::size_t>(diag_pos_[kk])] = h + box + kPrimalReg;
+    true_diag_(pinv_[kk]) = h + box;
   }
   for (int s = 0; s < nk_ - n_; ++s) {
     const int c = slot_constraint_[static_cast<std::size_t>(s)];
-    const auto ck = static_cast<std::size_t>(c);
     double w_reg, w_true;
-    if (is_eq_[ck]) {
+    if (is_eq_[static_cast<std::size_t>(c)]) {
       w_reg = kDualReg;
       w_true = 0.0;
-    } else if (dd_(c) > 1.0 / kFreeRowW) {
-      w_reg = w_true = 1.0 / dd_(c);
+    } else if (dd[c] > 1.0 / kFreeRowW) {
+      w_reg = w_true = 1.0 / dd[c];
     } else {
       w_reg = w_true = kFreeRowW;
     }
-    const int orig = n_ + s;
-    k_val_[static_cast<std::size_t>(diag_pos_[static_cast<std::size_t>(orig)])] = -w_reg;
-    true_diag_(pinv_[static_cast<std::size_t>(orig)]) = -w_true;
+    const auto orig = static_cast<std::size_t>(n_ + s);
+    k_val_[static_cast<std::size_t>(diag_pos_[orig])] = -w_reg;
+    true_diag_(pinv_[orig]) = -w_true;
   }
+  factor_ok_ = NumericFactor();
+}
+
+bool SparseQpSolver::NumericFactor() noexcept {
+  // ldl_numeric's up-looking LDL' (row k of L from a sparse triangular solve with the rows above),
+  // on the pattern recorded at Setup: same operations in the same order, without the elimination
+  // tree walk, and with 1/D kept so that each L entry is a product.
+  const int* kc = k_col_.data();
+  const int* kr = k_row_.data();
+  const double* kv = k_val_.data();
+  const int* lp = lp_.data();
+  const int* li = li_.data();
+  double* lx = lx_.data();
+  double* d = d_.data();
+  double* inv_d = inv_d_.data();
+  double* y = y_work_.data();
+  const int* ss = sched_start_.data();
+  const int* sc = sched_col_.data();
+  const int* sp = sched_pos_.data();
+  for (int k = 0; k < nk_; ++k) {
+    for (int p = kc[k]; p < kc[k + 1]; ++p) y[kr[p]] += kv[p];
+    double dk = y[k];
+    y[k] = 0.0;
+    for (int q = ss[k]; q < ss[k + 1]; ++q) {
+      const int i = sc[q];
+      const int pos = sp[q];
+      const double yi = y[i];
+      y[i] = 0.0;
+      for (int p = lp[i]; p < pos; ++p) y[li[p]] -= lx[p] * yi;
+      const double lki = yi * inv_d[i];
+      dk -= lki * yi;
+      lx[pos] = lki;
+    }
+    d[k] = dk;
+    if (dk == 0.0) return false;
+    inv_d[k] = 1.0 / dk;
+  }
+  return true;
+}
+
+bool SparseQpSolver::ReferenceFactorAgrees(double tolerance) {
+  // The KKT matrix at the last iterate, factored by Factor() and by SuiteSparse's ldl_numeric.
+  if (!set_up_) return false;
+  Factor();
+  if (!factor_ok_) return false;
+  const std::vector<double> lx = lx_, d = d_;
+  std::vector<int> lnz(lnz_.size()), li(li_.size());
+  std::vector<double> lx_ref(lx_.size()), d_ref(d_.size()), y(y_work_.size(), 0.0);
   const int done = ldl_numeric(nk_, k_col_.data(), k_row_.data(), k_val_.data(), lp_.data(),
-                               parent_.data(), lnz_.data(), li_.data(), lx_.data(), d_.data(),
-                               y_work_.data(), pattern_.data(), flag_.data(), nullptr, nullptr);
-  factor_ok_ = done == nk_;
+                               parent_.data(), lnz.data(), li.data(), lx_ref.data(), d_ref.data(),
+                               y.data(), pattern_.data(), flag_.data(), nullptr, nullptr);
+  if (done != nk_ || li != li_) return false;
+  double err = 0.0;
+  for (std::size_t p = 0; p < lx.size(); ++p) err = std::max(err, std::abs(lx[p] - lx_ref[p]));
+  for (std::size_t k = 0; k < d.size(); ++k) err = std::max(err, std::abs(d[k] - d_ref[k]) / (1.0 + std::abs(d_ref[k])));
+  return err <= tolerance;
 }
 
 void SparseQpSolver::KktTimes(const Eigen::VectorXd& x, Eigen::VectorXd& out) const noexcept {
   // Permuted space, unregularized diagonal.
-  out.setZero();
+  const int* col = k_col_.data();
+  const int* row = k_row_.data();
+  const double* val = k_val_.data();
+  const double* xv = x.data();
+  double* o = out.data();
+  for (int j = 0; j < nk_; ++j) o[j] = true_diag_(j) * xv[j];
   for (int j = 0; j < nk_; ++j) {
-    for (int p = k_col_[static_cast<std::size_t>(j)]; p < k_col_[static_cast<std::size_t>(j) + 1]; ++p) {
-      const int i = k_row_[static_cast<std::size_t>(p)];
-      if (i == j) {
-        out(j) += true_diag_(j) * x(j);
-      } else {
-        const double v = k_val_[static_cast<std::size_t>(p)];
-        out(i) += v * x(j);
-        out(j) += v * x(i);
-      }
+    const double xj = xv[j];
+    double acc = 0.0;
+    for (int p = col[j]; p < col[j + 1]; ++p) {
+      const int i = row[p];
+      if (i == j) continue;
+      o[i] += val[p] * xj;
+      acc += val[p] * xv[i];
     }
+    o[j] += acc;
   }
 }
 
 void SparseQpSolver::SolveKkt(Eigen::VectorXd& rhs_sol) noexcept {
-  // perm_x_ = P b; x = K_reg^-1 P b; refine against K_true; rhs_sol = P' x.
-  for (int k = 0; k < nk_; ++k) perm_x_(k) = rhs_sol(perm_[static_cast<std::size_t>(k)]);
+  // perm_x_ = P b; x = K_reg^-1 P b; refined against K_true only while the residual of the
+  // regularized solution is above kRefinementTolerance (rarely: late, ill-conditioned iterations);
+  // rhs_sol = P' x.
+  const int* perm = perm_.data();
+  for (int k = 0; k < nk_; ++k) perm_x_(k) = rhs_sol(perm[k]);
   sol_ = perm_x_;
   ldl_lsolve(nk_, sol_.data(), lp_.data(), li_.data(), lx_.data());
   ldl_dsolve(nk_, sol_.data(), d_.data());
@@ -379,74 +488,64 @@ void SparseQpSolver::SolveKkt(Eigen::VectorXd& rhs_sol) noexcept {
   for (int step = 0; step < kRefinementSteps; ++step) {
     KktTimes(sol_, res_);
     res_ = perm_x_ - res_;
-    if (res_.lpNorm<Eigen::Infinity>() <= 1e-14 * scale) break;
+    if (res_.lpNorm<Eigen::Infinity>() <= kRefinementTolerance * scale) break;
     ldl_lsolve(nk_, res_.data(), lp_.data(), li_.data(), lx_.data());
     ldl_dsolve(nk_, res_.data(), d_.data());
     ldl_ltsolve(nk_, res_.data(), lp_.data(), li_.data(), lx_.data());
     sol_ += res_;
   }
-  for (int k = 0; k < nk_; ++k) rhs_sol(perm_[static_cast<std::size_t>(k)]) = sol_(k);
+  for (int k = 0; k < nk_; ++k) rhs_sol(perm[k]) = sol_(k);
 }
 
-bool SparseQpSolver::Direction(const Eigen::VectorXd& rc_l, const Eigen::VectorXd& rc_u) noexcept {
-  // e_c: dy_c = D_c (a_c dz) + e_c for an inequality.
-  for (int c = 0; c < nc_; ++c) {
-    const auto k = static_cast<std::size_t>(c);
-    double e = 0.0;
-    if (!is_eq_[k]) {
-      if (has_u_[k]) e += (rc_u(c) - lu_(c) * rpu_(c)) / tu_(c);
-      if (has_l_[k]) e -= (rc_l(c) - ll_(c) * rpl_(c)) / tl_(c);
-    }
-    e_(c) = e;
-  }
+bool SparseQpSolver::Direction() noexcept {
+  // Per side s of constraint c (sigma = +1 lower, -1 upper): dt = sigma a_c dz + rp, and
+  // dlambda = (rc - lambda dt) / t, so that dy_c = sum -sigma dlambda = D_c a_c dz + e_c with
+  // e_c = sum -sigma (rc - lambda rp) / t.
+  const int* sc = side_c_.data();
+  const double* sig = side_sig_.data();
+  const double* lam = lam_.data();
+  const double* it = its_.data();
+  const double* rc = rcs_.data();
+  const double* rp = rps_.data();
+  double* e = e_.data();
+  std::fill(e, e + nc_, 0.0);
+  for (int s = 0; s < ns_; ++s) e[sc[s]] -= sig[s] * (rc[s] - lam[s] * rp[s]) * it[s];
   for (int k = 0; k < n_; ++k)
-    rhs_(k) = -rd_(k) - (slot_of_[static_cast<std::size_t>(k)] < 0 ? e_(k) : 0.0);
+    rhs_(k) = -rd_(k) - (slot_of_[static_cast<std::size_t>(k)] < 0 ? e[k] : 0.0);
   for (int s = 0; s < nk_ - n_; ++s) {
     const int c = slot_constraint_[static_cast<std::size_t>(s)];
-    const auto ck = static_cast<std::size_t>(c);
     double f;
-    if (is_eq_[ck]) f = l_eff_(c) - cz_(c);
-    else if (dd_(c) > 1.0 / kFreeRowW) f = -e_(c) / dd_(c);
+    if (is_eq_[static_cast<std::size_t>(c)]) f = l_eff_(c) - cz_(c);
+    else if (dd_(c) > 1.0 / kFreeRowW) f = -e[c] / dd_(c);
     else f = 0.0;
     rhs_(n_ + s) = f;
   }
   SolveKkt(rhs_);
   dz_ = rhs_.head(n_);
   ConstraintValues(dz_, corr_);  // a_c dz
-  for (int c = 0; c < nc_; ++c) {
-    const auto k = static_cast<std::size_t>(c);
-    const int s = slot_of_[k];
-    const double adz = corr_(c);
-    dy_(c) = s >= 0 ? rhs_(n_ + s) : dd_(c) * adz + e_(c);
-    if (is_eq_[k]) continue;
-    if (has_l_[k]) {
-      dtl_(c) = adz + rpl_(c);
-      dll_(c) = (rc_l(c) - ll_(c) * dtl_(c)) / tl_(c);
-    }
-    if (has_u_[k]) {
-      dtu_(c) = -adz + rpu_(c);
-      dlu_(c) = (rc_u(c) - lu_(c) * dtu_(c)) / tu_(c);
-    }
+  for (int q = 0; q < neq_; ++q) {
+    const int c = eq_c_[static_cast<std::size_t>(q)];
+    dy_(c) = rhs_(n_ + slot_of_[static_cast<std::size_t>(c)]);
   }
-  return dz_.allFinite() && dy_.allFinite();
+  const double* adz = corr_.data();
+  double* dt = dt_.data();
+  double* dl = dlam_.data();
+  for (int s = 0; s < ns_; ++s) {
+    dt[s] = sig[s] * adz[sc[s]] + rp[s];
+    dl[s] = (rc[s] - lam[s] * dt[s]) * it[s];
+  }
+  return rhs_.allFinite();
 }
 
 double SparseQpSolver::StepToBoundary(double fraction) const noexcept {
   double alpha = 1.0 / fraction;
-  auto limit = [&alpha](double v, double dv) {
-    if (dv < 0.0) alpha = std::min(alpha, -v / dv);
-  };
-  for (int c = 0; c < nc_; ++c) {
-    const auto k = static_cast<std::size_t>(c);
-    if (is_eq_[k]) continue;
-    if (has_l_[k]) {
-      limit(tl_(c), dtl_(c));
-      limit(ll_(c), dll_(c));
-    }
-    if (has_u_[k]) {
-      limit(tu_(c), dtu_(c));
-      limit(lu_(c), dlu_(c));
-    }
+  const double* t = t_.data();
+  const double* lam = lam_.data();
+  const double* dt = dt_.data();
+  const double* dl = dlam_.data();
+  for (int s = 0; s < ns_; ++s) {
+    if (dt[s] < 0.0) alpha = std::min(alpha, -t[s] / dt[s]);
+    if (dl[s] < 0.0) alpha = std::min(alpha, -lam[s] / dl[s]);
   }
   return std::min(1.0, fraction * alpha);
 }
@@ -454,23 +553,82 @@ double SparseQpSolver::StepToBoundary(double fraction) const noexcept {
 bool SparseQpSolver::Infeasible() noexcept {
   // Farkas: y = lambda_u - lambda_l (and the equalities' y) with C'y ~ 0 and u'lambda_u -
   // l'lambda_l < 0 proves that no z satisfies the constraints.
-  double big = 0.0;
-  for (int c = 0; c < nc_; ++c) big = std::max({big, std::abs(ymult_(c))});
-  if (big < 1e8) return false;
+  const double big = ymult_.lpNorm<Eigen::Infinity>();
+  if (!(big >= 1e8)) return false;
   double support = 0.0;
-  for (int c = 0; c < nc_; ++c) {
-    const auto k = static_cast<std::size_t>(c);
-    if (is_eq_[k]) {
-      support += ymult_(c) * l_eff_(c);
-      continue;
-    }
-    if (has_u_[k]) support += lu_(c) * u_eff_(c);
-    if (has_l_[k]) support -= ll_(c) * l_eff_(c);
+  for (int q = 0; q < neq_; ++q) {
+    const int c = eq_c_[static_cast<std::size_t>(q)];
+    support += ymult_(c) * l_eff_(c);
   }
+  for (int s = 0; s < ns_; ++s) support -= side_sig_(s) * lam_(s) * side_b_(s);
   Eigen::VectorXd& cty = tmp_n_;
   cty.setZero();
   AddCTranspose(ymult_, cty);
   return cty.lpNorm<Eigen::Infinity>() <= 1e-6 * big && support < -1e-6 * big;
+}
+
+void SparseQpSolver::ShiftWarmStart(int stage_vars, int stage_rows) noexcept {
+  warm_requested_ = set_up_ && have_prev_ && stage_vars >= 0 && stage_vars <= n_ && stage_rows >= 0 &&
+                    stage_rows <= m_;
+  warm_stage_vars_ = stage_vars;
+  warm_stage_rows_ = stage_rows;
+}
+
+namespace {
+// The source of entry k after a shift by one stage of `stage` entries: the next stage's entry;
+// the last whole stage keeps its own; entries past the whole stages (a slack) keep theirs.
+int ShiftSource(int k, int count, int stage) noexcept {
+  if (stage <= 0) return k;
+  const int staged = count / stage * stage;
+  return k + stage < staged ? k + stage : k;
+}
+}  // namespace
+
+void SparseQpSolver::InitialPoint() noexcept {
+  const bool warm = warm_requested_;
+  warm_requested_ = false;
+  if (warm) {
+    // The previous solution shifted by one stage; slacks from the new constraint values and
+    // multipliers from the previous ones, both kept off zero by kWarmFloor (an interior point
+    // started on the boundary stalls).
+    for (int k = 0; k < n_; ++k) z_(k) = prev_z_(ShiftSource(k, n_, warm_stage_vars_));
+    ConstraintValues(z_, cz_);
+    for (int c = 0; c < nc_; ++c) {
+      const int src = c < n_ ? ShiftSource(c, n_, warm_stage_vars_)
+                             : n_ + ShiftSource(c - n_, m_, warm_stage_rows_);
+      const auto k = static_cast<std::size_t>(c);
+      if (is_eq_[k]) y_(c) = prev_y_(src);
+      if (side_l_[k] >= 0) {
+        const int s = side_l_[k];
+        t_(s) = std::max(cz_(c) - l_eff_(c), kWarmFloor);
+        lam_(s) = std::max(prev_ll_(src), kWarmFloor);
+      }
+      if (side_u_[k] >= 0) {
+        const int s = side_u_[k];
+        t_(s) = std::max(u_eff_(c) - cz_(c), kWarmFloor);
+        lam_(s) = std::max(prev_lu_(src), kWarmFloor);
+      }
+    }
+    return;
+  }
+  // Cold: z = 0 moved into the box, unit slacks at least, unit multipliers.
+  for (int k = 0; k < n_; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    double v = 0.0;
+    if (has_l_[kk] && has_u_[kk]) {
+      if (v <= l_eff_(k) || v >= u_eff_(k)) v = 0.5 * (l_eff_(k) + u_eff_(k));
+    } else if (has_l_[kk] && v <= l_eff_(k)) {
+      v = l_eff_(k) + 1.0;
+    } else if (has_u_[kk] && v >= u_eff_(k)) {
+      v = u_eff_(k) - 1.0;
+    }
+    z_(k) = v;
+  }
+  ConstraintValues(z_, cz_);
+  for (int s = 0; s < ns_; ++s) {
+    t_(s) = std::max(side_sig_(s) * (cz_(side_c_[static_cast<std::size_t>(s)]) - side_b_(s)), 1.0);
+    lam_(s) = 1.0;
+  }
 }
 
 QpResult SparseQpSolver::Solve() noexcept {
@@ -482,6 +640,7 @@ QpResult SparseQpSolver::Solve() noexcept {
   // Sides of each constraint for this solve.
   bool bad = !g_.allFinite();
   bool infeasible = false;
+  ns_ = neq_ = 0;
   for (int c = 0; c < nc_; ++c) {
     const auto k = static_cast<std::size_t>(c);
     double l = lo_(c), u = hi_(c);
@@ -491,6 +650,7 @@ QpResult SparseQpSolver::Solve() noexcept {
     if (l == u && std::isfinite(l)) {
       if (slot_of_[k] >= 0) {
         is_eq_[k] = 1;
+        eq_c_[static_cast<std::size_t>(neq_++)] = c;
       } else {  // fixed after Setup without a slot: a thin interval inside the tolerance
         l -= 0.25 * settings_.primal_tolerance;
         u += 0.25 * settings_.primal_tolerance;
@@ -500,75 +660,67 @@ QpResult SparseQpSolver::Solve() noexcept {
     u_eff_(c) = u;
     has_l_[k] = !is_eq_[k] && l > -kInf;
     has_u_[k] = !is_eq_[k] && u < kInf;
+    side_l_[k] = side_u_[k] = -1;
+    if (has_l_[k]) {
+      side_l_[k] = ns_;
+      side_c_[static_cast<std::size_t>(ns_)] = c;
+      side_sig_(ns_) = 1.0;
+      side_b_(ns_++) = l;
+    }
+    if (has_u_[k]) {
+      side_u_[k] = ns_;
+      side_c_[static_cast<std::size_t>(ns_)] = c;
+      side_sig_(ns_) = -1.0;
+      side_b_(ns_++) = u;
+    }
   }
+  y_.setZero();
   if (bad || infeasible) {
+    warm_requested_ = false;
     z_.setZero();
-    tl_.setZero();
-    tu_.setZero();
-    ll_.setZero();
-    lu_.setZero();
-    y_.setZero();
+    t_.setZero();
+    lam_.setZero();
     Finish(bad ? QpStatus::kNumericalError : QpStatus::kInfeasible, 0, &result);
     return result;
   }
-
-  // Infeasible start: z = 0 moved into the box, unit slacks at least, unit multipliers.
-  int pairs = 0;
-  for (int k = 0; k < n_; ++k) {
-    double v = 0.0;
-    if (has_l_[static_cast<std::size_t>(k)] && has_u_[static_cast<std::size_t>(k)]) {
-      if (v <= l_eff_(k) || v >= u_eff_(k)) v = 0.5 * (l_eff_(k) + u_eff_(k));
-    } else if (has_l_[static_cast<std::size_t>(k)] && v <= l_eff_(k)) {
-      v = l_eff_(k) + 1.0;
-    } else if (has_u_[static_cast<std::size_t>(k)] && v >= u_eff_(k)) {
-      v = u_eff_(k) - 1.0;
-    }
-    z_(k) = v;
-  }
-  ConstraintValues(z_, cz_);
-  y_.setZero();
-  for (int c = 0; c < nc_; ++c) {
-    const auto k = static_cast<std::size_t>(c);
-    tl_(c) = has_l_[k] ? std::max(cz_(c) - l_eff_(c), 1.0) : 0.0;
-    tu_(c) = has_u_[k] ? std::max(u_eff_(c) - cz_(c), 1.0) : 0.0;
-    ll_(c) = has_l_[k] ? 1.0 : 0.0;
-    lu_(c) = has_u_[k] ? 1.0 : 0.0;
-    pairs += (has_l_[k] ? 1 : 0) + (has_u_[k] ? 1 : 0);
-  }
-  dtl_.setZero();
-  dtu_.setZero();
-  dll_.setZero();
-  dlu_.setZero();
+  InitialPoint();
+  const int pairs = ns_;
+  dt_.head(ns_).setZero();
+  dlam_.head(ns_).setZero();
 
   const int cap = settings_.max_iterations > 0 ? settings_.max_iterations : kDefaultIterationCap;
   const double primal_tol = 0.1 * settings_.primal_tolerance;
   const double dual_tol = kDualTolerance * (1.0 + g_.lpNorm<Eigen::Infinity>());
   QpStatus status = QpStatus::kMaxIterations;
+  const int* sc = side_c_.data();
+  const double* sig = side_sig_.data();
+  const double* sb = side_b_.data();
+  double* t = t_.data();
+  double* lam = lam_.data();
+  double* rps = rps_.data();
+  double* rcs = rcs_.data();
   int it = 0;
   for (;; ++it) {
     // Residuals at the current iterate.
     ConstraintValues(z_, cz_);
+    const double* cz = cz_.data();
     double rp = 0.0, comp = 0.0, mu = 0.0;
-    for (int c = 0; c < nc_; ++c) {
-      const auto k = static_cast<std::size_t>(c);
-      if (is_eq_[k]) {
-        ymult_(c) = y_(c);
-        rp = std::max(rp, std::abs(cz_(c) - l_eff_(c)));
-        continue;
-      }
-      ymult_(c) = lu_(c) - ll_(c);
-      if (has_l_[k]) {
-        rpl_(c) = cz_(c) - l_eff_(c) - tl_(c);
-        rp = std::max(rp, std::abs(rpl_(c)));
-        comp = std::max(comp, tl_(c) * ll_(c));
-        mu += tl_(c) * ll_(c);
-      }
-      if (has_u_[k]) {
-        rpu_(c) = u_eff_(c) - cz_(c) - tu_(c);
-        rp = std::max(rp, std::abs(rpu_(c)));
-        comp = std::max(comp, tu_(c) * lu_(c));
-        mu += tu_(c) * lu_(c);
-      }
+    ymult_.setZero();
+    double* ym = ymult_.data();
+    for (int q = 0; q < neq_; ++q) {
+      const int c = eq_c_[static_cast<std::size_t>(q)];
+      ym[c] = y_(c);
+      rp = std::max(rp, std::abs(cz[c] - l_eff_(c)));
+    }
+    for (int s = 0; s < ns_; ++s) {
+      const int c = sc[s];
+      const double r = sig[s] * (cz[c] - sb[s]) - t[s];
+      rps[s] = r;
+      rp = std::max(rp, std::abs(r));
+      const double p = t[s] * lam[s];
+      comp = std::max(comp, p);
+      mu += p;
+      ym[c] -= sig[s] * lam[s];
     }
     mu = pairs > 0 ? mu / pairs : 0.0;
     HTimes(z_, rd_);
@@ -595,57 +747,38 @@ QpResult SparseQpSolver::Solve() noexcept {
       break;
     }
     // Predictor (affine scaling).
-    for (int c = 0; c < nc_; ++c) {
-      rcl_(c) = -tl_(c) * ll_(c);
-      rcu_(c) = -tu_(c) * lu_(c);
-    }
-    if (!Direction(rcl_, rcu_)) {
+    for (int s = 0; s < ns_; ++s) rcs[s] = -t[s] * lam[s];
+    if (!Direction()) {
       status = QpStatus::kNumericalError;
       break;
     }
-    double sigma = 0.0;
     if (pairs > 0) {
       const double a = StepToBoundary(1.0);
+      const double* dt = dt_.data();
+      const double* dl = dlam_.data();
       double mu_aff = 0.0;
-      for (int c = 0; c < nc_; ++c) {
-        const auto k = static_cast<std::size_t>(c);
-        if (is_eq_[k]) continue;
-        if (has_l_[k]) mu_aff += (tl_(c) + a * dtl_(c)) * (ll_(c) + a * dll_(c));
-        if (has_u_[k]) mu_aff += (tu_(c) + a * dtu_(c)) * (lu_(c) + a * dlu_(c));
-      }
+      for (int s = 0; s < ns_; ++s) mu_aff += (t[s] + a * dt[s]) * (lam[s] + a * dl[s]);
       mu_aff /= pairs;
-      sigma = std::clamp(mu_aff / mu, 0.0, 1.0);
+      double sigma = std::clamp(mu_aff / mu, 0.0, 1.0);
       sigma = sigma * sigma * sigma;
-      atl_ = dtl_;
-      atu_ = dtu_;
-      all_ = dll_;
-      alu_ = dlu_;
       // Corrector: centring plus the second-order term of the predictor.
-      for (int c = 0; c < nc_; ++c) {
-        rcl_(c) = -tl_(c) * ll_(c) - atl_(c) * all_(c) + sigma * mu;
-        rcu_(c) = -tu_(c) * lu_(c) - atu_(c) * alu_(c) + sigma * mu;
-      }
-      if (!Direction(rcl_, rcu_)) {
+      for (int s = 0; s < ns_; ++s) rcs[s] = -t[s] * lam[s] - dt[s] * dl[s] + sigma * mu;
+      if (!Direction()) {
         status = QpStatus::kNumericalError;
         break;
       }
     }
     const double alpha = pairs > 0 ? StepToBoundary(kFractionToBoundary) : 1.0;
     z_ += alpha * dz_;
-    for (int c = 0; c < nc_; ++c) {
-      const auto k = static_cast<std::size_t>(c);
-      if (is_eq_[k]) {
-        y_(c) += alpha * dy_(c);
-        continue;
-      }
-      if (has_l_[k]) {
-        tl_(c) += alpha * dtl_(c);
-        ll_(c) += alpha * dll_(c);
-      }
-      if (has_u_[k]) {
-        tu_(c) += alpha * dtu_(c);
-        lu_(c) += alpha * dlu_(c);
-      }
+    const double* dt = dt_.data();
+    const double* dl = dlam_.data();
+    for (int s = 0; s < ns_; ++s) {
+      t[s] += alpha * dt[s];
+      lam[s] += alpha * dl[s];
+    }
+    for (int q = 0; q < neq_; ++q) {
+      const int c = eq_c_[static_cast<std::size_t>(q)];
+      y_(c) += alpha * dy_(c);
     }
   }
   Finish(status, it, &result);
@@ -653,6 +786,21 @@ QpResult SparseQpSolver::Solve() noexcept {
 }
 
 void SparseQpSolver::Finish(QpStatus status, int iterations, QpResult* result) noexcept {
+  // Per-constraint slacks and multipliers (for the active set and the next warm start).
+  tl_.setZero();
+  tu_.setZero();
+  ll_.setZero();
+  lu_.setZero();
+  for (int s = 0; s < ns_; ++s) {
+    const int c = side_c_[static_cast<std::size_t>(s)];
+    if (side_sig_(s) > 0) {
+      tl_(c) = t_(s);
+      ll_(c) = lam_(s);
+    } else {
+      tu_(c) = t_(s);
+      lu_(c) = lam_(s);
+    }
+  }
   for (int k = 0; k < n_; ++k) {
     double v = std::isfinite(z_(k)) && status != QpStatus::kNumericalError ? z_(k) : 0.0;
     v = std::min(std::max(v, lo_(k)), hi_(k));  // lb <= ub unless infeasible
@@ -676,6 +824,17 @@ void SparseQpSolver::Finish(QpStatus status, int iterations, QpResult* result) n
     multipliers_(c) = y;
     active_set_[k] = side;
     active += side != ActiveSide::kInactive ? 1 : 0;
+  }
+  // The warm start of a later ShiftWarmStart(): this iterate when it is a usable one.
+  have_prev_ = (status == QpStatus::kSolved || status == QpStatus::kMaxIterations) && z_.allFinite() &&
+               y_.allFinite() && t_.head(ns_).allFinite() && lam_.head(ns_).allFinite();
+  if (have_prev_) {
+    prev_z_ = z_;
+    prev_y_ = y_;
+    prev_tl_ = tl_;
+    prev_tu_ = tu_;
+    prev_ll_ = ll_;
+    prev_lu_ = lu_;
   }
   result->status = status;
   result->iterations = iterations;

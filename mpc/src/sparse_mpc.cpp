@@ -287,6 +287,9 @@ const MpcStep& SparseMpc::Solve(double x0, double d, std::span<const double> r,
   MpcStep& step = step_;
   step.fallback = false;
   step.region = region_;
+  // Warm start: the previous tick's iterate shifted by one stage, when it was solved in this region.
+  if (have_plan_ && plan_region_ == region_) reg.solver.ShiftWarmStart(stage_vars_, stage_rows_);
+  else reg.solver.ClearWarmStart();
   step.qp = reg.solver.Solve();
   const bool usable = (step.qp.status == QpStatus::kSolved || step.qp.status == QpStatus::kMaxIterations) &&
                       reg.solver.solution().allFinite();
@@ -302,6 +305,7 @@ const MpcStep& SparseMpc::Solve(double x0, double d, std::span<const double> r,
     step.v[0] = plan_v_(0);
     step.v[1] = plan_v_(1);
     have_plan_ = true;
+    plan_region_ = region_;
   } else {
     UseFallback(step);
   }

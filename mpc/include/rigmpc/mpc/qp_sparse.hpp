@@ -27,7 +27,8 @@
 // iteration, and the iteration count grows slowly with N.
 //
 // Solve() allocates nothing (allocation_free() is true; tests/sparse proves it). It starts cold
-// every time: warm starts are ignored (an interior point gains little from them).
+// unless ShiftWarmStart() asked for the previous iterate shifted by one stage (the sparse MPC
+// does, tick to tick).
 //
 // Termination: kSolved when the primal residual <= QpSettings::primal_tolerance / 10, the dual
 // residual <= kDualTolerance and every complementarity product <= kComplementarityTolerance;
@@ -94,21 +95,34 @@ class SparseQpSolver final : public QpSolver {
                      const Eigen::Ref<const Eigen::VectorXd>& lbA,
                      const Eigen::Ref<const Eigen::VectorXd>& ubA) noexcept override;
   QpResult Solve() noexcept override;
+  /// Warm start of the next Solve(): the last usable iterate (solution, slacks, multipliers)
+  /// shifted by one stage of a stage-major layout (entry k takes the old k + stage_vars, or
+  /// k + stage_rows for rows; the last whole stage and any entries past the whole stages, such as
+  /// a slack, keep their own), slacks and multipliers kept off zero. Ignored without a usable
+  /// previous iterate. ShiftWarmStart(0, 0) restarts from the last iterate unshifted.
+  void ShiftWarmStart(int stage_vars, int stage_rows) noexcept override;
+  void ClearWarmStart() noexcept override { warm_requested_ = false; }
 
   /// The KKT matrix's dimension and the nonzeros of its LDL' factor (for the docs and tests).
   int kkt_dimension() const noexcept { return nk_; }
   int factor_nonzeros() const noexcept { return lp_.empty() ? 0 : lp_.back(); }
+  /// For the tests (allocates): factors the KKT matrix at the last iterate (after a Solve()) with
+  /// the replayed factorization and with SuiteSparse's ldl_numeric; true when D and L agree to
+  /// `tolerance` (relative for D) and L's row pattern exactly.
+  bool ReferenceFactorAgrees(double tolerance);
 
  private:
   void Factor() noexcept;  // fills the diagonal from t, lambda and factors; sets factor_ok_
+  bool NumericFactor() noexcept;  // LDL' of k_val_ on the recorded pattern
   void SolveKkt(Eigen::VectorXd& rhs_sol) noexcept;  // in the original ordering, with refinement
   void KktTimes(const Eigen::VectorXd& x, Eigen::VectorXd& out) const noexcept;  // unregularized
   void ConstraintValues(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept;  // C z
   void AddCTranspose(const Eigen::VectorXd& y, Eigen::VectorXd& out) const noexcept;  // out += C'y
   void HTimes(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept;
-  // The Newton direction for the complementarity targets rc_l, rc_u: fills dz_, dy_, dtl_, dtu_,
-  // dll_, dlu_. Returns false on a non-finite result.
-  bool Direction(const Eigen::VectorXd& rc_l, const Eigen::VectorXd& rc_u) noexcept;
+  // The Newton direction for the complementarity targets rcs_: fills dz_, dy_ (equalities),
+  // dt_, dlam_. Returns false on a non-finite result.
+  bool Direction() noexcept;
+  void InitialPoint() noexcept;  // cold, or the shifted previous iterate
   double StepToBoundary(double fraction) const noexcept;
   bool Infeasible() noexcept;
   void Finish(QpStatus status, int iterations, QpResult* result) noexcept;
@@ -133,20 +147,32 @@ class SparseQpSolver final : public QpSolver {
   std::vector<int> diag_pos_;           // original index -> position of its diagonal in k_val_
   // LDL's factor and workspace (sized by ldl_symbolic at Setup).
   std::vector<int> lp_, parent_, lnz_, li_, pattern_, flag_;
-  std::vector<double> lx_, d_, y_work_;
+  std::vector<double> lx_, d_, inv_d_, y_work_;
+  // Row k of L: entries sched_col_[q] (the column i) at positions sched_pos_[q] of lx_, for q in
+  // [sched_start_[k], sched_start_[k + 1]), in ldl_numeric's order.
+  std::vector<int> sched_start_, sched_col_, sched_pos_;
   bool factor_ok_{false};
   Eigen::VectorXd w_diag_;
   Eigen::VectorXd true_diag_;  // the unregularized diagonal, permuted (for the refinement)
 
-  // Interior-point state, per constraint c (size nc): which sides are finite this solve.
+  // Per constraint c (size nc): which sides are finite this solve, its sides' indices.
   std::vector<char> has_l_, has_u_, is_eq_;
+  std::vector<int> side_l_, side_u_;
   Eigen::VectorXd l_eff_, u_eff_;
-  Eigen::VectorXd z_, y_, cz_, tl_, tu_, ll_, lu_, rd_, rpl_, rpu_;
-  Eigen::VectorXd dz_, dy_, dtl_, dtu_, dll_, dlu_, e_, dd_;
-  Eigen::VectorXd rcl_, rcu_, rhs_, sol_, res_, corr_, tmp_n_, tmp_k_;
-  Eigen::VectorXd atl_, atu_, all_, alu_;  // the predictor's slack and multiplier steps
+  // Sides (ns_ of them, capacity 2 nc): each finite side of an inequality, lower (sigma = +1,
+  // t = a_c z - l) or upper (sigma = -1, t = u - a_c z), with its slack t and multiplier lambda.
+  int ns_{0}, neq_{0};
+  std::vector<int> side_c_, eq_c_;  // constraint of each side; the equality constraints
+  Eigen::VectorXd side_sig_, side_b_, t_, lam_, dt_, dlam_, rps_, rcs_, its_, at_, al_;
+  Eigen::VectorXd z_, y_, cz_, tl_, tu_, ll_, lu_, rd_;
+  Eigen::VectorXd dz_, dy_, e_, dd_;
+  Eigen::VectorXd rhs_, sol_, res_, corr_, tmp_n_, tmp_k_;
   Eigen::VectorXd ymult_;                  // multipliers in the convention of qp_problem.hpp
   Eigen::VectorXd perm_x_;
+  // The last usable iterate, per constraint (for ShiftWarmStart).
+  bool have_prev_{false}, warm_requested_{false};
+  int warm_stage_vars_{0}, warm_stage_rows_{0};
+  Eigen::VectorXd prev_z_, prev_y_, prev_tl_, prev_tu_, prev_ll_, prev_lu_;
 };
 
 }  // namespace rigmpc

@@ -101,6 +101,7 @@ class SparseMpc {
   std::array<RegionQp, 2> regions_;
   Region region_{Region::kPositive};
   bool have_plan_{false};
+  Region plan_region_{Region::kPositive};
 
   // Last tick's data (for cost() and LiftCommands()).
   double x0_{}, d_{}, constant_{}, cost_{};
