@@ -22,9 +22,10 @@ constexpr double kPrimalReg = 1e-10;   // rho on the H block
 constexpr double kDualReg = 1e-9;      // delta on the equality rows
 constexpr double kFreeRowW = 1e30;     // W of a row with no finite side (its multiplier stays 0)
 constexpr double kFractionToBoundary = 0.995;
-constexpr int kRefinementSteps = 2;
+constexpr int kRefinementSteps = 3;
 constexpr double kRefinementTolerance = 1e-9;
-constexpr double kWarmFloor = 1e-4;
+constexpr double kWarmFloor = 1e-2;
+constexpr double kWarmFloorMultiplier = 1e-2;
 
 void CheckVector(const Eigen::VectorXd& v, Eigen::Index size, const char* field) {
   if (v.size() != size) {
@@ -295,7 +296,7 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
   side_c_.assign(2 * nc, 0);
   eq_c_.assign(nc, 0);
   ns_ = neq_ = 0;
-  for (Eigen::VectorXd* v : {&side_sig_, &side_b_, &t_, &lam_, &dt_, &dlam_, &rps_, &rcs_, &its_, &at_, &al_})
+  for (Eigen::VectorXd* v : {&side_sig_, &side_b_, &t_, &lam_, &dt_, &dlam_, &rps_, &rcs_, &its_, &paff_})
     v->setZero(2 * nc_);
   for (Eigen::VectorXd* v : {&l_eff_, &u_eff_, &y_, &cz_, &tl_, &tu_, &ll_, &lu_, &dy_, &e_, &dd_, &corr_,
                              &ymult_, &prev_tl_, &prev_tu_, &prev_ll_, &prev_lu_, &prev_y_}) {
@@ -361,17 +362,25 @@ void SparseQpSolver::AddCTranspose(const Eigen::VectorXd& y, Eigen::VectorXd& ou
 }
 
 void SparseQpSolver::Factor() noexcept {
-  // D per constraint from the current slacks and multipliers; 1/t per side (reused by both
+  // D per constraint from its sides' slacks and multipliers; 1/t per side (reused by both
   // directions of the iteration).
-  double* dd = dd_.data();
-  std::fill(dd, dd + nc_, 0.0);
-  const int* sc = side_c_.data();
   const double* t = t_.data();
   const double* lam = lam_.data();
+  const int* sl = side_l_.data();
+  const int* su = side_u_.data();
   double* it = its_.data();
-  for (int s = 0; s < ns_; ++s) {
-    it[s] = 1.0 / t[s];
-    dd[sc[s]] += lam[s] * it[s];
+  double* dd = dd_.data();
+  for (int c = 0; c < nc_; ++c) {
+    double d = 0.0;
+    if (const int q = sl[c]; q >= 0) {
+      it[q] = 1.0 / t[q];
+      d += lam[q] * it[q];
+    }
+    if (const int q = su[c]; q >= 0) {
+      it[q] = 1.0 / t[q];
+      d += lam[q] * it[q];
+    }
+    dd[c] = d;
   }
   for (int k = 0; k < n_; ++k) {
     const auto kk = static_cast<std::size_t>(k);
@@ -474,16 +483,14 @@ void SparseQpSolver::KktTimes(const Eigen::VectorXd& x, Eigen::VectorXd& out) co
   }
 }
 
-void SparseQpSolver::SolveKkt(Eigen::VectorXd& rhs_sol) noexcept {
-  // perm_x_ = P b; x = K_reg^-1 P b; refined against K_true only while the residual of the
-  // regularized solution is above kRefinementTolerance (rarely: late, ill-conditioned iterations);
-  // rhs_sol = P' x.
-  const int* perm = perm_.data();
-  for (int k = 0; k < nk_; ++k) perm_x_(k) = rhs_sol(perm[k]);
-  sol_ = perm_x_;
+void SparseQpSolver::SolveKkt() noexcept {
+  // sol_ holds P b on entry and P K^-1 b on return: K_reg^-1 by the factor, then, when refine_,
+  // refinement against the unregularized K while the residual is above kRefinementTolerance.
+  if (refine_) perm_x_ = sol_;
   ldl_lsolve(nk_, sol_.data(), lp_.data(), li_.data(), lx_.data());
   ldl_dsolve(nk_, sol_.data(), d_.data());
   ldl_ltsolve(nk_, sol_.data(), lp_.data(), li_.data(), lx_.data());
+  if (!refine_) return;
   const double scale = 1.0 + perm_x_.lpNorm<Eigen::Infinity>();
   for (int step = 0; step < kRefinementSteps; ++step) {
     KktTimes(sol_, res_);
@@ -494,60 +501,97 @@ void SparseQpSolver::SolveKkt(Eigen::VectorXd& rhs_sol) noexcept {
     ldl_ltsolve(nk_, res_.data(), lp_.data(), li_.data(), lx_.data());
     sol_ += res_;
   }
-  for (int k = 0; k < nk_; ++k) rhs_sol(perm[k]) = sol_(k);
 }
 
-bool SparseQpSolver::Direction() noexcept {
-  // Per side s of constraint c (sigma = +1 lower, -1 upper): dt = sigma a_c dz + rp, and
-  // dlambda = (rc - lambda dt) / t, so that dy_c = sum -sigma dlambda = D_c a_c dz + e_c with
-  // e_c = sum -sigma (rc - lambda rp) / t.
-  const int* sc = side_c_.data();
-  const double* sig = side_sig_.data();
+bool SparseQpSolver::Direction(bool corrector, double sigma_mu) noexcept {
+  // Per side q of constraint c (sigma = +1 lower, -1 upper) with complementarity target
+  // rc = -t lambda (predictor) or -t lambda - dt_aff dlambda_aff + sigma mu (corrector):
+  // dt = sigma a_c dz + rp and dlambda = (rc - lambda dt) / t, so that
+  // dy_c = sum -sigma dlambda = D_c a_c dz + e_c with e_c = sum -sigma (rc - lambda rp) / t.
+  // The right-hand side goes straight into the permuted vector; the step to the boundary is
+  // found on the way (amax_).
+  const double* t = t_.data();
   const double* lam = lam_.data();
   const double* it = its_.data();
-  const double* rc = rcs_.data();
   const double* rp = rps_.data();
+  const double* paff = paff_.data();
+  const int* sl = side_l_.data();
+  const int* su = side_u_.data();
+  const int* pinv = pinv_.data();
+  double* rc = rcs_.data();
+  double* x = sol_.data();
   double* e = e_.data();
-  std::fill(e, e + nc_, 0.0);
-  for (int s = 0; s < ns_; ++s) e[sc[s]] -= sig[s] * (rc[s] - lam[s] * rp[s]) * it[s];
-  for (int k = 0; k < n_; ++k)
-    rhs_(k) = -rd_(k) - (slot_of_[static_cast<std::size_t>(k)] < 0 ? e[k] : 0.0);
+  auto side_e = [&](int q, double sig) {
+    const double r = corrector ? sigma_mu - t[q] * lam[q] - paff[q] : -t[q] * lam[q];
+    rc[q] = r;
+    return -sig * (r - lam[q] * rp[q]) * it[q];
+  };
+  auto constraint_e = [&](int c) {
+    double v = 0.0;
+    if (sl[c] >= 0) v += side_e(sl[c], 1.0);
+    if (su[c] >= 0) v += side_e(su[c], -1.0);
+    e[c] = v;
+    return v;
+  };
+  for (int k = 0; k < n_; ++k) {
+    const double v = constraint_e(k);
+    x[pinv[k]] = -rd_(k) - (slot_of_[static_cast<std::size_t>(k)] < 0 ? v : 0.0);
+  }
   for (int s = 0; s < nk_ - n_; ++s) {
     const int c = slot_constraint_[static_cast<std::size_t>(s)];
+    const double v = c >= n_ ? constraint_e(c) : e[c];
     double f;
     if (is_eq_[static_cast<std::size_t>(c)]) f = l_eff_(c) - cz_(c);
-    else if (dd_(c) > 1.0 / kFreeRowW) f = -e[c] / dd_(c);
+    else if (dd_(c) > 1.0 / kFreeRowW) f = -v / dd_(c);
     else f = 0.0;
-    rhs_(n_ + s) = f;
+    x[pinv[n_ + s]] = f;
   }
-  SolveKkt(rhs_);
-  dz_ = rhs_.head(n_);
-  ConstraintValues(dz_, corr_);  // a_c dz
-  for (int q = 0; q < neq_; ++q) {
-    const int c = eq_c_[static_cast<std::size_t>(q)];
-    dy_(c) = rhs_(n_ + slot_of_[static_cast<std::size_t>(c)]);
+  SolveKkt();
+  double* dz = dz_.data();
+  double check = 0.0;
+  for (int k = 0; k < n_; ++k) {
+    dz[k] = x[pinv[k]];
+    check += dz[k];
   }
-  const double* adz = corr_.data();
   double* dt = dt_.data();
   double* dl = dlam_.data();
-  for (int s = 0; s < ns_; ++s) {
-    dt[s] = sig[s] * adz[sc[s]] + rp[s];
-    dl[s] = (rc[s] - lam[s] * dt[s]) * it[s];
+  double amax = std::numeric_limits<double>::infinity();
+  auto side_step = [&](int q, double sig, double adz) {
+    const double d_t = sig * adz + rp[q];
+    const double d_l = (rc[q] - lam[q] * d_t) * it[q];
+    dt[q] = d_t;
+    dl[q] = d_l;
+    if (d_t < 0.0) amax = std::min(amax, -t[q] / d_t);
+    if (d_l < 0.0) amax = std::min(amax, -lam[q] / d_l);
+  };
+  for (int k = 0; k < n_; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    if (sl[k] >= 0) side_step(sl[k], 1.0, dz[k]);
+    if (su[k] >= 0) side_step(su[k], -1.0, dz[k]);
+    if (is_eq_[kk]) {
+      dy_(k) = x[pinv[n_ + slot_of_[kk]]];
+      check += dy_(k);
+    }
   }
-  return rhs_.allFinite();
+  for (int j = 0; j < m_; ++j) {
+    const int c = n_ + j;
+    const auto cc = static_cast<std::size_t>(c);
+    double adz = 0.0;
+    for (int p = a_start_[static_cast<std::size_t>(j)]; p < a_start_[static_cast<std::size_t>(j) + 1]; ++p)
+      adz += a_val_[static_cast<std::size_t>(p)] * dz[a_col_[static_cast<std::size_t>(p)]];
+    if (sl[c] >= 0) side_step(sl[c], 1.0, adz);
+    if (su[c] >= 0) side_step(su[c], -1.0, adz);
+    if (is_eq_[cc]) {
+      dy_(c) = x[pinv[n_ + slot_of_[cc]]];
+      check += dy_(c);
+    }
+  }
+  amax_ = amax;
+  return std::isfinite(check);
 }
 
 double SparseQpSolver::StepToBoundary(double fraction) const noexcept {
-  double alpha = 1.0 / fraction;
-  const double* t = t_.data();
-  const double* lam = lam_.data();
-  const double* dt = dt_.data();
-  const double* dl = dlam_.data();
-  for (int s = 0; s < ns_; ++s) {
-    if (dt[s] < 0.0) alpha = std::min(alpha, -t[s] / dt[s]);
-    if (dl[s] < 0.0) alpha = std::min(alpha, -lam[s] / dl[s]);
-  }
-  return std::min(1.0, fraction * alpha);
+  return std::min(1.0, fraction * amax_);
 }
 
 bool SparseQpSolver::Infeasible() noexcept {
@@ -584,9 +628,8 @@ int ShiftSource(int k, int count, int stage) noexcept {
 }
 }  // namespace
 
-void SparseQpSolver::InitialPoint() noexcept {
-  const bool warm = warm_requested_;
-  warm_requested_ = false;
+void SparseQpSolver::InitialPoint(bool warm) noexcept {
+  y_.setZero();
   if (warm) {
     // The previous solution shifted by one stage; slacks from the new constraint values and
     // multipliers from the previous ones, both kept off zero by kWarmFloor (an interior point
@@ -601,12 +644,12 @@ void SparseQpSolver::InitialPoint() noexcept {
       if (side_l_[k] >= 0) {
         const int s = side_l_[k];
         t_(s) = std::max(cz_(c) - l_eff_(c), kWarmFloor);
-        lam_(s) = std::max(prev_ll_(src), kWarmFloor);
+        lam_(s) = std::max(prev_ll_(src), kWarmFloorMultiplier);
       }
       if (side_u_[k] >= 0) {
         const int s = side_u_[k];
         t_(s) = std::max(u_eff_(c) - cz_(c), kWarmFloor);
-        lam_(s) = std::max(prev_lu_(src), kWarmFloor);
+        lam_(s) = std::max(prev_lu_(src), kWarmFloorMultiplier);
       }
     }
     return;
@@ -683,44 +726,69 @@ QpResult SparseQpSolver::Solve() noexcept {
     Finish(bad ? QpStatus::kNumericalError : QpStatus::kInfeasible, 0, &result);
     return result;
   }
-  InitialPoint();
-  const int pairs = ns_;
-  dt_.head(ns_).setZero();
-  dlam_.head(ns_).setZero();
+  // Without refinement first (the MPC's KKT systems never need it); a numerical breakdown
+  // repeats the solve with refinement from the same start.
+  const bool warm = warm_requested_;
+  warm_requested_ = false;
+  int iterations = 0;
+  refine_ = false;
+  QpStatus status = Iterate(warm, &iterations);
+  if (status == QpStatus::kNumericalError) {
+    int more = 0;
+    refine_ = true;
+    status = Iterate(warm, &more);
+    iterations += more;
+  }
+  Finish(status, iterations, &result);
+  return result;
+}
 
+QpStatus SparseQpSolver::Iterate(bool warm, int* iterations) noexcept {
+  InitialPoint(warm);
+  const int pairs = ns_;
   const int cap = settings_.max_iterations > 0 ? settings_.max_iterations : kDefaultIterationCap;
   const double primal_tol = 0.1 * settings_.primal_tolerance;
   const double dual_tol = kDualTolerance * (1.0 + g_.lpNorm<Eigen::Infinity>());
   QpStatus status = QpStatus::kMaxIterations;
-  const int* sc = side_c_.data();
-  const double* sig = side_sig_.data();
+  const int* sl = side_l_.data();
+  const int* su = side_u_.data();
   const double* sb = side_b_.data();
   double* t = t_.data();
   double* lam = lam_.data();
   double* rps = rps_.data();
-  double* rcs = rcs_.data();
+  double* paff = paff_.data();
   int it = 0;
   for (;; ++it) {
     // Residuals at the current iterate.
     ConstraintValues(z_, cz_);
     const double* cz = cz_.data();
-    double rp = 0.0, comp = 0.0, mu = 0.0;
-    ymult_.setZero();
     double* ym = ymult_.data();
-    for (int q = 0; q < neq_; ++q) {
-      const int c = eq_c_[static_cast<std::size_t>(q)];
-      ym[c] = y_(c);
-      rp = std::max(rp, std::abs(cz[c] - l_eff_(c)));
-    }
-    for (int s = 0; s < ns_; ++s) {
-      const int c = sc[s];
-      const double r = sig[s] * (cz[c] - sb[s]) - t[s];
-      rps[s] = r;
-      rp = std::max(rp, std::abs(r));
-      const double p = t[s] * lam[s];
-      comp = std::max(comp, p);
-      mu += p;
-      ym[c] -= sig[s] * lam[s];
+    double rp = 0.0, comp = 0.0, mu = 0.0;
+    for (int c = 0; c < nc_; ++c) {
+      double y = 0.0;
+      if (is_eq_[static_cast<std::size_t>(c)]) {
+        y = y_(c);
+        rp = std::max(rp, std::abs(cz[c] - l_eff_(c)));
+      }
+      if (const int q = sl[c]; q >= 0) {
+        const double r = cz[c] - sb[q] - t[q];
+        rps[q] = r;
+        rp = std::max(rp, std::abs(r));
+        const double p = t[q] * lam[q];
+        comp = std::max(comp, p);
+        mu += p;
+        y -= lam[q];
+      }
+      if (const int q = su[c]; q >= 0) {
+        const double r = sb[q] - cz[c] - t[q];
+        rps[q] = r;
+        rp = std::max(rp, std::abs(r));
+        const double p = t[q] * lam[q];
+        comp = std::max(comp, p);
+        mu += p;
+        y += lam[q];
+      }
+      ym[c] = y;
     }
     mu = pairs > 0 ? mu / pairs : 0.0;
     HTimes(z_, rd_);
@@ -747,42 +815,41 @@ QpResult SparseQpSolver::Solve() noexcept {
       break;
     }
     // Predictor (affine scaling).
-    for (int s = 0; s < ns_; ++s) rcs[s] = -t[s] * lam[s];
-    if (!Direction()) {
+    if (!Direction(false, 0.0)) {
       status = QpStatus::kNumericalError;
       break;
     }
+    const double* dt = dt_.data();
+    const double* dl = dlam_.data();
     if (pairs > 0) {
       const double a = StepToBoundary(1.0);
-      const double* dt = dt_.data();
-      const double* dl = dlam_.data();
       double mu_aff = 0.0;
-      for (int s = 0; s < ns_; ++s) mu_aff += (t[s] + a * dt[s]) * (lam[s] + a * dl[s]);
+      for (int q = 0; q < ns_; ++q) {
+        mu_aff += (t[q] + a * dt[q]) * (lam[q] + a * dl[q]);
+        paff[q] = dt[q] * dl[q];
+      }
       mu_aff /= pairs;
       double sigma = std::clamp(mu_aff / mu, 0.0, 1.0);
       sigma = sigma * sigma * sigma;
       // Corrector: centring plus the second-order term of the predictor.
-      for (int s = 0; s < ns_; ++s) rcs[s] = -t[s] * lam[s] - dt[s] * dl[s] + sigma * mu;
-      if (!Direction()) {
+      if (!Direction(true, sigma * mu)) {
         status = QpStatus::kNumericalError;
         break;
       }
     }
     const double alpha = pairs > 0 ? StepToBoundary(kFractionToBoundary) : 1.0;
     z_ += alpha * dz_;
-    const double* dt = dt_.data();
-    const double* dl = dlam_.data();
-    for (int s = 0; s < ns_; ++s) {
-      t[s] += alpha * dt[s];
-      lam[s] += alpha * dl[s];
+    for (int q = 0; q < ns_; ++q) {
+      t[q] += alpha * dt[q];
+      lam[q] += alpha * dl[q];
     }
     for (int q = 0; q < neq_; ++q) {
       const int c = eq_c_[static_cast<std::size_t>(q)];
       y_(c) += alpha * dy_(c);
     }
   }
-  Finish(status, it, &result);
-  return result;
+  *iterations = it;
+  return status;
 }
 
 void SparseQpSolver::Finish(QpStatus status, int iterations, QpResult* result) noexcept {

@@ -79,8 +79,8 @@ class SparseQpSolver final : public QpSolver {
   static constexpr const char* kName = "sparse";
   static bool available() noexcept { return true; }
   static constexpr int kDefaultIterationCap = 100;
-  static constexpr double kDualTolerance = 1e-10;
-  static constexpr double kComplementarityTolerance = 1e-11;
+  static constexpr double kDualTolerance = 1e-9;
+  static constexpr double kComplementarityTolerance = 1e-10;
 
   std::string_view name() const noexcept override { return kName; }
   bool allocation_free() const noexcept override { return true; }
@@ -114,15 +114,16 @@ class SparseQpSolver final : public QpSolver {
  private:
   void Factor() noexcept;  // fills the diagonal from t, lambda and factors; sets factor_ok_
   bool NumericFactor() noexcept;  // LDL' of k_val_ on the recorded pattern
-  void SolveKkt(Eigen::VectorXd& rhs_sol) noexcept;  // in the original ordering, with refinement
+  void SolveKkt() noexcept;  // sol_: P b in, P K^-1 b out (refined when refine_)
   void KktTimes(const Eigen::VectorXd& x, Eigen::VectorXd& out) const noexcept;  // unregularized
   void ConstraintValues(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept;  // C z
   void AddCTranspose(const Eigen::VectorXd& y, Eigen::VectorXd& out) const noexcept;  // out += C'y
   void HTimes(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept;
-  // The Newton direction for the complementarity targets rcs_: fills dz_, dy_ (equalities),
-  // dt_, dlam_. Returns false on a non-finite result.
-  bool Direction() noexcept;
-  void InitialPoint() noexcept;  // cold, or the shifted previous iterate
+  // The Newton direction of the predictor, or of the corrector with centring sigma_mu: fills
+  // rcs_, dz_, dy_ (equalities), dt_, dlam_ and amax_. Returns false on a non-finite result.
+  bool Direction(bool corrector, double sigma_mu) noexcept;
+  void InitialPoint(bool warm) noexcept;  // cold, or the shifted previous iterate
+  QpStatus Iterate(bool warm, int* iterations) noexcept;  // the interior point from InitialPoint
   double StepToBoundary(double fraction) const noexcept;
   bool Infeasible() noexcept;
   void Finish(QpStatus status, int iterations, QpResult* result) noexcept;
@@ -163,7 +164,9 @@ class SparseQpSolver final : public QpSolver {
   // t = a_c z - l) or upper (sigma = -1, t = u - a_c z), with its slack t and multiplier lambda.
   int ns_{0}, neq_{0};
   std::vector<int> side_c_, eq_c_;  // constraint of each side; the equality constraints
-  Eigen::VectorXd side_sig_, side_b_, t_, lam_, dt_, dlam_, rps_, rcs_, its_, at_, al_;
+  Eigen::VectorXd side_sig_, side_b_, t_, lam_, dt_, dlam_, rps_, rcs_, its_, paff_;
+  double amax_{0.0};     // the largest step to the boundary of the last direction
+  bool refine_{false};   // iterative refinement of the KKT solves (the retry after a breakdown)
   Eigen::VectorXd z_, y_, cz_, tl_, tu_, ll_, lu_, rd_;
   Eigen::VectorXd dz_, dy_, e_, dd_;
   Eigen::VectorXd rhs_, sol_, res_, corr_, tmp_n_, tmp_k_;
