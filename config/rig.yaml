@@ -55,6 +55,7 @@ mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
   terminal_cost: true       # Riccati terminal weight at stage N
   friction_feedforward: true  # dead-zone inverse outside the QP
   friction_smoothing: 0.05  # [V] of effective command over which the inverse is smoothed
+  friction_standstill_band: 0.05 # [V]: the inverse fades out while max |r| of the preview and |y_hat| are inside it
   motor2_threshold: 0.1     # motor 2's effective commands below this are not sent (R5) [V]
   region_hysteresis: 0.05   # speed band [V] around 0 before the +/- models switch
   max_iterations: 0         # QP iteration cap; 0 = from the solver's time budget

@@ -24,6 +24,10 @@ struct MpcConfig {
   bool terminal_cost{true};                       // P from the Riccati equation at stage N
   bool friction_feedforward{true};                // compensate the dead zones outside the QP
   double friction_smoothing{0.05};                // [V] of effective command
+  // At a standstill target (the preview's largest |r| and |y_hat| both inside this band [V]) the
+  // dead-zone inverse fades out in proportion: there it would only turn estimator noise into
+  // +-1 V of command chatter on a shaft that stiction holds anyway. 0 = always compensate.
+  double friction_standstill_band{0.05};
   // Motor 2's effective command below this is not sent: inside its dead zone it would only add
   // command activity (R5) without torque [V].
   double motor2_threshold{0.1};
