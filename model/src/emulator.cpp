@@ -24,8 +24,10 @@ RigEmulator::RigEmulator(const EmulatorConfig& config, double ts) : cfg_(config)
   if (cfg_.substeps < 1) throw std::invalid_argument("RigEmulator: substeps must be >= 1");
   if (cfg_.command_delay_ticks < 0 || cfg_.command_delay_ticks > kMaxDelayTicks)
     throw std::invalid_argument("RigEmulator: command_delay_ticks out of range");
-  // Static friction: what motor 1 alone must push at rest to free the shaft (never below Coulomb).
-  breakaway_effort_ = std::max(DriveEffort(0, cfg_.breakaway_command, 0.0), cfg_.coulomb_effort);
+  // Static friction: what motor 1 alone must push at rest to free the shaft, per direction (motor 1's
+  // command map differs per sign, so that the breakaway is at +-breakaway_command; never below Coulomb).
+  breakaway_effort_positive_ = std::max(DriveEffort(0, cfg_.breakaway_command, 0.0), cfg_.coulomb_effort);
+  breakaway_effort_negative_ = std::max(-DriveEffort(0, -cfg_.breakaway_command, 0.0), cfg_.coulomb_effort);
   Reset();
 }
 
@@ -51,8 +53,13 @@ double RigEmulator::DriveEffort(int i, double u, double w) const noexcept {
   const DriveParams& d = cfg_.drives[static_cast<std::size_t>(i)];
   const double s = Sign(u);
   const double dead_zone = u >= 0 ? d.dead_zone_positive : d.dead_zone_negative;
-  const double excess = std::max(std::abs(u) - dead_zone, 0.0);
-  if (excess == 0.0) return 0.0;
+  const double x = std::max(std::abs(u) - dead_zone, 0.0);
+  if (x == 0.0) return 0.0;
+  // The drive's command map: (1 + boost) times steeper just past the dead band, nominal above the knee.
+  const double boost = u >= 0 ? d.boost_positive : d.boost_negative;
+  const double excess =
+      boost > 0.0 ? x + boost * x / std::pow(1.0 + std::pow(x / d.boost_knee, d.boost_sharpness), 1.0 / d.boost_sharpness)
+                  : x;
   const bool positive = w >= 0;
   const double g0 = positive ? d.gain_positive : d.gain_negative;
   const double w_ref = positive ? d.reference_speed_positive : d.reference_speed_negative;
@@ -92,7 +99,8 @@ void RigEmulator::Step(const RigCommand& cmd_in) noexcept {
   for (int s = 0; s < cfg_.substeps; ++s) {
     if (stuck_) {
       const double net = DriveEffort(0, u1, 0.0) + DriveEffort(1, u2, 0.0);
-      if (std::abs(net) <= breakaway_effort_ + BrakeEffort(b, 0.0)) {
+      const double breakaway = net >= 0 ? breakaway_effort_positive_ : breakaway_effort_negative_;
+      if (std::abs(net) <= breakaway + BrakeEffort(b, 0.0)) {
         t_ += h;
         continue;
       }

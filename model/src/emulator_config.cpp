@@ -17,15 +17,15 @@ int ReadIntInRange(const YamlNode& map, const std::string& key, long lo, long hi
 EmulatorConfig DefaultEmulatorConfig() {
   // config/emulator.yaml's calibrated values (docs/identify.md).
   EmulatorConfig c;
-  c.tau_positive = 1.6394;
-  c.tau_negative = 1.9311;
+  c.tau_positive = 1.8046;
+  c.tau_negative = 1.9150;
   c.coulomb_effort = 0.3;
-  c.quadratic_drag = 0.02394;
-  c.saturation_speed = 6.8531;
-  c.saturation_stiffness = 25.0;
+  c.quadratic_drag = 0.00019;
+  c.saturation_speed = 6.7581;
+  c.saturation_stiffness = 33.4030;
   c.saturation_sharpness = 20.0;
-  c.drives[0] = {21.320, 25.006, 2.15, -1.494, 1.0099, 1.0266, 0.0686, 0.0243};
-  c.drives[1] = {18.737, 24.266, 2.4, -2.51, 0.9487, 0.9784, 0.0444, 0.0526};
+  c.drives[0] = {18.559, 25.023, 2.15, -1.494, 1.0499, 1.0302, 0.0083, -0.0085, 0.6428, 0.0192, 0.1436, 11.438};
+  c.drives[1] = {21.120, 24.819, 2.4, -2.51, 0.9724, 0.9874, -0.0150, 0.0157, 0.0, 0.0004, 0.15, 4.0};
   return c;
 }
 
@@ -57,7 +57,8 @@ EmulatorConfig ParseEmulatorConfig(const YamlNode& e) {
   for (std::size_t i = 0; i < 2; ++i) {
     const YamlNode& d = drives[i];
     d.CheckKeys({"gain_positive", "gain_negative", "reference_speed_positive", "reference_speed_negative",
-                 "dead_zone_positive", "dead_zone_negative", "gain_rise_positive", "gain_rise_negative"});
+                 "dead_zone_positive", "dead_zone_negative", "gain_rise_positive", "gain_rise_negative",
+                 "boost_positive", "boost_negative", "boost_knee", "boost_sharpness"});
     DriveParams& p = c.drives[i];
     p.gain_positive = ReadPositive(d, "gain_positive");
     p.gain_negative = ReadPositive(d, "gain_negative");
@@ -67,6 +68,11 @@ EmulatorConfig ParseEmulatorConfig(const YamlNode& e) {
     p.dead_zone_negative = ReadInRange(d, "dead_zone_negative", 0.0, 5.0);
     p.gain_rise_positive = ReadInRange(d, "gain_rise_positive", -0.5, 1.0);
     p.gain_rise_negative = ReadInRange(d, "gain_rise_negative", -0.5, 1.0);
+    // The command nonlinearity is optional: without it the drive is a plain dead band.
+    p.boost_positive = ReadInRange(d, "boost_positive", 0.0, 5.0, 0.0);
+    p.boost_negative = ReadInRange(d, "boost_negative", 0.0, 5.0, 0.0);
+    p.boost_knee = ReadInRange(d, "boost_knee", 0.01, 2.5, DriveParams{}.boost_knee);
+    p.boost_sharpness = ReadInRange(d, "boost_sharpness", 0.5, 100.0, DriveParams{}.boost_sharpness);
   }
 
   const YamlNode tach = e["tachometer"];

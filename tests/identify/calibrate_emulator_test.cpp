@@ -12,6 +12,7 @@
 
 #include <Eigen/Dense>
 #include <cstdio>
+#include <cstdlib>
 #include <vector>
 
 #include "identify_helpers.hpp"
@@ -19,7 +20,7 @@
 namespace rigmpc::test {
 namespace {
 
-constexpr int kParams = 18;
+constexpr int kParams = 26;
 
 EmulatorConfig Apply(const Eigen::VectorXd& p, EmulatorConfig c) {
   int i = 0;
@@ -30,6 +31,10 @@ EmulatorConfig Apply(const Eigen::VectorXd& p, EmulatorConfig c) {
     d.dead_zone_negative = p(i++);
     d.gain_rise_positive = p(i++);
     d.gain_rise_negative = p(i++);
+    d.boost_positive = p(i++);
+    d.boost_negative = p(i++);
+    d.boost_knee = p(i++);
+    d.boost_sharpness = p(i++);
   }
   c.tau_positive = p(i++);
   c.tau_negative = p(i++);
@@ -50,6 +55,10 @@ Eigen::VectorXd Extract(const EmulatorConfig& c) {
     p(i++) = d.dead_zone_negative;
     p(i++) = d.gain_rise_positive;
     p(i++) = d.gain_rise_negative;
+    p(i++) = d.boost_positive;
+    p(i++) = d.boost_negative;
+    p(i++) = d.boost_knee;
+    p(i++) = d.boost_sharpness;
   }
   p(i++) = c.tau_positive;
   p(i++) = c.tau_negative;
@@ -59,6 +68,9 @@ Eigen::VectorXd Extract(const EmulatorConfig& c) {
   p(i++) = c.quadratic_drag;
   return p;
 }
+
+// How far v lies outside [lo, hi] (zero inside): a one-sided target.
+double Outside(double v, double lo, double hi) { return v < lo ? v - lo : (v > hi ? v - hi : 0.0); }
 
 // Time from -6 V to +6 V with the commands held, interpolated between ticks (smooth in the parameters).
 double CrossingTime(const EmulatorConfig& cfg, double u1, double u2) {
@@ -87,7 +99,7 @@ Eigen::VectorXd Residuals(const EmulatorConfig& cfg, bool print) {
       s.model = want[m];
       s.model.op_speed = 0;  // no operating point: a large residual, keep going
     }
-    r.push_back((s.model.A0 - want[m].A0) / want[m].A0);
+    r.push_back(1.5 * (s.model.A0 - want[m].A0) / want[m].A0);
     r.push_back((s.model.tau - want[m].tau) / want[m].tau);
     r.push_back(2.0 * (s.model.op_speed - want[m].op_speed) / std::abs(want[m].op_speed));
     if (print)
@@ -97,8 +109,8 @@ Eigen::VectorXd Residuals(const EmulatorConfig& cfg, bool print) {
   }
   try {
     const IdentifiedStep v = RunOnEmulator(cfg, ReportValidationExperiment());
-    r.push_back(0.7 * (v.model.A0 - 30.0) / 30.0);
-    r.push_back(0.3 * (v.model.tau - 1.915) / 1.915);
+    r.push_back(1.0 * (v.model.A0 - 30.0) / 30.0);
+    r.push_back(0.5 * (v.model.tau - 1.915) / 1.915);
     if (print) std::printf("validation A0 %.3f (30) tau %.3f op_speed %.3f\n", v.model.A0, v.model.tau, v.model.op_speed);
   } catch (const std::exception&) {
     r.push_back(1.0);
@@ -114,34 +126,46 @@ Eigen::VectorXd Residuals(const EmulatorConfig& cfg, bool print) {
     // the supervisor's 7.5 V overspeed.
     RigEmulator emu(cfg, 0.005);
     for (int k = 0; k < 3000; ++k) emu.Step(RigCommand{2.5, 2.5, 0.0, true});
-    r.push_back(1.0 * (emu.speed() - 7.0) / 7.0);
+    r.push_back(3.0 * Outside(emu.speed(), 6.7, 7.0) / 7.0);
     if (print) std::printf("both motors at +2.5 V: %.3f V\n", emu.speed());
   }
   // R1 against R5 (DESIGN.md): both motors at 2.5 V take the shaft from -6 V to +6 V well under
-  // 0.5 s, motor 1 alone cannot.
+  // 0.5 s (about 0.3 s), motor 1 alone cannot (0.6 - 0.7 s, pulled mildly towards 0.65 s).
   const double both = CrossingTime(cfg, 2.5, 2.5), alone = CrossingTime(cfg, 2.5, 0.0);
-  r.push_back((both - 0.3) / 0.3);
-  r.push_back((alone - 0.65) / 0.65);
+  r.push_back(Outside(both, 0.28, 0.32) / 0.3);
+  r.push_back(Outside(alone, 0.6, 0.7) / 0.65);
+  r.push_back(0.3 * (alone - 0.65) / 0.65);
   if (print) std::printf("-6 V to +6 V: both motors %.3f s, motor 1 alone %.3f s\n", both, alone);
-  r.push_back(0.3 * (cfg.tau_positive - 1.6) / 1.6);
-  r.push_back(0.3 * (cfg.tau_negative - 1.9) / 1.9);
+  // The shaft's time constants near the report's (the command boost leaves the pole alone).
+  r.push_back(0.1 * (cfg.tau_positive - 1.9) / 1.9);
+  r.push_back(0.1 * (cfg.tau_negative - 1.9) / 1.9);
   for (const auto& d : cfg.drives) {
     r.push_back(0.2 * d.gain_rise_positive);
     r.push_back(0.2 * d.gain_rise_negative);
+    // The command boost is used only where it pays; its knee and sharpness stay near 0.15 V and 4.
+    r.push_back(0.05 * d.boost_positive);
+    r.push_back(0.05 * d.boost_negative);
+    r.push_back(0.02 * (d.boost_knee - 0.15) / 0.15);
+    r.push_back(0.02 * (d.boost_sharpness - 4.0) / 4.0);
   }
   return Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
 }
 
 TEST(EmulatorCalibration, DISABLED_Calibrate) {
-  EmulatorConfig base = RepoEmulatorConfig();
+  // RIGMPC_CALIBRATE_FROM=file.yaml starts from another emulator config, RIGMPC_CALIBRATE_ITERATIONS=n
+  // caps the iterations (0: print the residuals of the starting point only).
+  const char* from = std::getenv("RIGMPC_CALIBRATE_FROM");
+  const char* iterations = std::getenv("RIGMPC_CALIBRATE_ITERATIONS");
+  const int max_iterations = iterations ? std::atoi(iterations) : 30;
+  EmulatorConfig base = from ? LoadEmulatorConfig(from) : RepoEmulatorConfig();
   base.tach_noise_std = 0;
   base.tach_quantum = 0;
   base.position_noise_counts = 0;
   Eigen::VectorXd p = Extract(base);
   Eigen::VectorXd lo(kParams), hi(kParams);
   for (int d = 0; d < 2; ++d) {
-    lo.segment(6 * d, 6) << 5, 5, 0.5, 0.5, -0.3, -0.3;
-    hi.segment(6 * d, 6) << 60, 60, 1.3, 1.3, 0.5, 0.5;
+    lo.segment(10 * d, 10) << 5, 5, 0.5, 0.5, -0.3, -0.3, 0.0, 0.0, 0.03, 1.0;
+    hi.segment(10 * d, 10) << 60, 60, 1.3, 1.3, 0.5, 0.5, 3.0, 3.0, 1.0, 30.0;
   }
   lo.tail(6) << 0.8, 0.8, 25.0, 6.55, 3.0, 0.0;
   hi.tail(6) << 3.0, 3.0, 200.0, 12.0, 20.0, 0.5;
@@ -149,7 +173,7 @@ TEST(EmulatorCalibration, DISABLED_Calibrate) {
   Eigen::VectorXd r = Residuals(Apply(p, base), true);
   double cost = r.squaredNorm();
   double lambda = 1e-2;
-  for (int it = 0; it < 30 && cost > 1e-8; ++it) {
+  for (int it = 0; it < max_iterations && cost > 1e-8; ++it) {
     Eigen::MatrixXd J(r.size(), kParams);
     for (int j = 0; j < kParams; ++j) {
       Eigen::VectorXd q = p;
@@ -180,7 +204,10 @@ TEST(EmulatorCalibration, DISABLED_Calibrate) {
     if (!improved) break;
   }
   const EmulatorConfig c = Apply(p, base);
-  Residuals(c, true);
+  r = Residuals(c, true);
+  std::printf("cost %.3e; residuals:", r.squaredNorm());
+  for (Eigen::Index k = 0; k < r.size(); ++k) std::printf(" %.4f", r(k));
+  std::printf("\n");
   std::printf("  shaft: tau_positive %.4f tau_negative %.4f quadratic_drag %.5f\n", c.tau_positive, c.tau_negative,
               c.quadratic_drag);
   std::printf("  saturation: speed %.4f stiffness %.4f sharpness %.4f\n", c.saturation_speed,
@@ -188,9 +215,11 @@ TEST(EmulatorCalibration, DISABLED_Calibrate) {
   for (const auto& d : c.drives)
     std::printf("    - {gain_positive: %.3f, gain_negative: %.3f, reference_speed_positive: %.3f, "
                 "reference_speed_negative: %.3f,\n       dead_zone_positive: %.4f, dead_zone_negative: %.4f, "
-                "gain_rise_positive: %.4f, gain_rise_negative: %.4f}\n",
+                "gain_rise_positive: %.4f, gain_rise_negative: %.4f,\n       boost_positive: %.4f, boost_negative: %.4f,\n       boost_knee: %.4f, "
+                "boost_sharpness: %.3f}\n",
                 d.gain_positive, d.gain_negative, d.reference_speed_positive, d.reference_speed_negative,
-                d.dead_zone_positive, d.dead_zone_negative, d.gain_rise_positive, d.gain_rise_negative);
+                d.dead_zone_positive, d.dead_zone_negative, d.gain_rise_positive, d.gain_rise_negative, d.boost_positive, d.boost_negative,
+                d.boost_knee, d.boost_sharpness);
 }
 
 }  // namespace

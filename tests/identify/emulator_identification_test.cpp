@@ -51,12 +51,12 @@ TEST_F(EmulatorIdentification, DeadZonesAreTheReports) {
 
 TEST(EmulatorValidation, GainIsAbout30Near1p2Volts) {
   // Section 1.4: from 1.2 V a 0.05 V step down; the report matched it with A0 = 30 and the same pole.
-  // The emulator gets about 25 there (docs/identify.md: with the G1+ step at 24.88 +- 5 % and a
-  // saturation hard enough for R1, a larger local gain at 1.2 V is out of reach of its physics), so
-  // this checks the 20 % gain uncertainty that DESIGN.md takes from the validation.
+  // Motor 1's command map (steeper just past the dead band, nominal above a knee near 1.19 V) gives
+  // about 29 there with G1+ at 24.88 +- 5 % (docs/identify.md); within 10 % of the report's 30.
   const IdentifiedStep v = RunOnEmulator(RepoEmulatorConfig(), ReportValidationExperiment());
-  EXPECT_NEAR(v.model.A0, 30.0, 0.2 * 30.0);
+  EXPECT_NEAR(v.model.A0, 30.0, 0.1 * 30.0);
   EXPECT_NEAR(v.model.tau, 1.915, 0.15 * 1.915);
+  EXPECT_GT(v.fit.r2, 0.99);
   EXPECT_GT(v.model.op_speed, 3.5);  // further up the characteristic than OP1+
 }
 

@@ -3,14 +3,18 @@
 //
 // Shaft: tau_d * w' = -w - drag * w|w| + e1 + e2 - sign(w) * (coulomb + brake), tau_d by the sign of
 // w. Drive i turns its command into an effort (in speed volts):
-//   demand  = G_i(w) * max(|u_i| - dead_zone_i, 0),  G_i(w) = gain_i * (1 + rise_i (|w| - |w_ref_i|))
+//   x       = max(|u_i| - dead_zone_i, 0),   x' = x + boost_i x / (1 + (x / knee_i)^p_i)^(1/p_i)
+//   demand  = G_i(w) * x',  G_i(w) = gain_i * (1 + rise_i (|w| - |w_ref_i|))
 //   e_i     = sign(u_i) * smooth_min(demand, stiffness * (saturation_speed - sign(u_i) w))
-// a dead band of the command (the +-1.04 V / +-1.0 V dead zones the report saw), a gain that rises
-// with |w|, and a voltage headroom against the back-EMF that makes the speed saturate near 6.5 V
+// a dead band of the command (the +-1.04 V / +-1.0 V dead zones the report saw), a command map that
+// is (1 + boost) times steeper just past the dead band and nominal above a knee (a Hammerstein input
+// nonlinearity: the static gain changes with the command, the pole does not, as in the report's
+// section 1.4), a gain that may rise with |w| (which does feed back into the pole), and a voltage
+// headroom against the back-EMF that makes the speed saturate near 6.5 V
 // with one drive and near 6.7 V with both (smooth_min(a, h) = a / (1 + (a/h)^p)^(1/p), p the
 // sharpness). Gains, rises and taus differ per drive and per sign, which gives G1+ / G1- / G2+ / G2-
 // their differences. At rest the shaft sticks until the net effort exceeds the breakaway effort
-// (motor 1's effort at 1.5 V of command) plus the brake's holding effort; a zero crossing ends in
+// (motor 1's effort at +-1.5 V of command, per direction) plus the brake's holding effort; a zero crossing ends in
 // that stuck state, which is how it avoids chattering. The brake opposes motion with
 // gain_1 * |b| (motor 1's gain at its reference speed; it holds the shaft up to that at rest).
 // Sensors: tachometer with Gaussian noise and mV quantization; two position sensors that integrate
@@ -77,7 +81,8 @@ class RigEmulator {
 
   EmulatorConfig cfg_;
   double ts_;
-  double breakaway_effort_;
+  double breakaway_effort_positive_;
+  double breakaway_effort_negative_;
   double t_{};
   double w_{};
   double angle_{};

@@ -26,25 +26,37 @@ struct DriveParams {
   // 1 + rise (|w| - |w_ref|) is kept within [0.5, 2].
   double gain_rise_positive{0.0};
   double gain_rise_negative{0.0};
+  // The drive's command nonlinearity (a Hammerstein input map), per sign of the command: just past
+  // the dead band the drive turns a volt of command into (1 + boost) times the nominal current, and
+  // above boost_knee volts past the dead band into the nominal again, joined by a smooth knee:
+  //   x' = x + boost * x / (1 + (x / boost_knee)^boost_sharpness)^(1 / boost_sharpness),
+  // x = |u| - dead_zone. Above the knee the drive carries a constant extra boost * boost_knee of
+  // command. boost = 0 is a plain dead band. It changes the static gain with the command and leaves
+  // the pole alone (section 1.4: A0 = 30 near 1.2 V with the same pole as G1+).
+  double boost_positive{0.0};
+  double boost_negative{0.0};
+  double boost_knee{0.15};
+  double boost_sharpness{4.0};
 };
 
 struct EmulatorConfig {
   std::uint64_t seed{1};
   int substeps{10};                     // integration steps per tick
-  double tau_positive{1.6394};            // shaft time constant, w >= 0 [s]
-  double tau_negative{1.9311};            // shaft time constant, w < 0 [s]
+  double tau_positive{1.8046};          // shaft time constant, w >= 0 [s]
+  double tau_negative{1.9150};          // shaft time constant, w < 0 [s]
   double breakaway_command{1.5};        // motor-1 command that frees the shaft from rest [V]
   double coulomb_effort{0.3};           // kinetic friction of the shaft, opposes motion [effort V]
-  double quadratic_drag{0.02394};           // windage: a loss of quadratic_drag * w * |w| [effort V / V^2]
+  double quadratic_drag{0.00019};       // windage: a loss of quadratic_drag * w * |w| [effort V / V^2]
   // Speed saturation: each drive's effort is the smooth minimum of its demand and its voltage
   // headroom against the back-EMF, stiffness * (saturation_speed -+ w), with the given sharpness
   // (larger is closer to a hard minimum); one drive alone then saturates near 6.5 V.
-  double saturation_speed{6.8531};
-  double saturation_stiffness{25.0};
+  double saturation_speed{6.7581};
+  double saturation_stiffness{33.4030};
   double saturation_sharpness{20.0};
   // config/emulator.yaml's calibrated drives (docs/identify.md).
-  std::array<DriveParams, 2> drives{DriveParams{21.320, 25.006, 2.15, -1.494, 1.0099, 1.0266, 0.0686, 0.0243},
-                                    DriveParams{18.737, 24.266, 2.4, -2.51, 0.9487, 0.9784, 0.0444, 0.0526}};
+  std::array<DriveParams, 2> drives{
+      DriveParams{18.559, 25.023, 2.15, -1.494, 1.0499, 1.0302, 0.0083, -0.0085, 0.6428, 0.0192, 0.1436, 11.438},
+      DriveParams{21.120, 24.819, 2.4, -2.51, 0.9724, 0.9874, -0.0150, 0.0157, 0.0, 0.0004, 0.15, 4.0}};
   double tach_noise_std{0.01};          // [V]
   double tach_quantum{0.001};           // [V] (the CAN frame carries mV)
   double counts_per_volt_second{200.0}; // position sensors: raw counts per (speed V * s)
