@@ -40,6 +40,9 @@ supervisor:                 # safety supervisor (control/supervisor.hpp)
   overspeed: 7.5            # |speed| that stops the run [V]
   max_sample_speed: 10.0    # samples beyond this are invalid [V]
   ramp_rate: 50.0           # command ramp to zero in a safe stop [V/s]
+  overspeed_ticks: 3        # fresh samples beyond overspeed in a row before the stop (one spike is not an overspeed)
+  tracking_error_limit: 3.0 # |r - y_hat| [V] that, held for tracking_error_time, stops the run (stall, dead drive); 0 = off
+  tracking_error_time: 1.5  # [s]; a full -6 -> 6 V reversal is off by more than 3 V for about 0.2 s
 
 mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
   horizon: 20               # N [ticks] = 0.1 s of preview

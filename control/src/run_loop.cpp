@@ -124,10 +124,13 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
         gated = true;
       }
     }
-    if (estimator.sensor_fault()) supervisor.RequestStop(StopReason::kSensorFault);
+    if (estimator.sensor_fault())
+      supervisor.RequestStop(StopReason::kSensorFault, "the estimator rejected %d samples in a row",
+                             estimator.consecutive_rejections());
     rec.y_hat = estimator.speed();
     rec.d_hat = estimator.disturbance();
     rec.r = scenario.reference.Value(t);
+    if (initialized && in_scenario) supervisor.CheckTracking(t, rec.r, rec.y_hat);
 
     // 4. controller, 5. supervisor limits
     if (!supervisor.stopping() && initialized) {
@@ -170,7 +173,10 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
     result.ticks = k + 1;
   }
   result.reason = supervisor.stopping() ? supervisor.reason() : StopReason::kScenarioEnd;
-  if (result.message.empty()) result.message = ToString(result.reason);
+  if (result.message.empty())
+    result.message = supervisor.stopping() && supervisor.detail()[0] != '\0'
+                         ? std::string(ToString(result.reason)) + ": " + supervisor.detail()
+                         : ToString(result.reason);
   return result;
 }
 

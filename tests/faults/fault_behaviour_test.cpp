@@ -175,10 +175,30 @@ TEST_P(EveryController, PlantGain30PercentHighIsOffsetFree) {
   ExpectRideThrough(RunFault("gain_error_high", GetParam()), "gain_error_high", GetParam(), 0.1);
 }
 
+TEST_P(EveryController, ABlockedShaftIsATrackingErrorStop) {
+  // From 2 s a 10 V brake holds the shaft: the speed falls from 5 V to 0 in about 0.1 s, |r - y| passes
+  // the 3 V limit on the way, and 1.5 s later (tracking_error_time) the supervisor stops the run
+  // instead of leaving both drives at full current on a stalled shaft.
+  const auto run = RunFault("blocked", GetParam());
+  const SupervisorConfig& sup = Rig().setup.supervisor;
+  double off_track = -1;   // when |r - y_hat| first passed the limit
+  for (const TickRecord& r : run.records)
+    if (r.t >= 2.0 && std::abs(r.r - r.y_hat) > sup.tracking_error_limit) {
+      off_track = r.t;
+      break;
+    }
+  ASSERT_GT(off_track, 2.0);
+  EXPECT_LT(off_track, 2.2);
+  ExpectSafeStop(run, off_track, std::lround(sup.tracking_error_time / Rig().setup.plant.ts) + 1,
+                 {StopReason::kTrackingError});
+  EXPECT_NE(run.loop.message.find("tracking error: t = "), std::string::npos) << run.loop.message;
+  EXPECT_NE(run.loop.message.find("for 1.50 s"), std::string::npos) << run.loop.message;
+}
+
 TEST_P(EveryController, BrakeBeyondBothMotorsSaturatesThenRecovers) {
   // 5 V of brake from 1.5 s to 2.5 s: more than both motors at 2.5 V can hold. The commands go to
-  // the limits and the shaft stalls (no stop: the brake is the experimenter's, and the supervisor has
-  // no stall check); after the release the speed is back within 0.1 V of the reference within 0.3 s
+  // the limits and the shaft stalls for 1 s (no stop: shorter than the supervisor's
+  // 1.5 s tracking-error time); after the release the speed is back within 0.1 V of the reference within 0.3 s
   // (no integrator windup).
   const auto run = RunFault("brake_overload", GetParam());
   ExpectRideThrough(run, "brake_overload", GetParam(), 10.0);
@@ -205,14 +225,16 @@ TEST(Faults, DeadMotor1RidesThroughOnMotor2WithMpcAndPi) {
   }
 }
 
-TEST(Faults, DeadMotor1StallsTheLqi) {
+TEST(Faults, DeadMotor1StallsTheLqiAndTheTrackingCheckStopsIt) {
   // Documented limitation (docs/robustness.md): the LQI's anti-windup freezes its integrator once
-  // motor 1 saturates, and motor 2's share of the gain is too small to hold 3 V alone; the speed
-  // falls to rest with motor 1 commanded at its limit. Nothing stops the run (the supervisor has no
-  // tracking-error or stall check); asserted so that a fix shows up here.
+  // motor 1 saturates, and motor 2's share of the gain is too small to hold the reference alone; the
+  // speed falls to rest with motor 1 commanded at its limit. The supervisor's tracking check ends
+  // that stall with a safe stop instead of running the scenario out.
   const auto run = RunFault("motor1_dead", "lqi");
-  EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd);
-  EXPECT_GT(std::abs(run.records.back().y_true - run.records.back().r), 1.0);
+  EXPECT_EQ(run.loop.reason, StopReason::kTrackingError) << run.loop.message;
+  EXPECT_EQ(run.records.back().u1, 0.0);
+  EXPECT_EQ(run.records.back().u2, 0.0);
+  EXPECT_FALSE(run.last_applied.enable);
 }
 
 // ---- safe stop ---------------------------------------------------------------------------------

@@ -116,8 +116,8 @@ Mix RandomRun(std::mt19937_64& rng, long index) {
     const double t = 1.0 + (duration - 3.0) * unit(rng);
     double dur = 0.5 + 2.0 * unit(rng), mag = 0.0;
     const std::string k = kind;
-    // Spikes stay below the overspeed limit from any reference (|r| <= 6 V, overspeed 7.5 V): the
-    // supervisor's overspeed check acts on the raw sample, so a single larger spike is a safe stop.
+    // Spikes stay below the overspeed limit from any reference (|r| <= 6 V, overspeed 7.5 V), so
+    // that the run is a ride-through whatever the supervisor's overspeed_ticks.
     if (k == "spike") { dur = 0.005; mag = (unit(rng) < 0.5 ? -1 : 1) * (0.5 + 0.9 * unit(rng)); }
     else if (k == "noise") mag = 0.02 + 0.1 * unit(rng);
     else if (k == "lost") mag = 0.1 * unit(rng);  // 6 in a row (a safe stop) stays unlikely

@@ -21,6 +21,15 @@ struct SupervisorConfig {
   // Fresh samples with exactly the same speed this many ticks in a row: a stuck sensor (the
   // tachometer's noise makes repeats rare: ~1 in 35 at 10 mV noise and 1 mV steps). 0 = off.
   int stuck_ticks{20};
+  // Fresh samples beyond overspeed this many ticks in a row stop the run: one wild sample (a
+  // spike) does not, a real overspeed (which grows at the shaft's ~2 s time constant) still stops
+  // within 15 ms.
+  int overspeed_ticks{3};
+  // |r - y_hat| above tracking_error_limit for tracking_error_time stops the run: a stalled or
+  // blocked shaft, a dead drive, a wrong sign. The longest normal excursion is a full reversal
+  // (-6 -> 6 V, about 0.3 s). 0 = off.
+  double tracking_error_limit{3.0};   // [V]
+  double tracking_error_time{1.5};    // [s]
 };
 SupervisorConfig ParseSupervisorConfig(const YamlNode& node);
 
@@ -33,6 +42,7 @@ enum class StopReason : std::uint8_t {
   kControllerFault,
   kSignal,
   kRigFault,
+  kTrackingError,
 };
 const char* ToString(StopReason r) noexcept;
 /// Whether a stop for this reason is a runtime fault (exit status 1).
@@ -50,10 +60,15 @@ class Supervisor {
   /// Whether the sample may be used for the estimator update. Counts consecutive bad samples and
   /// requests a stop once more than bridge_ticks are bad in a row, or on overspeed.
   bool AcceptSample(const PlantSample& s) noexcept;
+  /// The tracking check on the estimate (after the estimator update): stops the run once
+  /// |r - y_hat| has stayed above the limit for the configured time.
+  void CheckTracking(double t, double r, double y_hat) noexcept;
   /// Clamps the controller's command to the limits; a non-finite command or a fault status stops.
   void LimitCommand(ControlOutput& out) noexcept;
-  /// Requests the safe stop (first reason wins).
+  /// Requests the safe stop (first reason wins); `detail` (printf format) says what was seen.
   void RequestStop(StopReason reason) noexcept;
+  void RequestStop(StopReason reason, const char* detail_format, ...) noexcept
+      __attribute__((format(printf, 3, 4)));
   /// During a stop: the previous command moved toward zero by one tick of the ramp. Once at zero
   /// the state becomes kStopped and the command is disabled.
   RigCommand StopCommand(const RigCommand& previous) noexcept;
@@ -65,6 +80,9 @@ class Supervisor {
   long clamped() const noexcept { return clamped_; }
   const ControlLimits& limits() const noexcept { return limits_; }
   const SupervisorConfig& config() const noexcept { return cfg_; }
+  /// What the check that stopped the run saw, e.g. "|speed| 7.62 V > 7.5 V for 3 samples"; empty
+  /// when the stop came with no detail.
+  const char* detail() const noexcept { return detail_; }
 
  private:
   SupervisorConfig cfg_;
@@ -75,6 +93,10 @@ class Supervisor {
   int consecutive_bad_{};
   int repeats_{};                // consecutive fresh samples equal to the previous one
   double last_speed_{};
+  int overspeed_run_{};          // consecutive fresh samples beyond overspeed
+  double off_track_since_{-1};   // time |r - y_hat| went above the limit, -1 when within
+  double t_{};                   // time of the last sample [s]
+  char detail_[160]{};           // fixed storage: the hot path does not allocate
   long bad_samples_{};
   long clamped_{};
 };

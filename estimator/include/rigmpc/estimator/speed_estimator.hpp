@@ -127,6 +127,8 @@ class SpeedEstimator {
   double disturbance_std() const noexcept;
   Region region() const noexcept { return RegionOf(x_(kW)); }
   bool sensor_fault() const noexcept { return consecutive_bad_ >= cfg_.fault_after_rejections; }
+  /// Consecutive rejected or missing samples so far.
+  int consecutive_rejections() const noexcept { return consecutive_bad_; }
   long rejected() const noexcept { return rejected_; }
   long reacquired() const noexcept { return reacquired_; }
   long missing() const noexcept { return missing_; }
