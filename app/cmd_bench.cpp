@@ -1,10 +1,14 @@
 // rigmpc bench: per-tick QP solve time on the closed-loop QP sequence, per horizon and backend.
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <map>
+#include <optional>
 
 #include "command.hpp"
 #include "json_out.hpp"
+#include "plotting.hpp"
 #include "rigmpc/bench/qp_sequence.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/mpc/qp_solver.hpp"
@@ -21,7 +25,9 @@ struct BenchOptions {
   std::string json;
   std::string export_qp;
   std::string qp_file;
+  std::string plot;
   int passes = 3;
+  int ipopt_max_horizon = 200;
 };
 
 std::vector<std::string> DefaultScenarios() {
@@ -30,6 +36,41 @@ std::vector<std::string> DefaultScenarios() {
     if (e.path().extension() == ".yaml") files.push_back(e.path().string());
   std::sort(files.begin(), files.end());
   return files;
+}
+
+// Least-squares slope of log(median) on log(N) over the horizons N >= min_n (NaN with < 2 points).
+double FitExponent(const std::vector<SolveTiming>& rows, int min_n) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int k = 0;
+  for (const SolveTiming& t : rows) {
+    if (t.horizon < min_n || !(t.median_us > 0)) continue;
+    const double x = std::log(static_cast<double>(t.horizon)), y = std::log(t.median_us);
+    sx += x, sy += y, sxx += x * x, sxy += x * y, ++k;
+  }
+  if (k < 2) return NAN;
+  return (k * sxy - sx * sy) / (k * sxx - sx * sx);
+}
+
+// The horizon where `b` becomes faster than `a` on the median: interpolated on log-log between
+// the last measured N where a is faster and the first where b is; nullopt when b is never
+// faster, the first measured N when b is faster throughout.
+std::optional<double> Crossover(const std::vector<SolveTiming>& a, const std::vector<SolveTiming>& b) {
+  std::map<int, std::pair<double, double>> both;
+  for (const SolveTiming& t : a) both[t.horizon].first = t.median_us;
+  for (const SolveTiming& t : b)
+    if (both.count(t.horizon)) both[t.horizon].second = t.median_us;
+  std::optional<std::pair<int, double>> prev;  // N, log(b / a)
+  for (const auto& [n, ab] : both) {
+    if (!(ab.first > 0) || !(ab.second > 0)) continue;
+    const double r = std::log(ab.second / ab.first);
+    if (r < 0) {
+      if (!prev) return n;
+      const double x0 = std::log(static_cast<double>(prev->first)), x1 = std::log(static_cast<double>(n));
+      return std::exp(x0 + (x1 - x0) * prev->second / (prev->second - r));
+    }
+    prev = std::make_pair(n, r);
+  }
+  return std::nullopt;
 }
 
 void PrintRow(const SolveTiming& t) {
@@ -52,11 +93,19 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--json", opt->json, "write the results as JSON to FILE or '-'");
   sub.add_option("--export-qp", opt->export_qp, "write the QP sequence that was timed (first horizon) to FILE");
   sub.add_option("--qp-file", opt->qp_file, "time the QP sequence in FILE instead of recording one");
+  sub.add_option("--plot", opt->plot, "write the log-log plot of the median solve time against N to FILE.png");
+  sub.add_option("--ipopt-max-horizon", opt->ipopt_max_horizon,
+                 "largest N Ipopt is timed at (the condensed QP takes it seconds a solve beyond)")
+      ->capture_default_str();
   sub.footer(
       "Records the MPC's QP at every tick of closed-loop runs of the scenarios on the emulator, then\n"
       "times each backend on that sequence (warm-started as in the loop). Beside them two floors of the\n"
       "same run: one Hessian-vector product (matvec) and the unconstrained solve (unconstrained).\n"
-      "Example: rigmpc bench --horizons 20,200 --backends dense,ipopt --json out/bench.json");
+      "Backend sparse times the sparse MPC (SparseMpc::Solve, states as variables, banded KKT) on the\n"
+      "recorded ticks' inputs, the others the condensed QP. Ipopt runs on about 200 of the ticks and\n"
+      "only up to --ipopt-max-horizon. With two horizons or more: the fitted exponent of each backend\n"
+      "(median ~ N^p, least squares on log-log over N >= 100) and the crossover of sparse and dense.\n"
+      "Example: rigmpc bench --horizons 10,20,50,100,200,500,1000 --backends dense,sparse,ipopt --plot out/scaling.png");
   return [opt] {
     const RigConfigFile rig = LoadRigConfig(opt->config);
     const SimulationSetup setup = LoadSimulationSetup(opt->config, opt->emulator_config);
@@ -72,10 +121,16 @@ Runner SetUp(CLI::App& sub) {
     std::cout << std::left << std::setw(14) << "backend" << std::right << std::setw(6) << "N" << std::setw(12)
               << "median_us" << std::setw(12) << "p99_us" << std::setw(12) << "max_us" << std::setw(8) << "iter"
               << std::setw(8) << "ticks" << std::setw(9) << "failed" << std::setw(11) << "obj_gap" << "\n";
+    std::map<std::string, std::vector<SolveTiming>> by_backend;
+    std::vector<std::string> skipped;
     auto run_one = [&](const QpSequence& seq) {
       std::vector<std::string> names{"matvec", "unconstrained"};
       names.insert(names.end(), opt->backends.begin(), opt->backends.end());
       for (const auto& b : names) {
+        if (b == "ipopt" && seq.horizon > opt->ipopt_max_horizon) {
+          skipped.push_back("ipopt at N = " + std::to_string(seq.horizon));
+          continue;
+        }
         std::cerr << "\rbench: N = " << seq.horizon << ", " << b << "...        " << std::flush;
         // Ipopt takes milliseconds a QP: one pass over about 200 of the ticks.
         const bool slow = b == "ipopt";
@@ -83,10 +138,12 @@ Runner SetUp(CLI::App& sub) {
         const SolveTiming t = TimeBackend(seq, b, slow ? 1 : opt->passes, stride);
         std::cerr << "\r" << std::string(50, ' ') << "\r";
         PrintRow(t);
+        by_backend[t.backend].push_back(t);
         out["results"].push_back({{"backend", t.backend}, {"horizon", t.horizon}, {"median_us", t.median_us},
                                   {"p99_us", t.p99_us}, {"max_us", t.max_us},
                                   {"iterations_median", t.iterations_median}, {"ticks", t.ticks},
-                                  {"failures", t.failures}, {"max_objective_gap", t.max_objective_gap}});
+                                  {"failures", t.failures}, {"max_objective_gap", t.max_objective_gap},
+                                  {"form", t.form}});
       }
     };
     if (!opt->qp_file.empty()) {
@@ -105,6 +162,64 @@ Runner SetUp(CLI::App& sub) {
         }
         run_one(seq);
       }
+    }
+    if (!skipped.empty()) {
+      std::cout << "not timed (--ipopt-max-horizon " << opt->ipopt_max_horizon << "):";
+      for (const auto& n : skipped) std::cout << " " << n << ";";
+      std::cout << "\n";
+    }
+    if (by_backend.count("sparse") && by_backend["sparse"].front().form != "sparse MPC")
+      std::cout << "sparse: the sparse backend on the condensed QPs (the file holds no tick inputs)\n";
+    // Growth exponents and the crossover.
+    out["exponents"] = nlohmann::json::object();
+    bool any_fit = false;
+    for (const auto& [b, rows] : by_backend) {
+      const double p = FitExponent(rows, 100);
+      if (std::isnan(p)) continue;
+      if (!any_fit) std::cout << "fitted exponent of the median (solve time ~ N^p, least squares on log-log, N >= 100):\n";
+      any_fit = true;
+      std::cout << "  " << std::left << std::setw(14) << b << std::right << std::fixed << std::setprecision(2)
+                << p << std::defaultfloat << "\n";
+      out["exponents"][b] = p;
+    }
+    if (by_backend.count("sparse") && by_backend.count("dense")) {
+      const auto cross = Crossover(by_backend["dense"], by_backend["sparse"]);
+      if (cross) {
+        std::cout << "crossover: sparse is faster than dense on the median from N = " << std::fixed
+                  << std::setprecision(0) << *cross << std::defaultfloat << " (log-log interpolation)\n";
+        out["crossover_horizon"] = *cross;
+      } else {
+        std::cout << "crossover: dense is faster than sparse on the median at every measured N\n";
+        out["crossover_horizon"] = nullptr;
+      }
+    }
+    if (!opt->plot.empty()) {
+      std::vector<Series> series;
+      for (const auto& [b, rows] : by_backend) {
+        Series s{b, {}, {}, "linespoints"};
+        for (const SolveTiming& t : rows)
+          if (t.median_us > 0) {
+            s.x.push_back(std::log10(static_cast<double>(t.horizon)));
+            s.y.push_back(std::log10(t.median_us));
+          }
+        series.push_back(std::move(s));
+      }
+      std::vector<Series> worst;
+      for (const char* b : {"dense", "sparse"}) {
+        if (!by_backend.count(b)) continue;
+        Series s{std::string(b) + " max", {}, {}, "linespoints"};
+        for (const SolveTiming& t : by_backend[b])
+          if (t.max_us > 0) {
+            s.x.push_back(std::log10(static_cast<double>(t.horizon)));
+            s.y.push_back(std::log10(t.max_us));
+          }
+        worst.push_back(std::move(s));
+      }
+      std::vector<Panel> panels{{"log10 median solve time [us]", series, "log10 N"}};
+      if (!worst.empty()) panels.push_back({"log10 worst tick [us]", worst, "log10 N"});
+      PlotPanels(opt->plot, "rigmpc bench: solve time per tick against the horizon N (log-log)", panels,
+                 {1100, 380});
+      std::cout << "plot: " << opt->plot << "\n";
     }
     WriteJson(out, opt->json);
     return kExitOk;

@@ -11,6 +11,7 @@
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/model/yaml_node.hpp"
 #include "rigmpc/mpc/qp_dense.hpp"
+#include "rigmpc/mpc/sparse_mpc.hpp"
 
 namespace rigmpc {
 namespace {
@@ -22,19 +23,32 @@ class RecordingController final : public Controller {
   std::string_view name() const noexcept override { return inner_.name(); }
   int preview_length() const noexcept override { return inner_.preview_length(); }
   bool uses_friction_model() const noexcept override { return inner_.uses_friction_model(); }
-  void Reset(double y0) noexcept override { inner_.Reset(y0); }
+  void Reset(double y0) noexcept override {
+    inner_.Reset(y0);
+    reset_ = true;
+    reset_x0_ = y0;
+  }
   ControlOutput Compute(const ControlInput& in) noexcept override {
+    QpSequenceTick t;
+    t.x0 = in.y_hat;
+    t.d = in.d_hat;
+    t.r.assign(in.preview.begin(), in.preview.end());
+    t.v_prev[0] = inner_.v_prev()[0];
+    t.v_prev[1] = inner_.v_prev()[1];
+    t.reset = reset_;
+    t.reset_x0 = reset_x0_;
+    reset_ = false;
     const ControlOutput out = inner_.Compute(in);
     const Region r = inner_.last_step().region;
-    const QpData& qp = inner_.mpc().qp(r);
-    QpSequenceTick t;
+    const CondensedMpc& mpc = *inner_.mpc().condensed();
+    const QpData& qp = mpc.qp(r);
     t.qp = static_cast<int>(r);
     t.g = qp.g;
     t.lb = qp.lb;
     t.ub = qp.ub;
     t.lbA = qp.lbA;
     t.ubA = qp.ubA;
-    t.z = inner_.mpc().solver(r).solution();
+    t.z = inner_.mpc().condensed()->solver(r).solution();
     seq_.ticks.push_back(std::move(t));
     return out;
   }
@@ -42,6 +56,8 @@ class RecordingController final : public Controller {
  private:
   MpcController& inner_;
   QpSequence& seq_;
+  bool reset_{false};
+  double reset_x0_{};
 };
 
 nlohmann::json ToJson(const Eigen::VectorXd& v) {
@@ -94,11 +110,16 @@ double Percentile(std::vector<double> v, double p) {
 
 QpSequence RecordQpSequence(const SimulationSetup& setup, MpcConfig mpc, const std::vector<Scenario>& scenarios) {
   QpSequence seq;
+  if (mpc.backend == "sparse") mpc.backend = "dense";  // the condensed QPs are what is recorded
   MpcController controller(setup.plant, mpc);
-  seq.horizon = controller.mpc().horizon();
-  seq.stage_vars = controller.mpc().stage_vars();
-  seq.stage_rows = seq.horizon > 0 ? static_cast<int>(controller.mpc().qp(Region::kPositive).A.rows()) / seq.horizon : 0;
-  for (Region r : {Region::kPositive, Region::kNegative}) seq.problems.push_back(controller.mpc().qp(r));
+  const CondensedMpc& condensed = *controller.mpc().condensed();
+  seq.plant = setup.plant;
+  seq.mpc = mpc;
+  seq.has_inputs = true;
+  seq.horizon = condensed.horizon();
+  seq.stage_vars = condensed.stage_vars();
+  seq.stage_rows = seq.horizon > 0 ? static_cast<int>(condensed.qp(Region::kPositive).A.rows()) / seq.horizon : 0;
+  for (Region r : {Region::kPositive, Region::kNegative}) seq.problems.push_back(condensed.qp(r));
   RecordingController recorder(controller, seq);
   for (const Scenario& s : scenarios) Simulate(recorder, setup, s);
   return seq;
@@ -112,9 +133,18 @@ void WriteQpSequence(const QpSequence& seq, const std::string& path) {
   j["stage_vars"] = seq.stage_vars;
   j["stage_rows"] = seq.stage_rows;
   for (const QpData& qp : seq.problems) j["problems"].push_back({{"H", ToJson(qp.H)}, {"A", ToJson(qp.A)}});
-  for (const QpSequenceTick& t : seq.ticks)
-    j["ticks"].push_back({{"qp", t.qp}, {"g", ToJson(t.g)}, {"lb", ToJson(t.lb)}, {"ub", ToJson(t.ub)},
-                          {"lbA", ToJson(t.lbA)}, {"ubA", ToJson(t.ubA)}, {"z", ToJson(t.z)}});
+  for (const QpSequenceTick& t : seq.ticks) {
+    nlohmann::json tj = {{"qp", t.qp}, {"g", ToJson(t.g)}, {"lb", ToJson(t.lb)}, {"ub", ToJson(t.ub)},
+                         {"lbA", ToJson(t.lbA)}, {"ubA", ToJson(t.ubA)}, {"z", ToJson(t.z)}};
+    if (seq.has_inputs) {  // the MPC's inputs (informative: ReadQpSequence does not need them)
+      tj["x0"] = t.x0;
+      tj["d"] = t.d;
+      tj["r"] = t.r;
+      tj["v_prev"] = {t.v_prev[0], t.v_prev[1]};
+      if (t.reset) tj["reset_x0"] = t.reset_x0;
+    }
+    j["ticks"].push_back(std::move(tj));
+  }
   std::ofstream f(path);
   if (!f) throw std::runtime_error(path + ": cannot open for writing");
   f << j.dump() << "\n";
@@ -182,10 +212,64 @@ QpSequence ReadQpSequence(const std::string& path) {
   return seq;
 }
 
+namespace {
+
+// The sparse MPC replayed on the recorded inputs: every tick in order (its warm start and gain
+// schedule follow the sequence), `passes` times, each tick keeping its fastest pass.
+SolveTiming TimeSparseMpc(const QpSequence& seq, int passes) {
+  using Clock = std::chrono::steady_clock;
+  SolveTiming out;
+  out.backend = "sparse";
+  out.form = "sparse MPC";
+  out.horizon = seq.horizon;
+  out.ticks = static_cast<int>(seq.ticks.size());
+  MpcConfig cfg = seq.mpc;
+  cfg.horizon = seq.horizon;
+  cfg.backend = "sparse";
+  SparseMpc mpc(seq.plant, cfg);
+  std::vector<double> best(seq.ticks.size(), std::numeric_limits<double>::infinity());
+  std::vector<double> iterations(seq.ticks.size(), 0.0);
+  Eigen::VectorXd v(2 * seq.horizon), w;
+  const int sv = seq.stage_vars;
+  for (int pass = 0; pass < passes; ++pass) {
+    mpc.Reset(seq.ticks.empty() ? 0.0 : seq.ticks.front().x0);
+    for (std::size_t k = 0; k < seq.ticks.size(); ++k) {
+      const QpSequenceTick& t = seq.ticks[k];
+      if (t.reset) mpc.Reset(t.reset_x0);
+      const auto t0 = Clock::now();
+      const MpcStep& s = mpc.Solve(t.x0, t.d, t.r, t.v_prev);
+      const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+      best[k] = std::min(best[k], us);
+      iterations[k] = s.qp.iterations;
+      if (pass == 0) {
+        if (s.qp.status != QpStatus::kSolved || s.fallback) ++out.failures;
+        // The MPC cost of the recorded (condensed) plan against the sparse MPC's own.
+        for (int j = 0; j < seq.horizon; ++j) {
+          const Eigen::Index q = static_cast<Eigen::Index>(j) * sv;
+          v(2 * j) = t.z(q);
+          v(2 * j + 1) = sv == 3 ? t.z(q + 1) - t.z(q + 2) : t.z(q + 1);
+        }
+        mpc.LiftCommands(v, w);
+        const double ref = mpc.Cost(w), got = mpc.cost();
+        out.max_objective_gap = std::max(out.max_objective_gap, std::abs(got - ref) / (1.0 + std::abs(ref)));
+      }
+    }
+  }
+  out.median_us = Percentile(best, 0.5);
+  out.p99_us = Percentile(best, 0.99);
+  out.max_us = Percentile(best, 1.0);
+  out.iterations_median = Percentile(iterations, 0.5);
+  return out;
+}
+
+}  // namespace
+
 SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int passes, int stride) {
+  if (backend == "sparse" && seq.has_inputs) return TimeSparseMpc(seq, passes);
   using Clock = std::chrono::steady_clock;
   SolveTiming out;
   out.backend = backend;
+  out.form = "condensed QP";
   out.horizon = seq.horizon;
   out.ticks = static_cast<int>(seq.ticks.size());
   const bool floor_matvec = backend == "matvec", floor_unc = backend == "unconstrained";

@@ -5,6 +5,27 @@
 
 namespace rigmpc {
 
+MpcForm::MpcForm(const PlantConfig& plant, const MpcConfig& config)
+    : form_(config.backend == "sparse"
+                ? std::variant<CondensedMpc, SparseMpc>(std::in_place_type<SparseMpc>, plant, config)
+                : std::variant<CondensedMpc, SparseMpc>(std::in_place_type<CondensedMpc>, plant, config)) {}
+
+void MpcForm::Reset(double x0) noexcept {
+  std::visit([x0](auto& m) { m.Reset(x0); }, form_);
+}
+
+const MpcStep& MpcForm::Solve(double x0, double d, std::span<const double> r, const double v_prev[2]) noexcept {
+  return std::visit([&](auto& m) -> const MpcStep& { return m.Solve(x0, d, r, v_prev); }, form_);
+}
+
+int MpcForm::horizon() const noexcept {
+  return std::visit([](const auto& m) { return m.horizon(); }, form_);
+}
+
+const MpcConfig& MpcForm::config() const noexcept {
+  return std::visit([](const auto& m) -> const MpcConfig& { return m.config(); }, form_);
+}
+
 MpcController::MpcController(const PlantConfig& plant, const MpcConfig& config)
     : mpc_(plant, config), friction_(plant, config.friction_smoothing) {
   for (int i = 0; i < 2; ++i) {

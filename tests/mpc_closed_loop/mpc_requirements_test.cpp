@@ -1,10 +1,14 @@
 // The MPC on the emulator against the rig's requirements (DESIGN.md R1-R5; issue 4, item 11),
-// on the requirement scenarios of config/scenarios/, with DESIGN.md's metrics.
+// on the requirement scenarios of config/scenarios/, with DESIGN.md's metrics; each requirement
+// for both forms of the MPC: the shipped condensed one (backend dense) and the sparse one
+// (mpc.backend: sparse, SparseMpc; issue 7), with the same bounds.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <map>
 #include <memory>
+#include <string>
+#include <tuple>
 
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
@@ -43,18 +47,28 @@ RunMetrics RunScenario(Controller& c, const std::string& scenario_file) {
 
 RunMetrics RunMpc(const std::string& scenario_file, MpcConfig cfg) {
   MpcController c(F().setup.plant, cfg);
+  EXPECT_EQ(c.mpc().is_sparse(), cfg.backend == "sparse");
   return RunScenario(c, scenario_file);
 }
 
-MpcConfig ShippedMpc() { return ParseMpcConfig(F().rig.root["mpc"]); }
+// The shipped settings, on the given backend ("dense": CondensedMpc, "sparse": SparseMpc).
+MpcConfig ShippedMpc(const std::string& backend) {
+  MpcConfig c = ParseMpcConfig(F().rig.root["mpc"]);
+  c.backend = backend;
+  return c;
+}
 
-class MpcSteps : public ::testing::TestWithParam<std::string> {};
+const auto kBackends = ::testing::Values(std::string("dense"), std::string("sparse"));
+std::string BackendName(const ::testing::TestParamInfo<std::string>& p) { return p.param; }
+
+class MpcSteps : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
 
 TEST_P(MpcSteps, SettleWithinHalfASecondNearTheTimeOptimalBoundWithoutOvershoot) {
-  const RunMetrics m = RunMpc(GetParam(), ShippedMpc());
+  const auto& [file, backend] = GetParam();
+  const RunMetrics m = RunMpc(file, ShippedMpc(backend));
   ASSERT_FALSE(m.steps.empty());
   for (const StepMetric& s : m.steps) {
-    SCOPED_TRACE(GetParam() + ": step at t = " + std::to_string(s.t) + " from " + std::to_string(s.from) +
+    SCOPED_TRACE(file + " (" + backend + "): step at t = " + std::to_string(s.t) + " from " + std::to_string(s.from) +
                  " to " + std::to_string(s.to));
     ASSERT_FALSE(std::isnan(s.settling_s)) << "did not settle";
     EXPECT_LT(s.settling_s, 0.5);
@@ -67,35 +81,41 @@ TEST_P(MpcSteps, SettleWithinHalfASecondNearTheTimeOptimalBoundWithoutOvershoot)
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(RequirementScenarios, MpcSteps,
-                         ::testing::Values("steps_large.yaml", "steps_small.yaml", "steps_from_rest.yaml"),
-                         [](const ::testing::TestParamInfo<std::string>& p) {
-                           return p.param.substr(0, p.param.find('.'));
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    RequirementScenarios, MpcSteps,
+    ::testing::Combine(::testing::Values("steps_large.yaml", "steps_small.yaml", "steps_from_rest.yaml"), kBackends),
+    [](const ::testing::TestParamInfo<std::tuple<std::string, std::string>>& p) {
+      const std::string& file = std::get<0>(p.param);
+      return file.substr(0, file.find('.')) + "_" + std::get<1>(p.param);
+    });
 
-TEST(MpcSine, FourHertzWithinOneDecibelAndTenDegrees) {
+class MpcSine : public ::testing::TestWithParam<std::string> {};
+class MpcBrake : public ::testing::TestWithParam<std::string> {};
+class MpcMotor2 : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MpcSine, FourHertzWithinOneDecibelAndTenDegrees) {
   for (const char* file : {"sine_4hz_pos3.yaml", "sine_4hz_neg3.yaml"}) {
-    const RunMetrics m = RunMpc(file, ShippedMpc());
+    const RunMetrics m = RunMpc(file, ShippedMpc(GetParam()));
     ASSERT_EQ(m.sines.size(), 1u) << file;
     EXPECT_LE(std::abs(m.sines[0].gain_db), 1.0) << file;
     EXPECT_LE(std::abs(m.sines[0].phase_deg), 10.0) << file;
   }
 }
 
-TEST(MpcSine, ThroughTheStictionIsMeasured) {
-  const RunMetrics m = RunMpc("sine_4hz_zero.yaml", ShippedMpc());
+TEST_P(MpcSine, ThroughTheStictionIsMeasured) {
+  const RunMetrics m = RunMpc("sine_4hz_zero.yaml", ShippedMpc(GetParam()));
   ASSERT_EQ(m.sines.size(), 1u);
   ASSERT_TRUE(std::isfinite(m.sines[0].gain_db));
   RecordProperty("gain_db_around_0", std::to_string(m.sines[0].gain_db));
   RecordProperty("phase_deg_around_0", std::to_string(m.sines[0].phase_deg));
-  std::printf("4 Hz around 0 V (through the stiction): %.2f dB, %.1f deg\n", m.sines[0].gain_db,
-              m.sines[0].phase_deg);
+  std::printf("4 Hz around 0 V (through the stiction, %s): %.2f dB, %.1f deg\n", GetParam().c_str(),
+              m.sines[0].gain_db, m.sines[0].phase_deg);
   // Stated, not required: it must at least follow the sine in kind.
   EXPECT_GT(m.sines[0].gain_db, -6.0);
 }
 
-TEST(MpcBrake, StepRecoveryWithinFifteenHundredthsOfASecond) {
-  const RunMetrics m = RunMpc("brake_steps.yaml", ShippedMpc());
+TEST_P(MpcBrake, StepRecoveryWithinFifteenHundredthsOfASecond) {
+  const RunMetrics m = RunMpc("brake_steps.yaml", ShippedMpc(GetParam()));
   ASSERT_FALSE(m.brakes.empty());
   for (const BrakeMetric& b : m.brakes) {
     SCOPED_TRACE("brake at t = " + std::to_string(b.t));
@@ -104,16 +124,20 @@ TEST(MpcBrake, StepRecoveryWithinFifteenHundredthsOfASecond) {
   }
 }
 
-TEST(MpcMotor2, SteadyShareBelowOnePercentQuadraticAndZeroWithL1) {
+TEST_P(MpcMotor2, SteadyShareBelowOnePercentQuadraticAndZeroWithL1) {
   for (const char* file : {"brake_steps.yaml", "steps_small.yaml"}) {
-    const RunMetrics quad = RunMpc(file, ShippedMpc());
+    const RunMetrics quad = RunMpc(file, ShippedMpc(GetParam()));
     EXPECT_LE(quad.motor2_share_steady, 0.01) << file;
-    MpcConfig l1 = ShippedMpc();
+    MpcConfig l1 = ShippedMpc(GetParam());
     l1.motor2_penalty = Motor2Penalty::kL1;
     const RunMetrics m1 = RunMpc(file, l1);
     EXPECT_EQ(m1.motor2_share_steady, 0.0) << file;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, MpcSine, kBackends, BackendName);
+INSTANTIATE_TEST_SUITE_P(Backends, MpcBrake, kBackends, BackendName);
+INSTANTIATE_TEST_SUITE_P(Backends, MpcMotor2, kBackends, BackendName);
 
 // Issue 5's claim, with margins: the MPC beats the report's PI and LQI.
 TEST(MpcVersusBaselines, BeatsPiAndLqiWhereTheRequirementsSay) {

@@ -1,19 +1,48 @@
 #pragma once
-// The MPC behind the controller interface: the condensed MPC of mpc/ on the estimate, with the
-// friction feedforward outside the QP (model/friction.hpp).
+// The MPC behind the controller interface: the MPC of mpc/ on the estimate, with the friction
+// feedforward outside the QP (model/friction.hpp). The form follows mpc.backend: "sparse" runs
+// SparseMpc (states as variables, banded KKT, SuiteSparse interior point: O(N) per iteration),
+// every other backend the condensed CondensedMpc on that QP backend (dense by default).
 //
 // QP outcomes: solved -> its first move; iteration cap -> the solver's best box-feasible iterate
 // (status kIterationCap); infeasible or numerical failure -> the previous plan shifted by one
 // stage (status kFallback). A non-finite command is never produced.
 
 #include <memory>
+#include <span>
+#include <variant>
 
 #include "rigmpc/control/controller.hpp"
 #include "rigmpc/model/friction.hpp"
 #include "rigmpc/model/plant_config.hpp"
 #include "rigmpc/mpc/condensed_mpc.hpp"
+#include "rigmpc/mpc/sparse_mpc.hpp"
 
 namespace rigmpc {
+
+/// One of the two MPC forms behind their common calls (same constructor arguments, Reset, Solve,
+/// MpcStep): SparseMpc for config.backend == "sparse", CondensedMpc otherwise. Solve and Reset
+/// dispatch through std::visit: no allocation, no exception.
+class MpcForm {
+ public:
+  /// Throws std::invalid_argument for a bad config (the form's constructor).
+  MpcForm(const PlantConfig& plant, const MpcConfig& config);
+
+  void Reset(double x0) noexcept;
+  const MpcStep& Solve(double x0, double d, std::span<const double> r, const double v_prev[2]) noexcept;
+  int horizon() const noexcept;
+  const MpcConfig& config() const noexcept;
+
+  bool is_sparse() const noexcept { return std::holds_alternative<SparseMpc>(form_); }
+  /// The condensed form (nullptr when sparse) and the sparse form (nullptr when condensed).
+  const CondensedMpc* condensed() const noexcept { return std::get_if<CondensedMpc>(&form_); }
+  CondensedMpc* condensed() noexcept { return std::get_if<CondensedMpc>(&form_); }
+  const SparseMpc* sparse() const noexcept { return std::get_if<SparseMpc>(&form_); }
+  SparseMpc* sparse() noexcept { return std::get_if<SparseMpc>(&form_); }
+
+ private:
+  std::variant<CondensedMpc, SparseMpc> form_;
+};
 
 class MpcController final : public Controller {
  public:
@@ -25,12 +54,14 @@ class MpcController final : public Controller {
   void Reset(double y0) noexcept override;
   ControlOutput Compute(const ControlInput& in) noexcept override;
 
-  const CondensedMpc& mpc() const noexcept { return mpc_; }
-  CondensedMpc& mpc() noexcept { return mpc_; }
+  const MpcForm& mpc() const noexcept { return mpc_; }
+  MpcForm& mpc() noexcept { return mpc_; }
   const MpcStep& last_step() const noexcept { return *last_step_; }
+  /// The effective commands of the last tick (the next Solve's v_prev; zero after Reset).
+  const double* v_prev() const noexcept { return last_v_; }
 
  private:
-  CondensedMpc mpc_;
+  MpcForm mpc_;
   FrictionModel friction_;
   ControlLimits limits_;
   double last_v_[2]{};
