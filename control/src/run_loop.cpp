@@ -115,8 +115,16 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
       controller.Reset(sample.m.speed);
       initialized = true;
     } else {
-      const EstimatorEvent ev =
-          estimator.Update(valid ? sample.m.speed : kNaN, valid && initialized, command.u1, command.u2);
+      // With its time, so that a sample that is not newer than the last one fused (a duplicated
+      // frame, the first ticks of a growing delay) is dropped as stale rather than fused again.
+      EstimatorSample es;
+      es.speed = valid ? sample.m.speed : kNaN;
+      es.speed_valid = valid && initialized;
+      es.t = valid ? sample.m.t : kNaN;
+      es.position_valid = valid;
+      es.pos1 = sample.m.pos1;
+      es.pos2 = sample.m.pos2;
+      const EstimatorEvent ev = estimator.Update(es, command.u1, command.u2);
       // An outlier the innovation gate rejected must not reach controllers that read y (PI, LQI):
       // they see the prediction instead, as while bridging (tests/faults, SpikesAreRejectedByTheGate).
       if (ev == EstimatorEvent::kRejected) {
