@@ -42,11 +42,18 @@ void MpcController::Reset(double y0) noexcept {
 ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
   const MpcStep& step = mpc_.Solve(in.y_hat, in.d_hat, in.preview, last_v_);
   last_step_ = &step;
+  // How much of the dead-zone inverse to apply: all of it unless the target is a standstill.
+  double engage = 1.0;
+  if (const double band = mpc_.config().friction_standstill_band; band > 0) {
+    double reach = std::abs(in.y_hat);
+    for (double r : in.preview) reach = std::max(reach, std::abs(r));
+    engage = std::min(reach / band, 1.0);
+  }
   ControlOutput out;
   for (int i = 0; i < 2; ++i) {
     const double v = step.v[i];
     last_v_[i] = v;
-    double u = mpc_.config().friction_feedforward ? friction_.Compensate(i, v) : v;
+    double u = mpc_.config().friction_feedforward ? v + engage * (friction_.Compensate(i, v) - v) : v;
     if (i == 1 && std::abs(v) < mpc_.config().motor2_threshold) u = 0.0;
     out.u[i] = std::clamp(u, limits_.u_min[i], limits_.u_max[i]);
   }
