@@ -24,8 +24,11 @@ constexpr double kFreeRowW = 1e30;     // W of a row with no finite side (its mu
 constexpr double kFractionToBoundary = 0.995;
 constexpr int kRefinementSteps = 3;
 constexpr double kRefinementTolerance = 1e-9;
+// Warm start: slacks at least kWarmFloor, multipliers at least kWarmMu / slack (the shifted
+// iterate near the central path at mu ~ kWarmMu instead of on the boundary). Tuned on the
+// closed-loop sequences: 5 iterations median at N = 1000 (12 cold).
 constexpr double kWarmFloor = 1e-2;
-constexpr double kWarmFloorMultiplier = 1e-2;
+constexpr double kWarmMu = 1e-4;
 
 void CheckVector(const Eigen::VectorXd& v, Eigen::Index size, const char* field) {
   if (v.size() != size) {
@@ -555,14 +558,10 @@ bool SparseQpSolver::Direction(bool corrector, double sigma_mu) noexcept {
   }
   double* dt = dt_.data();
   double* dl = dlam_.data();
-  double amax = std::numeric_limits<double>::infinity();
   auto side_step = [&](int q, double sig, double adz) {
     const double d_t = sig * adz + rp[q];
-    const double d_l = (rc[q] - lam[q] * d_t) * it[q];
     dt[q] = d_t;
-    dl[q] = d_l;
-    if (d_t < 0.0) amax = std::min(amax, -t[q] / d_t);
-    if (d_l < 0.0) amax = std::min(amax, -lam[q] / d_l);
+    dl[q] = (rc[q] - lam[q] * d_t) * it[q];
   };
   for (int k = 0; k < n_; ++k) {
     const auto kk = static_cast<std::size_t>(k);
@@ -586,7 +585,26 @@ bool SparseQpSolver::Direction(bool corrector, double sigma_mu) noexcept {
       check += dy_(c);
     }
   }
-  amax_ = amax;
+  // The largest step that keeps every t and lambda >= 0: branch-free ratios (the compiler
+  // vectorizes them), four running minima.
+  constexpr double kBig = std::numeric_limits<double>::infinity();
+  double m0 = kBig, m1 = kBig, m2 = kBig, m3 = kBig;
+  int q = 0;
+  for (; q + 1 < ns_; q += 2) {
+    const double r0 = dt[q] < 0.0 ? -t[q] / dt[q] : kBig;
+    const double r1 = dl[q] < 0.0 ? -lam[q] / dl[q] : kBig;
+    const double r2 = dt[q + 1] < 0.0 ? -t[q + 1] / dt[q + 1] : kBig;
+    const double r3 = dl[q + 1] < 0.0 ? -lam[q + 1] / dl[q + 1] : kBig;
+    m0 = r0 < m0 ? r0 : m0;
+    m1 = r1 < m1 ? r1 : m1;
+    m2 = r2 < m2 ? r2 : m2;
+    m3 = r3 < m3 ? r3 : m3;
+  }
+  for (; q < ns_; ++q) {
+    if (dt[q] < 0.0) m0 = std::min(m0, -t[q] / dt[q]);
+    if (dl[q] < 0.0) m1 = std::min(m1, -lam[q] / dl[q]);
+  }
+  amax_ = std::min(std::min(m0, m1), std::min(m2, m3));
   return std::isfinite(check);
 }
 
@@ -632,8 +650,8 @@ void SparseQpSolver::InitialPoint(bool warm) noexcept {
   y_.setZero();
   if (warm) {
     // The previous solution shifted by one stage; slacks from the new constraint values and
-    // multipliers from the previous ones, both kept off zero by kWarmFloor (an interior point
-    // started on the boundary stalls).
+    // multipliers from the previous ones, kept off zero (an interior point started on the
+    // boundary stalls): t >= kWarmFloor, lambda >= kWarmMu / t.
     for (int k = 0; k < n_; ++k) z_(k) = prev_z_(ShiftSource(k, n_, warm_stage_vars_));
     ConstraintValues(z_, cz_);
     for (int c = 0; c < nc_; ++c) {
@@ -644,12 +662,12 @@ void SparseQpSolver::InitialPoint(bool warm) noexcept {
       if (side_l_[k] >= 0) {
         const int s = side_l_[k];
         t_(s) = std::max(cz_(c) - l_eff_(c), kWarmFloor);
-        lam_(s) = std::max(prev_ll_(src), kWarmFloorMultiplier);
+        lam_(s) = std::max(prev_ll_(src), kWarmMu / t_(s));
       }
       if (side_u_[k] >= 0) {
         const int s = side_u_[k];
         t_(s) = std::max(u_eff_(c) - cz_(c), kWarmFloor);
-        lam_(s) = std::max(prev_lu_(src), kWarmFloorMultiplier);
+        lam_(s) = std::max(prev_lu_(src), kWarmMu / t_(s));
       }
     }
     return;
