@@ -33,7 +33,7 @@ struct SweepOptions {
   std::string config = "config/rig.yaml";
   std::string emulator_config = "config/emulator.yaml";
   std::string out = "out/sweep";
-  double max_preview_window = 0.5;
+  double preview_window = 0.1;
   bool no_plots = false;
 };
 
@@ -93,7 +93,8 @@ std::vector<std::string> DefaultScenarios(const std::string& config) {
   std::vector<std::string> files;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_regular_file() && e.path().extension() == ".yaml") files.push_back(e.path().string());
+    if (e.is_regular_file() && e.path().extension() == ".yaml" && e.path().filename() != "demo.yaml")
+      files.push_back(e.path().string());
   if (files.empty()) throw std::invalid_argument("sweep: no scenarios in " + dir.string() + " (give --scenarios)");
   std::sort(files.begin(), files.end());
   return files;
@@ -340,9 +341,9 @@ int Run(const SweepOptions& opt) {
       if (tty) std::fprintf(stderr, "\rsweep: %zu/%zu %-40s %-24s", i + 1, grid.size(), v.label.substr(0, 40).c_str(),
                    sc.name.c_str());
       const std::unique_ptr<Controller> controller = MakeController(opt.controller, p.rig);
-      // The metric windows end a preview before each reference change (anticipation is not error),
-      // but never more than --max-preview-window: a longer anticipation counts against it.
-      mo.preview_s = std::clamp(controller->preview_length() * mo.ts, 0.1, opt.max_preview_window);
+      // One window definition for every variant: a controller whose preview makes it leave the
+      // reference earlier than --preview-window before a step pays for that as tracking error.
+      mo.preview_s = opt.preview_window;
       runs.push_back(Simulate(*controller, p.setup, sc));
       v.metrics.push_back(ComputeMetrics(runs.back().records, sc, mo));
     }
@@ -373,12 +374,15 @@ Runner SetUp(CLI::App& sub) {
                  "repeat for a grid of every combination")
       ->required();
   sub.add_option("--controller", opt->controller, "the controller to sweep")->capture_default_str();
-  sub.add_option("--scenarios", opt->scenarios, "scenario files (default: every *.yaml in the config's scenarios/)");
+  sub.add_option("--scenarios", opt->scenarios,
+                 "scenario files (default: the requirement scenarios, every *.yaml in the config's scenarios/ but "
+                 "demo.yaml)");
   sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
   sub.add_option("--emulator-config", opt->emulator_config, "emulator configuration")->capture_default_str();
   sub.add_option("--out", opt->out, "output directory: sweep.json, sweep.png")->capture_default_str();
-  sub.add_option("--max-preview-window", opt->max_preview_window,
-                 "metric windows end min(preview, this) [s] before each reference change")
+  sub.add_option("--preview-window", opt->preview_window,
+                 "metric windows end this long [s] before each reference change, for every variant (DESIGN.md's "
+                 "metrics; larger excuses more anticipation)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 5.0));
   sub.add_flag("--no-plots", opt->no_plots, "skip the PNG plot");
