@@ -271,6 +271,7 @@ void Plot(const std::vector<VariantResult>& results, const std::string& path) {
   Series settle{"worst settling [s]", x, {}, st}, ratio{"mean settling / bound", x, {}, st};
   Series recov{"worst brake recovery [s]", x, {}, st}, peak{"worst brake peak |y - r| [V]", x, {}, st};
   Series med{"median", x, {}, st}, p99{"p99", x, {}, st};
+  Series rms{"rms(y - r), steady windows [V]", x, {}, st}, m2{"motor-2 share, steady windows", x, {}, st};
   std::vector<Series> gains, phases;
   for (std::size_t k = 0; k < results.front().sines.size(); ++k) {
     char name[32];
@@ -284,6 +285,8 @@ void Plot(const std::vector<VariantResult>& results, const std::string& path) {
     ratio.y.push_back(v.ratio_mean);
     recov.y.push_back(std::isinf(v.recovery_max) ? NAN : v.recovery_max);
     peak.y.push_back(v.brake_peak_max);
+    rms.y.push_back(v.rms_steady);
+    m2.y.push_back(v.motor2_share);
     med.y.push_back(v.compute_median_us);
     p99.y.push_back(v.compute_p99_us);
     for (std::size_t k = 0; k < gains.size() && k < v.sines.size(); ++k) {
@@ -296,6 +299,7 @@ void Plot(const std::vector<VariantResult>& results, const std::string& path) {
               {"4 Hz gain [dB]", gains, xlabel},
               {"4 Hz phase [deg]", phases, xlabel},
               {"brakes", {recov, peak}, xlabel},
+              {"steady", {rms, m2}, xlabel},
               {"compute per tick [us]", {med, p99}, xlabel}},
              {1000, 260});
 }
