@@ -7,11 +7,18 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <ctime>
+#include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "rigmpc/bench/qp_sequence.hpp"
+#include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/mpc/qp_dense.hpp"
 #include "rigmpc/mpc/qp_ipopt.hpp"
 #include "rigmpc/mpc/qp_synthetic.hpp"
@@ -198,6 +205,225 @@ void BM_Ipopt(benchmark::State& state) {
   times.Report(state);
   state.counters["iterations"] = static_cast<double>(iterations) / static_cast<double>(state.iterations());
 }
+
+// ---- The recorded closed-loop sequence (what `rigmpc bench` times) --------------------------------
+//
+// Timing method: the sequence (every tick of closed-loop runs of config/scenarios/*.yaml on the
+// emulator, 15,400 QPs) is solved R = kPasses times in tick order, each pass warm-started exactly
+// as the MPC does (the previous tick's active set shifted by one stage, across region switches
+// too), so every pass does the same arithmetic on every QP. A QP's solve time is its minimum over
+// the R passes (steady_clock around Solve() alone); the counters give the distribution of those
+// minima over the QPs. Preemption, interrupts and page faults on the shared machine only ever add
+// time, and they rarely hit the same QP in every pass, so the minimum removes them while keeping
+// all of the algorithm's work (the iterations are identical in every pass). For comparison the
+// counters also hold the distribution of the per-QP medians (med_*) and of the first pass alone
+// (raw_*: one measurement per QP, what a single closed-loop run would see).
+// Per-QP log: RIGMPC_QP_LOG=FILE.csv writes one row per QP (the last horizon run wins; filter with
+// --benchmark_filter=DenseClosedLoop/N:20).
+
+constexpr int kPasses = 7;
+
+const QpSequence& ClosedLoopSequence(int horizon) {
+  static std::map<int, QpSequence> cache;
+  auto it = cache.find(horizon);
+  if (it != cache.end()) return it->second;
+  const std::string dir = RIGMPC_SOURCE_DIR "/config/";
+  const SimulationSetup setup = LoadSimulationSetup(dir + "rig.yaml", dir + "emulator.yaml");
+  MpcConfig mpc = ParseMpcConfig(LoadRigConfig(dir + "rig.yaml").root["mpc"]);
+  mpc.horizon = horizon;
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir + "scenarios"))
+    if (e.path().extension() == ".yaml") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  std::vector<Scenario> scenarios;
+  for (const auto& f : files) scenarios.push_back(LoadScenario(f));
+  return cache.emplace(horizon, RecordQpSequence(setup, mpc, scenarios)).first->second;
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())) - 1.0);
+  return v[std::min(i, v.size() - 1)];
+}
+
+// The MPC's warm start (CondensedMpc::BuildWarmStart): the last solution's active set shifted by
+// one stage, the last stage repeated, into whichever region's solver runs next.
+void ShiftInto(const QpSolver& from, QpSolver& to, int stage_vars, int stage_rows,
+               std::vector<ActiveSide>& warm) {
+  const std::span<const ActiveSide> old = from.active_set();
+  const int n = from.dims().n, m = from.dims().m_general;
+  const int stage_n = n - n % stage_vars;
+  for (int k = 0; k < n; ++k)
+    warm[k] = k < stage_n ? old[std::min(k + stage_vars, stage_n - stage_vars + k % stage_vars)] : old[k];
+  for (int k = 0; k < m; ++k)
+    warm[n + k] = old[n + std::min(k + stage_rows, m - stage_rows + k % std::max(stage_rows, 1))];
+  to.SetWarmStart(warm);
+}
+
+void BM_DenseClosedLoop(benchmark::State& state) {
+  const int horizon = static_cast<int>(state.range(0));
+  const QpSequence& seq = ClosedLoopSequence(horizon);
+  const std::size_t ticks = seq.ticks.size();
+  std::vector<double> us(ticks * kPasses);
+  std::vector<int> iterations(ticks);
+  std::vector<QpStatus> status(ticks);
+  std::vector<DenseSolveStats> stats(ticks);
+  std::vector<double> gap(ticks), charged(ticks);
+  int cap = 0;
+  for (auto _ : state) {
+    for (int pass = 0; pass < kPasses; ++pass) {
+      std::vector<std::unique_ptr<DenseQpSolver>> solvers;
+      for (const QpData& qp : seq.problems) {
+        solvers.push_back(std::make_unique<DenseQpSolver>());
+        solvers.back()->Setup(qp);
+        if (state.range(1) == 0) {  // one constraint per iteration, no seeding (the 2026-12 solver's rule)
+          solvers.back()->set_seed_violated(false, false);
+          solvers.back()->set_batch_rounds(0);
+        }
+      }
+      cap = solvers[0]->iteration_cap();
+      std::vector<ActiveSide> warm(static_cast<std::size_t>(seq.problems[0].dims().constraints()));
+      int last = -1;
+      for (std::size_t k = 0; k < ticks; ++k) {
+        const QpSequenceTick& t = seq.ticks[k];
+        DenseQpSolver& s = *solvers[static_cast<std::size_t>(t.qp)];
+        s.UpdateVectors(t.g, t.lb, t.ub, t.lbA, t.ubA);
+        if (last >= 0) ShiftInto(*solvers[static_cast<std::size_t>(last)], s, seq.stage_vars, seq.stage_rows, warm);
+        last = t.qp;
+        const auto t0 = std::chrono::steady_clock::now();
+        const QpResult r = s.Solve();
+        const auto t1 = std::chrono::steady_clock::now();
+        benchmark::DoNotOptimize(s.solution().data());
+        us[k * kPasses + static_cast<std::size_t>(pass)] = std::chrono::duration<double, std::micro>(t1 - t0).count();
+        if (pass == 0) {
+          iterations[k] = r.iterations;
+          status[k] = r.status;
+          stats[k] = s.last_stats();
+          charged[k] = s.charged_us();
+          const QpData& qp = seq.problems[static_cast<std::size_t>(t.qp)];
+          auto objective = [&](const Eigen::VectorXd& z) { return 0.5 * z.dot(qp.H * z) + t.g.dot(z); };
+          gap[k] = (r.objective - objective(t.z)) / (1.0 + std::abs(objective(t.z)));
+        }
+      }
+    }
+  }
+  std::vector<double> best(ticks), median(ticks), raw(ticks), its(ticks);
+  for (std::size_t k = 0; k < ticks; ++k) {
+    std::vector<double> r(us.begin() + static_cast<std::ptrdiff_t>(k * kPasses),
+                          us.begin() + static_cast<std::ptrdiff_t>((k + 1) * kPasses));
+    raw[k] = r[0];
+    std::sort(r.begin(), r.end());
+    best[k] = r[0];
+    median[k] = r[kPasses / 2];
+    its[k] = iterations[k];
+  }
+  state.counters["median_us"] = Quantile(best, 0.5);
+  state.counters["p99_us"] = Quantile(best, 0.99);
+  state.counters["max_us"] = Quantile(best, 1.0);
+  state.counters["med_median_us"] = Quantile(median, 0.5);
+  state.counters["med_p99_us"] = Quantile(median, 0.99);
+  state.counters["med_max_us"] = Quantile(median, 1.0);
+  state.counters["raw_median_us"] = Quantile(raw, 0.5);
+  state.counters["raw_p99_us"] = Quantile(raw, 0.99);
+  state.counters["raw_max_us"] = Quantile(raw, 1.0);
+  state.counters["iterations_median"] = Quantile(its, 0.5);
+  state.counters["iterations_p99"] = Quantile(its, 0.99);
+  state.counters["iterations_max"] = Quantile(its, 1.0);
+  int capped = 0, failed = 0, active = 0;
+  double worst_gap = 0.0;
+  for (std::size_t k = 0; k < ticks; ++k) {
+    capped += status[k] == QpStatus::kMaxIterations;
+    failed += status[k] != QpStatus::kSolved && status[k] != QpStatus::kMaxIterations;
+    active += stats[k].working_set > 0;
+    worst_gap = std::max(worst_gap, gap[k]);
+  }
+  // Measured time / the cost bound the cap charged, over the constrained QPs (> 1: not a bound).
+  double worst_ratio = 0.0;
+  for (std::size_t k = 0; k < ticks; ++k)
+    if (stats[k].working_set > 0) worst_ratio = std::max(worst_ratio, best[k] / charged[k]);
+  state.counters["time_over_bound_max"] = worst_ratio;
+  state.counters["capped"] = capped;
+  state.counters["failed"] = failed;
+  state.counters["active_ticks"] = active;
+  state.counters["ticks"] = static_cast<double>(ticks);
+  state.counters["cap"] = cap;
+  state.counters["max_objective_gap"] = worst_gap;
+  state.counters["passes"] = kPasses;
+  if (const char* log = std::getenv("RIGMPC_QP_LOG")) {
+    if (FILE* f = std::fopen(log, "w")) {
+      std::fprintf(f, "tick,region,min_us,median_us,first_us,max_us,iterations,status,warm_kept,warm_appends,"
+                      "warm_removals,appends,removals,rebuilds,dependent,working_set,objective_gap,seeded,subproblems,batch_rounds\n");
+      for (std::size_t k = 0; k < ticks; ++k) {
+        const DenseSolveStats& x = stats[k];
+        const double worst = *std::max_element(us.begin() + static_cast<std::ptrdiff_t>(k * kPasses),
+                                               us.begin() + static_cast<std::ptrdiff_t>((k + 1) * kPasses));
+        std::fprintf(f, "%zu,%d,%.3f,%.3f,%.3f,%.3f,%d,%s,%d,%d,%d,%d,%d,%d,%d,%d,%.3g,%d,%d,%d\n", k, seq.ticks[k].qp,
+                     best[k], median[k], raw[k], worst, iterations[k], ToString(status[k]), x.warm_kept,
+                     x.warm_appends, x.warm_removals, x.appends, x.removals, x.rebuilds, x.dependent,
+                     x.working_set, gap[k], x.seeded, x.subproblems, x.batch_rounds);
+      }
+      std::fclose(f);
+    }
+  }
+}
+
+BENCHMARK(BM_DenseClosedLoop)->ArgsProduct({{10, 20, 50, 100, 200}, {1, 0}})->ArgNames({"N", "batch"})
+    ->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// The constrained ticks of the closed-loop sequence (those whose solve changes the working set),
+// each re-solved from the solver state the sequence left it in (a copy), back to back: the
+// algorithm's cost on the hard ticks with hot caches, for profiling (perf record) and for the
+// cost per working-set change (us_per_change) that the iteration cap's bound is checked against.
+void BM_DenseHardTicks(benchmark::State& state) {
+  const int horizon = static_cast<int>(state.range(0));
+  const QpSequence& seq = ClosedLoopSequence(horizon);
+  std::vector<DenseQpSolver> snapshots;  // solver state before each hard tick
+  std::vector<std::size_t> ticks;
+  {
+    std::vector<DenseQpSolver> solvers(seq.problems.size());
+    for (std::size_t i = 0; i < seq.problems.size(); ++i) solvers[i].Setup(seq.problems[i]);
+    std::vector<ActiveSide> warm(static_cast<std::size_t>(seq.problems[0].dims().constraints()));
+    int last = -1;
+    for (std::size_t k = 0; k < seq.ticks.size(); ++k) {
+      const QpSequenceTick& t = seq.ticks[k];
+      DenseQpSolver& s = solvers[static_cast<std::size_t>(t.qp)];
+      s.UpdateVectors(t.g, t.lb, t.ub, t.lbA, t.ubA);
+      if (last >= 0) ShiftInto(solvers[static_cast<std::size_t>(last)], s, seq.stage_vars, seq.stage_rows, warm);
+      last = t.qp;
+      DenseQpSolver before = s;
+      const QpResult r = s.Solve();
+      const DenseSolveStats& x = s.last_stats();
+      if (r.iterations + x.warm_appends + x.warm_removals > 0 && snapshots.size() < (horizon > 50 ? 100u : 2000u)) {
+        snapshots.push_back(std::move(before));
+        ticks.push_back(k);
+      }
+    }
+  }
+  if (snapshots.empty()) {
+    state.SkipWithError("no constrained tick");
+    return;
+  }
+  std::vector<DenseQpSolver> work = snapshots;
+  long changes = 0;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    work[i] = snapshots[i];
+    const auto t0 = std::chrono::steady_clock::now();
+    const QpResult r = work[i].Solve();
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    const DenseSolveStats& x = work[i].last_stats();
+    changes += r.iterations + x.warm_appends + x.warm_removals;
+    benchmark::DoNotOptimize(work[i].solution().data());
+    i = (i + 1) % snapshots.size();
+  }
+  state.counters["hard_ticks"] = static_cast<double>(snapshots.size());
+  state.counters["changes_per_solve"] = static_cast<double>(changes) / static_cast<double>(state.iterations());
+  state.counters["us_per_change"] = benchmark::Counter(static_cast<double>(changes) * 1e-6,
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+BENCHMARK(BM_DenseHardTicks)->ArgName("N")->Arg(20)->Arg(200)->UseManualTime()->Unit(benchmark::kMicrosecond);
 
 void Horizons(benchmark::internal::Benchmark* b) {
   for (int v : {kBox, kRowsAndSoft}) {

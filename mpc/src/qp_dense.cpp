@@ -10,12 +10,31 @@ namespace {
 
 // A new row whose Schur pivot is below this fraction of its diagonal depends on the working set.
 constexpr double kDependentTolerance = 1e-11;
-// Time budget of one solve and the measured cost of one iteration (qp_dense.hpp):
-// t(n, w) = 0.5 us + 0.011 us * n + 0.0008 us * w^2, evaluated at w = n / 2.
+// Time budget of one solve and upper bounds on the cost of its parts (qp_dense.hpp):
+//   fixed part (z_unc = -H^-1 g, the first scan, the outputs): t0(n) = 0.3 us + 0.0002 us * n^2
+//   one working-set change at working-set size w: t(n, w) = 0.3 us + 0.012 us * n + 0.0006 us * n * w
 constexpr double kBudgetUs = 1000.0;
-constexpr double kIterationUs0 = 0.5, kIterationUsPerVar = 0.011, kIterationUsPerW2 = 0.0008;
+constexpr double kFixedUs0 = 0.3, kFixedUsPerN2 = 0.0002;
+constexpr double kIterationUs0 = 0.3, kIterationUsPerVar = 0.012, kIterationUsPerNW = 0.00025;
 constexpr int kMinCap = 8;
 constexpr int kMaxCap = 20000;
+
+// General rows: each change scans them (a call per row, nnz(A) multiply-adds) and their Schur
+// entries cost a sparse dot each.
+constexpr double kUsPerRow = 0.02, kUsPerNnz = 0.0006;
+
+// Safety factor on the fits (measured time / charged bound reached 1.1 on row QPs).
+constexpr double kMargin = 1.25;
+// Factor updates: at least 2 multiply-adds per ns (measured 3 on block appends at n = 400).
+constexpr double kNsPerFma = 0.5;
+
+double FixedUs(int n, int m, int nnz) noexcept {
+  return kMargin * (kFixedUs0 + kFixedUsPerN2 * n * static_cast<double>(n) + kUsPerRow * m + kUsPerNnz * nnz);
+}
+double IterationUs(int n, int m, int w, int nnz) noexcept {
+  return kMargin * (kIterationUs0 + kIterationUsPerVar * n + kIterationUsPerNW * n * static_cast<double>(w) +
+                    kUsPerRow * m + kUsPerNnz * nnz);
+}
 // WarmSign() of a constraint the warm set does not hold.
 constexpr std::int8_t kNotWanted = 2;
 
@@ -23,9 +42,31 @@ constexpr std::int8_t kNotWanted = 2;
 
 int DenseQpSolver::DefaultIterationCap(int n, int m) noexcept {
   (void)m;  // the rows enter through the working-set size, bounded by n
-  const double w = 0.5 * std::max(n, 1);
-  const double t = kIterationUs0 + kIterationUsPerVar * n + kIterationUsPerW2 * w * w;
-  return std::clamp(static_cast<int>(kBudgetUs / t), kMinCap, kMaxCap);
+  n = std::max(n, 1);
+  // Worst case: every change at the largest working set, w = n.
+  // nnz(A) is not known here: two per row (the rate-limit rows); Setup() uses the actual count.
+  return WorstCaseCap(n, m, 2 * m);
+}
+
+int DenseQpSolver::WorstCaseCap(int n, int m, int nnz) noexcept {
+  n = std::max(n, 1);
+  return std::clamp(static_cast<int>((kBudgetUs - FixedUs(n, m, nnz)) / IterationUs(n, m, n, nnz)), kMinCap,
+                    kMaxCap);
+}
+
+int DenseQpSolver::Affordable(int iterations, int want) noexcept {
+  // How many of `want` further working-set changes fit: an explicit cap counts iterations; the
+  // default charges each change its bound t(n, w) at the working-set size it reaches, against the
+  // budget left (never fewer than kMinCap changes per solve in all).
+  if (explicit_cap_) return std::clamp(cap_ - iterations, 0, want);
+  int k = 0;
+  while (k < want) {
+    const double cost = IterationUs(n_, m_, std::min(n_, w_size_ + k + 1), nnz_);
+    if (cost > budget_left_us_ && iterations + k >= kMinCap) break;
+    budget_left_us_ -= cost;
+    ++k;
+  }
+  return k;
 }
 
 void DenseQpSolver::Setup(const QpData& qp) {
@@ -76,13 +117,21 @@ void DenseQpSolver::Setup(const QpData& qp) {
   w_size_ = 0;
   y_.setZero(n_);
   y_star_.setZero(n_);
+  u_.setZero(n_ + 1);
+  list_.assign(static_cast<std::size_t>(n_ + m_), 0);
+  list_sign_.assign(static_cast<std::size_t>(n_ + m_), 0);
+  block_c_.assign(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_) + 4, 0.0);
+  block_s_.assign(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_) + 4, 0.0);
+  block_r_.setZero(n_ + 1);
   column_.setZero(n_);
   row_.setZero(n_);
   warm_.assign(static_cast<std::size_t>(n_ + m_), ActiveSide::kInactive);
   warm_requested_ = false;
   out_index_.assign(static_cast<std::size_t>(n_), -1);
   out_count_ = 0;
-  cap_ = settings_.max_iterations > 0 ? settings_.max_iterations : DefaultIterationCap(n_, m_);
+  explicit_cap_ = settings_.max_iterations > 0;
+  nnz_ = static_cast<int>(val_.size());
+  cap_ = explicit_cap_ ? settings_.max_iterations : WorstCaseCap(n_, m_, nnz_);
   set_up_ = true;
 }
 
@@ -148,8 +197,25 @@ double DenseQpSolver::SchurEntry(int i, int k) const noexcept {
 }
 
 void DenseQpSolver::ComputePrimal() noexcept {
-  z_ = z_unc_;
-  for (int p = 0; p < w_size_; ++p) z_.noalias() -= y_(p) * G_.col(w_index_[p]);
+  // z = z_unc - G_W y_W, four columns per pass over z (a quarter of the loads and stores of z).
+  const int n = n_;
+  double* z = z_.data();
+  const double* zu = z_unc_.data();
+  for (int i = 0; i < n; ++i) z[i] = zu[i];
+  int p = 0;
+  for (; p + 4 <= w_size_; p += 4) {
+    const double y0 = y_(p), y1 = y_(p + 1), y2 = y_(p + 2), y3 = y_(p + 3);
+    const double* c0 = G_.col(w_index_[p]).data();
+    const double* c1 = G_.col(w_index_[p + 1]).data();
+    const double* c2 = G_.col(w_index_[p + 2]).data();
+    const double* c3 = G_.col(w_index_[p + 3]).data();
+    for (int i = 0; i < n; ++i) z[i] -= (y0 * c0[i] + y1 * c1[i]) + (y2 * c2[i] + y3 * c3[i]);
+  }
+  for (; p < w_size_; ++p) {
+    const double yp = y_(p);
+    const double* c = G_.col(w_index_[p]).data();
+    for (int i = 0; i < n; ++i) z[i] -= yp * c[i];
+  }
 }
 
 int DenseQpSolver::MostViolated(bool skip_working_set, double* violation,
@@ -181,19 +247,107 @@ int DenseQpSolver::MostViolated(bool skip_working_set, double* violation,
   return best;
 }
 
+double DenseQpSolver::SubproblemRhs(int c, std::int8_t sign) const noexcept {
+  return RowDot(c, z_unc_) - (sign < 0 ? lo_(c) : hi_(c));
+}
+
 bool DenseQpSolver::TryAppend(int k, std::int8_t sign) noexcept {
   const int w = w_size_;
-  for (int p = 0; p < w; ++p) column_(p) = SchurEntry(w_index_[p], k);
+  if (k < n_) {
+    const double* gk = G_.col(k).data();  // bound rows: the Schur column is a column of H^-1
+    for (int p = 0; p < w; ++p) {
+      const int c = w_index_[p];
+      column_(p) = c < n_ ? gk[c] : SchurEntry(c, k);
+    }
+  } else {
+    for (int p = 0; p < w; ++p) column_(p) = SchurEntry(w_index_[p], k);
+  }
   const double diagonal = SchurEntry(k, k);
   const double d = chol_.ComputeNewRow(column_, diagonal, row_);
   if (w >= n_ || !(d > kDependentTolerance * diagonal)) return false;
   chol_.Append(row_, d);
+  // u = L^-1 r grows by one entry: u_w = (r_k - l'u) / sqrt(d).
+  const double l_dot_u = w > 0 ? row_.head(w).dot(u_.head(w)) : 0.0;
+  u_(w) = (SubproblemRhs(k, sign) - l_dot_u) / chol_.Diagonal(w);
   w_index_[w] = k;
   w_sign_[w] = sign;
   position_[k] = w;
   y_(w) = 0.0;
   ++w_size_;
   return true;
+}
+
+int DenseQpSolver::CollectViolated(const Eigen::VectorXd& z, int limit) noexcept {
+  // Every constraint that z violates joins the working set with a zero multiplier.
+  const double tol = settings_.primal_tolerance;
+  int count = 0;
+  limit = std::min(limit, n_ - w_size_);
+  for (int c = 0; c < n_ + m_ && count < limit; ++c) {
+    if (position_[c] >= 0) continue;
+    const double v = RowDot(c, z);
+    std::int8_t sign;
+    if (v > hi_(c) + tol) {
+      sign = 1;
+    } else if (v < lo_(c) - tol) {
+      sign = -1;
+    } else {
+      continue;
+    }
+    if (lo_(c) == hi_(c)) sign = 0;
+    list_[count] = c;
+    list_sign_[count] = sign;
+    ++count;
+  }
+  return count;
+}
+
+int DenseQpSolver::AppendList(int count) noexcept {
+  // list_[0..count): constraints to append (not in W). Two or more go in one block append.
+  if (count <= 0) return 0;
+  int added = 0, next = 0;
+  if (count >= 2 && w_size_ + count <= n_) {
+    const int w = w_size_;
+    const auto b = static_cast<std::size_t>(count);
+    for (int p = 0; p < w; ++p) {
+      const int c = w_index_[p];
+      double* row = block_c_.data() + static_cast<std::size_t>(p) * b;
+      for (int j = 0; j < count; ++j) {
+        const int k = list_[j];
+        row[j] = c < n_ && k < n_ ? G_(c, k) : SchurEntry(c, k);
+      }
+    }
+    for (int j = 0; j < count; ++j) {
+      const int kj = list_[j];
+      double* row = block_s_.data() + static_cast<std::size_t>(j) * b;
+      for (int l = 0; l <= j; ++l) {
+        const int kl = list_[l];
+        row[l] = kj < n_ && kl < n_ ? G_(kj, kl) : SchurEntry(kj, kl);
+      }
+      block_r_(j) = SubproblemRhs(kj, list_sign_[j]);
+    }
+    const int done = chol_.AppendBlock(block_c_.data(), block_s_.data(), count, kDependentTolerance,
+                                       u_.data(), block_r_.data());
+    for (int j = 0; j < done; ++j) {
+      const int p = w_size_ + j;
+      w_index_[p] = list_[j];
+      w_sign_[p] = list_sign_[j];
+      position_[list_[j]] = p;
+      y_(p) = 0.0;
+    }
+    w_size_ += done;
+    added = done;
+    next = done;
+  }
+  for (int j = next; j < count; ++j) added += TryAppend(list_[j], list_sign_[j]) ? 1 : 0;
+  return added;
+}
+
+void DenseQpSolver::SeedViolated() noexcept {
+  // Every constraint that z_unc violates joins the working set with a zero multiplier: y = 0 is
+  // dual feasible for any working set, so this is a warm start like any other (the iterations
+  // remove what does not belong), and on a large transient it replaces one iteration per
+  // constraint by one block append.
+  stats_.seeded = AppendList(CollectViolated(z_unc_, n_ - w_size_));
 }
 
 void DenseQpSolver::ClearWorkingSet() noexcept {
@@ -213,27 +367,51 @@ std::int8_t DenseQpSolver::WarmSign(int c) const noexcept {
 void DenseQpSolver::MoveToWarmSet() noexcept {
   // Hot start: keep the factor of the previous working set, remove what the warm set drops and
   // append what it adds; rebuild when most of the previous set goes.
+  // Keep or rebuild, whichever is cheaper: deleting position p costs about (w - p)^2 rotated
+  // entries, rebuilding the kept rows one block append of about kept^3 / 6 multiply-adds.
   int kept = 0;
-  for (int p = 0; p < w_size_; ++p) kept += WarmSign(w_index_[p]) != kNotWanted ? 1 : 0;
-  if (2 * kept < w_size_) ClearWorkingSet();
+  double delete_cost = 0.0;
+  for (int p = 0; p < w_size_; ++p) {
+    if (WarmSign(w_index_[p]) != kNotWanted) {
+      ++kept;
+    } else {
+      const double tail = static_cast<double>(w_size_ - p);
+      delete_cost += 2.0 * tail * tail;
+    }
+  }
+  const double rebuild_cost = static_cast<double>(kept) * kept * kept / 6.0 + static_cast<double>(kept) * kept;
+  if (kept < w_size_ && delete_cost > rebuild_cost) {
+    ClearWorkingSet();
+    ++stats_.rebuilds;
+  }
   for (int p = w_size_ - 1; p >= 0; --p) {
     const std::int8_t s = WarmSign(w_index_[p]);
     if (s == kNotWanted) {
       RemoveFromWorkingSet(p);
+      ++stats_.warm_removals;
     } else {
       w_sign_[p] = s;
     }
   }
-  for (int c = 0; c < n_ + m_; ++c) {
+  stats_.warm_kept = w_size_;
+  // u = L^-1 r for the kept rows (r changed with z_unc and the bounds); appends extend it.
+  for (int p = 0; p < w_size_; ++p) u_(p) = SubproblemRhs(w_index_[p], w_sign_[p]);
+  chol_.SolveForward(u_);
+  int count = 0;
+  for (int c = 0; c < n_ + m_ && count < n_; ++c) {
     if (position_[c] >= 0) continue;
     const std::int8_t s = WarmSign(c);
-    if (s != kNotWanted) TryAppend(c, s);
+    if (s == kNotWanted) continue;
+    list_[count] = c;
+    list_sign_[count] = s;
+    ++count;
   }
+  stats_.warm_appends = AppendList(count);
   y_.head(w_size_).setZero();
 }
 
 void DenseQpSolver::RemoveFromWorkingSet(int position) noexcept {
-  chol_.Remove(position);
+  chol_.Remove(position, u_.data());
   position_[w_index_[position]] = -1;
   for (int p = position; p + 1 < w_size_; ++p) {
     w_index_[p] = w_index_[p + 1];
@@ -246,6 +424,7 @@ void DenseQpSolver::RemoveFromWorkingSet(int position) noexcept {
 
 QpResult DenseQpSolver::Solve() noexcept {
   QpResult result;
+  stats_ = DenseSolveStats{};
   if (!set_up_) return result;
   const bool warm = warm_requested_;
   warm_requested_ = false;
@@ -274,8 +453,24 @@ QpResult DenseQpSolver::Solve() noexcept {
   }
 
   bool need_subproblem = false;
-  if (warm) {
-    MoveToWarmSet();
+  budget_left_us_ = budget_us_ - FixedUs(n_, m_, nnz_);
+  if (warm) MoveToWarmSet();
+  // Batches pay off on box QPs; with general rows (rate limits, soft limits: many rows depend on
+  // the bounds) they were measured to add changes (tests/qp random family): one at a time there.
+  const bool batches = m_ == 0;
+  if (batches && seed_violated_ && (seed_always_ || w_size_ == 0)) SeedViolated();
+  // The warm start's changes are charged too (not limited: at most n appends).
+  // The warm start's factor work: growing the factor from `kept` to w rows is (w^3 - kept^3) / 6
+  // multiply-adds (block or single appends alike) plus the gathered Schur entries; a deletion
+  // about 2 w^2; at kNsPerFma each. The first subproblem and the kept rows' forward substitution
+  // are two more changes.
+  if (w_size_ > 0) {
+    const double w = w_size_, kept = stats_.warm_kept;
+    const double fmas = (w * w * w - kept * kept * kept) / 6.0 + (w - kept) * (w + n_) +
+                        2.0 * w * w * stats_.warm_removals;
+    budget_left_us_ -= kMargin * kNsPerFma * 1e-3 * fmas + 2.0 * IterationUs(n_, m_, w_size_, nnz_);
+  }
+  if (warm || w_size_ > 0) {
     need_subproblem = w_size_ > 0;
     if (!need_subproblem) MostViolated(/*skip_working_set=*/true, &violation, &sign);
   }
@@ -284,12 +479,10 @@ QpResult DenseQpSolver::Solve() noexcept {
   for (;;) {
     if (need_subproblem) {
       // Subproblem multipliers y* = M_W^-1 (C_W z_unc - b_W), then a step toward them.
+      // u = L^-1 r is kept up to date by every append and removal: one back substitution.
       const int w = w_size_;
-      for (int p = 0; p < w; ++p) {
-        const int c = w_index_[p];
-        y_star_(p) = RowDot(c, z_unc_) - (w_sign_[p] < 0 ? lo_(c) : hi_(c));
-      }
-      chol_.Solve(y_star_);
+      y_star_.head(w) = u_.head(w);
+      chol_.SolveTransposed(y_star_);
       double alpha = 1.0;
       int block = -1;
       for (int p = 0; p < w; ++p) {
@@ -302,25 +495,47 @@ QpResult DenseQpSolver::Solve() noexcept {
         }
       }
       if (block >= 0) {
-        if (iterations >= cap_) break;
+        if (Affordable(iterations, 1) < 1) break;
         y_.head(w) += alpha * (y_star_.head(w) - y_.head(w));
         RemoveFromWorkingSet(block);
+        ++stats_.removals;
         ++iterations;
         continue;
       }
       y_.head(w) = y_star_.head(w);
       ComputePrimal();
+      ++stats_.subproblems;
       k = MostViolated(/*skip_working_set=*/true, &violation, &sign);
       if (k < 0) {
         result.iterations = iterations;
         FinishOutputs(QpStatus::kSolved, &result);
         return result;
       }
+      if (batches && batch_rounds_ > 0 && stats_.batch_rounds < batch_rounds_) {
+        // Several violated constraints at once (a bounded number of rounds, then one at a time,
+        // so the usual termination argument applies from there on).
+        const int count = CollectViolated(z_, n_ - w_size_);
+        const int afford = count > 1 ? Affordable(iterations, count) : 0;
+        const int added = afford > 1 ? AppendList(afford) : 0;
+        // Refund what was charged and not appended (dependent rows, or a single one that the
+        // one-at-a-time path below charges again), at the smallest cost it was charged at.
+        if (!explicit_cap_ && afford > added) budget_left_us_ += (afford - added) * IterationUs(n_, m_, w_size_ + 1, nnz_);
+        if (added > 0) {
+          ++stats_.batch_rounds;
+          stats_.appends += added;
+          iterations += added;
+          continue;
+        }
+      }
     }
-    if (iterations >= cap_) break;
+    if (Affordable(iterations, 1) < 1) break;
     need_subproblem = true;
     ++iterations;
-    if (TryAppend(k, sign)) continue;
+    if (TryAppend(k, sign)) {
+      ++stats_.appends;
+      continue;
+    }
+    ++stats_.dependent;
 
     // Row k depends on the working set: ray step y_W += t p_W, y_k = t dir along C'p = 0.
     const double dir = sign != 0 ? sign : (RowDot(k, z_) > hi_(k) ? 1.0 : -1.0);
@@ -361,6 +576,7 @@ QpResult DenseQpSolver::Solve() noexcept {
 }
 
 void DenseQpSolver::FinishOutputs(QpStatus status, QpResult* result) noexcept {
+  stats_.working_set = w_size_;
   solution_ = z_;
   for (int p = 0; p < out_count_; ++p) {
     multipliers_(out_index_[p]) = 0.0;

@@ -26,7 +26,11 @@ TEST(DenseQpSolver, WarmStartFromShiftedSolutionSameAnswerFewerIterations) {
   for (bool soft : {false, true}) {
     SCOPED_TRACE(soft ? "soft limits" : "box and rate rows");
     const SyntheticQpSequence seq = MakeSyntheticSequence(SequenceOptions(20, soft), 400, 5);
-    DenseQpSolver cold, warm;
+    // The cold solver is the reference, uncapped: a cold solve of these row QPs takes up to about
+    // 300 changes at 2-3 us (about 1 ms, the budget), which the real-time path never does.
+    QpSettings uncapped;
+    uncapped.max_iterations = 20000;
+    DenseQpSolver cold(uncapped), warm;
     cold.Setup(seq.qp);
     warm.Setup(seq.qp);
     long cold_iterations = 0, warm_iterations = 0;
@@ -113,17 +117,33 @@ TEST(DenseQpSolver, IterationCapReturnsFeasibleFiniteIterate) {
 }
 
 TEST(DenseQpSolver, DefaultCapCoversTheFamily) {
-  EXPECT_GE(DenseQpSolver::DefaultIterationCap(40, 40), 500);
+  // Worst case (every change at w = n, two nonzeros per row): about 2.5 us a change at n = 40 with
+  // 40 rows (measured 2.7 us on cold solves with rate rows at w ~ 30, qp_bench BM_DenseHardTicks).
+  EXPECT_GE(DenseQpSolver::DefaultIterationCap(40, 40), 300);
+  EXPECT_GE(DenseQpSolver::DefaultIterationCap(40, 0), 400);
   EXPECT_GE(DenseQpSolver::DefaultIterationCap(600, 800), 8);
   EXPECT_LE(DenseQpSolver::DefaultIterationCap(600, 800), 20);
+  // Cold solves of the family: the box QPs (the MPC's default) solve within the budget. A cold
+  // solve of the largest QPs with rate and soft rows (n = 120, m = 160) takes longer than the
+  // 1 ms budget (measured 0.9-1.1 ms): it may end at the cap, and then only because the charged
+  // bound used the budget up.
+  int solved = 0;
   for (std::uint32_t seed = 1; seed <= 20; ++seed) {
     const testing::NamedQp p = testing::RandomMpcQp(seed, false);
     DenseQpSolver solver;
     solver.Setup(p.qp);
     const QpResult r = solver.Solve();
-    EXPECT_EQ(r.status, QpStatus::kSolved) << p.name;
-    EXPECT_LT(r.iterations, solver.iteration_cap()) << p.name;
+    solved += r.status == QpStatus::kSolved;
+    if (p.qp.dims().m_general == 0) {
+      EXPECT_EQ(r.status, QpStatus::kSolved) << p.name;
+      EXPECT_LT(r.iterations, solver.iteration_cap() * 4) << p.name;
+    } else if (r.status != QpStatus::kSolved) {
+      EXPECT_EQ(r.status, QpStatus::kMaxIterations) << p.name;
+      EXPECT_GE(solver.charged_us(), 0.95 * DenseQpSolver::kDefaultBudgetUs) << p.name;
+      EXPECT_TRUE(solver.solution().allFinite()) << p.name;
+    }
   }
+  EXPECT_GE(solved, 18);
 }
 
 TEST(DenseQpSolver, UnconstrainedFeasibleTakesZeroIterations) {
@@ -179,6 +199,117 @@ TEST(DenseQpSolver, AllocationCounterSeesAllocations) {
   auto p = std::make_unique<int>(3);
   EXPECT_GE(counter.count(), 2u);
   EXPECT_EQ(*p + static_cast<int>(v.size()), 103);
+}
+
+TEST(DenseQpSolver, TimeBudgetCapReturnsFeasibleFiniteIterate) {
+  // The default cap charges each working-set change its worst-case cost against the time budget;
+  // a budget that affords only the minimum of changes ends at the cap with a box-feasible,
+  // finite iterate.
+  const testing::NamedQp p = testing::RandomMpcQp(4, true);
+  DenseQpSolver full;
+  full.Setup(p.qp);
+  const QpResult reference = full.Solve();
+  ASSERT_EQ(reference.status, QpStatus::kSolved);
+  ASSERT_GT(reference.iterations, 8);
+  DenseQpSolver tight;
+  tight.Setup(p.qp);
+  tight.set_time_budget_us(1e-3);
+  const QpResult r = tight.Solve();
+  EXPECT_EQ(r.status, QpStatus::kMaxIterations);
+  EXPECT_EQ(r.iterations, 8);  // the floor of changes per solve
+  const Eigen::VectorXd& z = tight.solution();
+  ASSERT_TRUE(z.allFinite());
+  EXPECT_TRUE((z.array() >= p.qp.lb.array()).all());
+  EXPECT_TRUE((z.array() <= p.qp.ub.array()).all());
+  EXPECT_NEAR(r.objective, QpObjective(p.qp, z), 1e-9 * (1.0 + std::abs(r.objective)));
+  EXPECT_NEAR(r.max_violation, MaxViolation(p.qp, z), 1e-12);
+  EXPECT_GT(tight.charged_us(), 1e-3);
+  EXPECT_LE(full.charged_us(), DenseQpSolver::kDefaultBudgetUs);
+}
+
+TEST(DenseQpSolver, BatchAndSeededWorkingSetsGiveTheSameSolution) {
+  // Adding every violated bound at once (and seeding with those of z_unc) is another path to the
+  // same KKT point as one constraint per iteration (box QPs: where the solver uses it).
+  SyntheticMpcOptions o;
+  o.horizon = 20;
+  const SyntheticQpSequence seq = MakeSyntheticSequence(o, 400, 17);
+  ASSERT_EQ(seq.qp.dims().m_general, 0);
+  DenseQpSolver single, batch;
+  single.set_seed_violated(false, false);
+  single.set_batch_rounds(0);
+  single.Setup(seq.qp);
+  batch.Setup(seq.qp);
+  long batch_work = 0, single_iterations = 0, batch_iterations = 0;
+  for (int t = 0; t < seq.size(); ++t) {
+    single.UpdateVectors(seq.g[t], seq.lb[t], seq.ub[t], seq.lbA[t], seq.ubA[t]);
+    batch.UpdateVectors(seq.g[t], seq.lb[t], seq.ub[t], seq.lbA[t], seq.ubA[t]);
+    const QpResult a = single.Solve();
+    const QpResult b = batch.Solve();
+    batch_work += batch.last_stats().batch_rounds + batch.last_stats().seeded;
+    single_iterations += a.iterations;
+    batch_iterations += b.iterations;
+    single.ShiftWarmStart(seq.stage_vars, seq.stage_rows);
+    batch.ShiftWarmStart(seq.stage_vars, seq.stage_rows);
+    ASSERT_EQ(a.status, QpStatus::kSolved) << t;
+    ASSERT_EQ(b.status, QpStatus::kSolved) << t;
+    EXPECT_LE((single.solution() - batch.solution()).lpNorm<Eigen::Infinity>(), 1e-8) << t;
+    QpData qp = seq.qp;
+    qp.g = seq.g[t];
+    qp.lb = seq.lb[t];
+    qp.ub = seq.ub[t];
+    EXPECT_LE(CheckKkt(qp, batch.solution(), batch.multipliers()).max(), 1e-8) << t;
+  }
+  EXPECT_GT(batch_work, 0);  // the batch path ran
+  std::printf("iterations: one at a time %ld, batches %ld\n", single_iterations, batch_iterations);
+}
+
+TEST(UpdatableCholesky, BlockAppendMatchesSingleAppendsAndKeepsU) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> nd;
+  const int n = 14;
+  Eigen::MatrixXd B(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) B(i, j) = nd(rng);
+  }
+  const Eigen::MatrixXd M = B * B.transpose() + Eigen::MatrixXd::Identity(n, n);
+  const Eigen::VectorXd r = Eigen::VectorXd::NullaryExpr(n, [&] { return nd(rng); });
+  UpdatableCholesky chol;
+  chol.Reserve(n);
+  Eigen::VectorXd col(n), l(n), u(n + 1);
+  for (int k = 0; k < 4; ++k) {  // 4 single appends, u = L^-1 r kept
+    col.head(k) = M.col(k).head(k);
+    const double d = chol.ComputeNewRow(col, M(k, k), l);
+    chol.Append(l, d);
+    u(k) = (r(k) - l.head(k).dot(u.head(k))) / chol.Diagonal(k);
+  }
+  const int b = 7;  // rows 4..10 in one block
+  std::vector<double> C(4 * b), S(b * b);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < b; ++j) C[i * b + j] = M(i, 4 + j);
+  for (int j = 0; j < b; ++j)
+    for (int q = 0; q < b; ++q) S[j * b + q] = M(4 + j, 4 + q);
+  ASSERT_EQ(chol.AppendBlock(C.data(), S.data(), b, 1e-11, u.data(), r.data() + 4), b);
+  ASSERT_EQ(chol.size(), 11);
+  const Eigen::MatrixXd Mw = M.topLeftCorner(11, 11);
+  Eigen::VectorXd x = r.head(11);
+  chol.Solve(x);
+  EXPECT_LE((Mw * x - r.head(11)).norm(), 1e-10 * r.head(11).norm());
+  Eigen::VectorXd y = u.head(11);  // L^-T u = M^-1 r
+  chol.SolveTransposed(y);
+  EXPECT_LE((y - x).norm(), 1e-10 * (1.0 + x.norm()));
+  chol.Remove(2, u.data());  // a removal keeps u = L^-1 r consistent
+  std::vector<int> keep;
+  for (int i = 0; i < 11; ++i)
+    if (i != 2) keep.push_back(i);
+  Eigen::MatrixXd M2(10, 10);
+  Eigen::VectorXd r2(10);
+  for (int i = 0; i < 10; ++i) {
+    r2(i) = r(keep[i]);
+    for (int j = 0; j < 10; ++j) M2(i, j) = M(keep[i], keep[j]);
+  }
+  Eigen::VectorXd y2 = u.head(10);
+  chol.SolveTransposed(y2);
+  EXPECT_LE((M2 * y2 - r2).norm(), 1e-10 * r2.norm());
 }
 
 TEST(UpdatableCholesky, AppendRemoveMatchesRefactorization) {

@@ -25,25 +25,31 @@
 //
 // Warm start: SetWarmStart()/ShiftWarmStart() seed W with a previous active set. Hot start: the
 // factor of the previous solve's working set is kept and moved to the seed by removals and appends
-// (dependent rows are skipped; rebuilt when most of it goes), so an unchanged set costs no
-// factorization. The iteration starts from y = 0, which is dual feasible for any W. A good seed
-// makes the number of iterations the number of active-set changes between ticks. Without a warm
-// start call before Solve(), the solve is cold.
+// (dependent rows are skipped; rebuilt when the deletions would cost more than the rebuild), so an
+// unchanged set costs no factorization. The iteration starts from y = 0, which is dual feasible
+// for any W. Box QPs (m = 0, the MPC's default) also take batches: with an empty seed every bound
+// that z_unc violates joins W at once, and after each full step every violated bound joins at
+// once (at most kDefaultBatchRounds rounds, then one at a time, so the usual termination argument
+// applies). Several rows are appended in one blocked factor update (UpdatableCholesky::
+// AppendBlock). With general rows batches were measured to add changes, and are off.
+//
+// Subproblem: u = L^-1 r_W is kept through every append (one entry) and removal (the deletion's
+// Givens rotations), so each step is one back substitution for y* plus the primal update
+// z = z_unc - G_W y* (O(|W|^2 + n |W|)); no refactorization after a change.
 //
 // Iteration cap and time budget: active-set methods have no useful polynomial worst-case bound
 // (Klee-Minty-like sequences exist), so the cap comes from a time budget: 1 ms of the 5 ms tick
-// for the QP. One iteration (an append or a removal, the subproblem solve, the primal update and
-// the violation scan) costs O(n |W| + |W|^2 + nnz(A)); measured with bench/qp_bench.cpp
-// (BM_DenseIteration, cold solves of the constrained ticks, AMD EPYC 2 cores, -O3 -march=native,
-// machine shared, load ~15) at 0.91 / 1.6 / 2.5 / 4.9 us per iteration for n = 40 / 100 / 200 /
-// 400 with box constraints (|W| <= 44), and 4.2 / 15 / 49 / 169 us for n = 60 / 150 / 300 / 600
-// with rate rows and soft limits (|W| up to 60 / 122 / 222 / 427). The fit
-//   t(n, w) = 0.5 us + 0.011 us * n + 0.0008 us * w^2
-// matches both within 20 %. DefaultIterationCap(n, m) = clamp(1 ms / t(n, n/2), 8, 20000):
-// 793 iterations at n = 40, 212 at n = 120, 27 at n = 400, 12 at n = 600. Warm-started from the
-// shifted previous active set the bench sequences need 0.1 (box) to 0.75 (rows) iterations per
-// tick on average, so the cap only binds on large transients at large n; QpSettings::max_iterations
-// overrides it.
+// for the QP. The default cap charges each working-set change an upper bound on its cost at the
+// working-set size w it reaches, and stops when the next change would not fit in what is left:
+//   fixed part        t0(n)      = 1.25 (0.3 + 0.0002 n^2 + 0.02 m + 0.0006 nnz(A)) us
+//   one change        t(n, w)    = 1.25 (0.3 + 0.012 n + 0.00025 n w + 0.02 m + 0.0006 nnz(A)) us
+//   warm-start factor (w^3 - kept^3) / 6 + (w - kept)(w + n) + 2 w^2 per deletion multiply-adds at
+//                     0.5 ns (x 1.25), plus two changes (first subproblem, forward substitution)
+// (fits to the measured cost, bench/qp_bench.cpp BM_DenseHardTicks and DenseClosedLoop's
+// time_over_bound_max, with a 1.25 margin; never fewer than 8 changes). iteration_cap() and
+// DefaultIterationCap() give the worst case in changes, every one at w = n:
+// (1 ms - t0) / t(n, n), e.g. 677 at n = 40 (box), 17 at n = 400 (box); the budget allows more
+// changes when W is smaller. QpSettings::max_iterations > 0 overrides it with a plain count.
 //
 // When the cap is hit: status kMaxIterations, the solution is the current dual iterate's primal
 // z clipped to the box (finite; box-feasible; general rows may be violated by
@@ -62,6 +68,21 @@
 
 namespace rigmpc {
 
+/// What the last DenseQpSolver::Solve() did (for benchmarks and logs; the counts are cheap).
+struct DenseSolveStats {
+  int warm_kept{0};     // working-set rows kept from the previous solve's factor (hot start)
+  int warm_appends{0};  // rows appended to reach the warm-start seed
+  int warm_removals{0}; // rows removed to reach it
+  int appends{0};       // rows appended by the iterations (a violated constraint)
+  int removals{0};      // rows removed by the iterations (a wrong-sign multiplier)
+  int rebuilds{0};      // factor discarded and rebuilt from scratch
+  int dependent{0};     // dual ray steps (a row that depends on the working set)
+  int seeded{0};        // rows appended because z_unc violates them (SeedViolated)
+  int subproblems{0};   // full steps (back substitution and primal update)
+  int batch_rounds{0};  // rounds that appended every violated constraint at once
+  int working_set{0};   // final working-set size
+};
+
 class DenseQpSolver final : public QpSolver {
  public:
   DenseQpSolver() = default;
@@ -70,6 +91,8 @@ class DenseQpSolver final : public QpSolver {
   static constexpr const char* kName = "dense";
   static bool available() noexcept { return true; }
   static int DefaultIterationCap(int n, int m) noexcept;
+  /// The changes that fit the budget when every one is at the largest working set (w = n).
+  static int WorstCaseCap(int n, int m, int nnz) noexcept;
 
   std::string_view name() const noexcept override { return kName; }
   bool allocation_free() const noexcept override { return true; }
@@ -86,6 +109,19 @@ class DenseQpSolver final : public QpSolver {
   QpResult Solve() noexcept override;
 
   int iteration_cap() const noexcept { return cap_; }
+  /// Experiment switches (bench): seed the working set with the constraints z_unc violates.
+  static constexpr int kDefaultBatchRounds = 100;
+  static constexpr double kDefaultBudgetUs = 1000.0;
+  void set_batch_rounds(int rounds) noexcept { batch_rounds_ = rounds; }
+  /// The time budget of one solve (default 1 ms) for the default (work-bound) cap.
+  void set_time_budget_us(double us) noexcept { budget_us_ = us; }
+  /// The cost bound the last Solve() charged against the budget [us] (fixed part included).
+  double charged_us() const noexcept { return budget_us_ - budget_left_us_; }
+  void set_seed_violated(bool on, bool always) noexcept {
+    seed_violated_ = on;
+    seed_always_ = always;
+  }
+  const DenseSolveStats& last_stats() const noexcept { return stats_; }
   /// The unconstrained minimizer -H^-1 g of the current vectors (the floor of Solve()).
   void SolveUnconstrained(Eigen::Ref<Eigen::VectorXd> z) const noexcept;
 
@@ -100,6 +136,11 @@ class DenseQpSolver final : public QpSolver {
   std::int8_t WarmSign(int c) const noexcept;  // working-set sign the warm set asks for
   void MoveToWarmSet() noexcept;
   bool TryAppend(int k, std::int8_t sign) noexcept;  // false when the row depends on W
+  double SubproblemRhs(int c, std::int8_t sign) const noexcept;  // c' z_unc - b_c
+  void SeedViolated() noexcept;
+  int CollectViolated(const Eigen::VectorXd& z, int limit) noexcept;  // into list_, the count
+  int AppendList(int count) noexcept;  // appends list_[0..count), returns the count
+  int Affordable(int iterations, int want) noexcept;  // changes that fit the cap (charges them)
   void RemoveFromWorkingSet(int position) noexcept;
   void FinishOutputs(QpStatus status, QpResult* result) noexcept;
   void FallbackOutputs(QpStatus status, QpResult* result) noexcept;
@@ -120,12 +161,25 @@ class DenseQpSolver final : public QpSolver {
   std::vector<int> position_;        // working-set position of each constraint, -1 if none
   int w_size_{0};
   Eigen::VectorXd y_, y_star_, column_, row_;  // capacity n
+  Eigen::VectorXd u_;  // L^-1 r_W, r_W = C_W z_unc - b_W, kept through appends and removals
+  std::vector<int> list_;                // constraints to append
+  std::vector<std::int8_t> list_sign_;
+  std::vector<double> block_c_, block_s_;  // block append: M(W, new), M(new, new)
+  Eigen::VectorXd block_r_;
 
   std::vector<ActiveSide> warm_;
   bool warm_requested_{false};
   std::vector<int> out_index_;  // constraints with a nonzero entry in the outputs
   int out_count_{0};
   double max_violation_{0.0};
+  DenseSolveStats stats_;
+  bool seed_violated_{true};
+  bool seed_always_{false};
+  int batch_rounds_{kDefaultBatchRounds};
+  bool explicit_cap_{false};
+  int nnz_{0};  // nonzeros of A
+  double budget_us_{kDefaultBudgetUs};
+  double budget_left_us_{0.0};
 };
 
 }  // namespace rigmpc
