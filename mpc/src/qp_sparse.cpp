@@ -447,22 +447,22 @@ bool SparseQpSolver::NumericFactor() noexcept {
   return true;
 }
 
-bool SparseQpSolver::ReferenceFactorAgrees(double tolerance) {
+double SparseQpSolver::ReferenceFactorDifference() {
   // The KKT matrix at the last iterate, factored by Factor() and by SuiteSparse's ldl_numeric.
-  if (!set_up_) return false;
+  constexpr double kNoMatch = std::numeric_limits<double>::infinity();
+  if (!set_up_) return kNoMatch;
   Factor();
-  if (!factor_ok_) return false;
-  const std::vector<double> lx = lx_, d = d_;
+  if (!factor_ok_) return kNoMatch;
   std::vector<int> lnz(lnz_.size()), li(li_.size());
   std::vector<double> lx_ref(lx_.size()), d_ref(d_.size()), y(y_work_.size(), 0.0);
   const int done = ldl_numeric(nk_, k_col_.data(), k_row_.data(), k_val_.data(), lp_.data(),
                                parent_.data(), lnz.data(), li.data(), lx_ref.data(), d_ref.data(),
                                y.data(), pattern_.data(), flag_.data(), nullptr, nullptr);
-  if (done != nk_ || li != li_) return false;
+  if (done != nk_ || li != li_) return kNoMatch;
   double err = 0.0;
-  for (std::size_t p = 0; p < lx.size(); ++p) err = std::max(err, std::abs(lx[p] - lx_ref[p]));
-  for (std::size_t k = 0; k < d.size(); ++k) err = std::max(err, std::abs(d[k] - d_ref[k]) / (1.0 + std::abs(d_ref[k])));
-  return err <= tolerance;
+  for (std::size_t p = 0; p < lx_.size(); ++p) err = std::max(err, std::abs(lx_[p] - lx_ref[p]) / (1.0 + std::abs(lx_ref[p])));
+  for (std::size_t k = 0; k < d_.size(); ++k) err = std::max(err, std::abs(d_[k] - d_ref[k]) / (1.0 + std::abs(d_ref[k])));
+  return err;
 }
 
 void SparseQpSolver::KktTimes(const Eigen::VectorXd& x, Eigen::VectorXd& out) const noexcept {
@@ -746,25 +746,32 @@ QpResult SparseQpSolver::Solve() noexcept {
   }
   // Without refinement first (the MPC's KKT systems never need it); a numerical breakdown
   // repeats the solve with refinement from the same start.
+  // A warm start that has not converged within kWarmIterationBudget restarts cold (a shifted
+  // iterate can sit in a corner that the path-following steps leave only slowly).
   const bool warm = warm_requested_;
   warm_requested_ = false;
+  const int cap = settings_.max_iterations > 0 ? settings_.max_iterations : kDefaultIterationCap;
   int iterations = 0;
   refine_ = false;
-  QpStatus status = Iterate(warm, &iterations);
+  QpStatus status = Iterate(warm, warm ? std::min(cap, kWarmIterationBudget) : cap, &iterations);
+  if (warm && status == QpStatus::kMaxIterations && iterations < cap) {
+    int more = 0;
+    status = Iterate(false, cap - iterations, &more);
+    iterations += more;
+  }
   if (status == QpStatus::kNumericalError) {
     int more = 0;
     refine_ = true;
-    status = Iterate(warm, &more);
+    status = Iterate(false, cap, &more);
     iterations += more;
   }
   Finish(status, iterations, &result);
   return result;
 }
 
-QpStatus SparseQpSolver::Iterate(bool warm, int* iterations) noexcept {
+QpStatus SparseQpSolver::Iterate(bool warm, int cap, int* iterations) noexcept {
   InitialPoint(warm);
   const int pairs = ns_;
-  const int cap = settings_.max_iterations > 0 ? settings_.max_iterations : kDefaultIterationCap;
   const double primal_tol = 0.1 * settings_.primal_tolerance;
   const double dual_tol = kDualTolerance * (1.0 + g_.lpNorm<Eigen::Infinity>());
   QpStatus status = QpStatus::kMaxIterations;

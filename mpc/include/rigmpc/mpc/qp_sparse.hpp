@@ -79,6 +79,8 @@ class SparseQpSolver final : public QpSolver {
   static constexpr const char* kName = "sparse";
   static bool available() noexcept { return true; }
   static constexpr int kDefaultIterationCap = 100;
+  /// Iterations a warm-started solve gets before it restarts cold (within the cap).
+  static constexpr int kWarmIterationBudget = 25;
   static constexpr double kDualTolerance = 1e-9;
   static constexpr double kComplementarityTolerance = 1e-10;
 
@@ -107,9 +109,9 @@ class SparseQpSolver final : public QpSolver {
   int kkt_dimension() const noexcept { return nk_; }
   int factor_nonzeros() const noexcept { return lp_.empty() ? 0 : lp_.back(); }
   /// For the tests (allocates): factors the KKT matrix at the last iterate (after a Solve()) with
-  /// the replayed factorization and with SuiteSparse's ldl_numeric; true when D and L agree to
-  /// `tolerance` (relative for D) and L's row pattern exactly.
-  bool ReferenceFactorAgrees(double tolerance);
+  /// the replayed factorization and with SuiteSparse's ldl_numeric; the largest relative
+  /// difference of L's and D's entries (infinity when L's row pattern differs or either fails).
+  double ReferenceFactorDifference();
 
  private:
   void Factor() noexcept;  // fills the diagonal from t, lambda and factors; sets factor_ok_
@@ -123,7 +125,7 @@ class SparseQpSolver final : public QpSolver {
   // rcs_, dz_, dy_ (equalities), dt_, dlam_ and amax_. Returns false on a non-finite result.
   bool Direction(bool corrector, double sigma_mu) noexcept;
   void InitialPoint(bool warm) noexcept;  // cold, or the shifted previous iterate
-  QpStatus Iterate(bool warm, int* iterations) noexcept;  // the interior point from InitialPoint
+  QpStatus Iterate(bool warm, int cap, int* iterations) noexcept;  // from InitialPoint(warm)
   double StepToBoundary(double fraction) const noexcept;
   bool Infeasible() noexcept;
   void Finish(QpStatus status, int iterations, QpResult* result) noexcept;
