@@ -14,13 +14,16 @@
 //   [ S                   -W   ] [dy] = [ . ]      S:     the general rows (and bounds fixed at Setup)
 //
 // with W = 1/(lambda_l/t_l + lambda_u/t_u) for an inequality row and W = delta (a small
-// regularization) for an equality; a few steps of iterative refinement against the unregularized
-// system remove rho and delta from the answer. The matrix has the same pattern at every iteration
-// (only its diagonal changes), so Setup orders it once (AMD), permutes it once and runs
-// ldl_symbolic once (elimination tree, column counts, the factor's storage); Solve only fills the
-// diagonal and calls ldl_numeric, ldl_lsolve/dsolve/ltsolve, which work in preallocated arrays.
-// Quasi-definiteness makes the LDL' factor exist for any symmetric ordering (Vanderbei 1995), so
-// no pivoting is needed.
+// regularization) for an equality. The matrix has the same pattern at every iteration (only its
+// diagonal changes), so Setup orders it once (AMD), permutes it once, runs ldl_symbolic once
+// (elimination tree, column counts, the factor's storage) and records the nonzero pattern of each
+// row of L that ldl_numeric would find by walking the elimination tree at every call; Solve fills
+// the diagonal and replays ldl_numeric's arithmetic on that pattern (NumericFactor; the same
+// factor, tests/sparse compare it with ldl_numeric's), then ldl_lsolve/dsolve/ltsolve, all in
+// preallocated arrays. Quasi-definiteness makes the LDL' factor exist for any symmetric ordering
+// (Vanderbei 1995), so no pivoting is needed. The regularization rho = 1e-10, delta = 1e-9 is
+// left in the directions (the residuals are always computed exactly); only a solve that broke
+// down numerically is repeated, cold, with iterative refinement against the unregularized matrix.
 //
 // For the sparse MPC the matrix is block-tridiagonal in stage order (the slack of the soft limits
 // adds one dense row, which AMD orders last): the factorization and the solves cost O(N) per
@@ -31,7 +34,9 @@
 // does, tick to tick).
 //
 // Termination: kSolved when the primal residual <= QpSettings::primal_tolerance / 10, the dual
-// residual <= kDualTolerance and every complementarity product <= kComplementarityTolerance;
+// residual <= kDualTolerance (1 + |g|) and every complementarity product <=
+// kComplementarityTolerance; a warm-started solve not done within kWarmIterationBudget restarts
+// cold;
 // kInfeasible for lb > ub, lbA > ubA, or when the diverging multipliers form a Farkas certificate;
 // kMaxIterations at the cap (QpSettings::max_iterations, or kDefaultIterationCap when 0): the
 // solution is the last iterate clipped to the box; kNumericalError for non-finite data or a failed

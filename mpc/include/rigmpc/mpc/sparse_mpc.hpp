@@ -16,13 +16,14 @@
 //
 // The solver is always SparseQpSolver ("sparse", qp_sparse.hpp); config.backend is not read.
 // How it plugs in: SparseMpc has the constructor, Reset() and Solve() of CondensedMpc and returns
-// the same MpcStep, so a controller can hold either (choose SparseMpc when config.backend is
-// "sparse"). CondensedMpc with backend "sparse" also works (the interior point on the dense
+// the same MpcStep; MpcController (control/mpc_controller.hpp) runs it when mpc.backend is
+// "sparse". CondensedMpc with backend "sparse" also works (the interior point on the dense
 // condensed QP) but gains nothing: the banded structure lives only in this form.
 //
 // The gain schedule (two regions, hysteresis), the steady-state targets, the fallback (the shifted
-// previous plan) and the L1 zeroing of u2 are those of CondensedMpc. The interior point starts
-// cold every tick (no warm start).
+// previous plan) and the L1 zeroing of u2 are those of CondensedMpc. The interior point is
+// warm-started from the previous tick's iterate shifted by one stage when that tick was solved in
+// the same region (SparseQpSolver::ShiftWarmStart), cold after Reset() or a region switch.
 //
 // Setup (the constructor) builds both regions' QPs and does the solver's symbolic analysis; Solve()
 // updates vectors in O(N) and solves: no allocation, no exception.
