@@ -17,15 +17,15 @@ int ReadIntInRange(const YamlNode& map, const std::string& key, long lo, long hi
 EmulatorConfig DefaultEmulatorConfig() {
   // config/emulator.yaml's calibrated values (docs/identify.md).
   EmulatorConfig c;
-  c.tau_positive = 1.8046;
-  c.tau_negative = 1.9150;
+  c.tau_positive = 1.9875;
+  c.tau_negative = 1.9300;
   c.coulomb_effort = 0.3;
-  c.quadratic_drag = 0.00019;
-  c.saturation_speed = 6.7581;
-  c.saturation_stiffness = 33.4030;
+  c.quadratic_drag = 0.00351;
+  c.saturation_speed = 6.7574;
+  c.saturation_stiffness = 34.9522;
   c.saturation_sharpness = 20.0;
-  c.drives[0] = {18.559, 25.023, 2.15, -1.494, 1.0499, 1.0302, 0.0083, -0.0085, 0.6428, 0.0192, 0.1436, 11.438};
-  c.drives[1] = {21.120, 24.819, 2.4, -2.51, 0.9724, 0.9874, -0.0150, 0.0157, 0.0, 0.0004, 0.15, 4.0};
+  c.drives[0] = {20.885, 25.127, 2.15, -1.494, 1.0551, 1.0303, -0.0044, -0.0055, 0.5682, 0.0211, 0.1407, 10.973};
+  c.drives[1] = {23.465, 24.906, 2.4, -2.51, 0.9844, 0.9872, -0.0325, 0.0196, 0.0, 0.0032, 0.1491, 4.0};
   return c;
 }
 

@@ -116,6 +116,26 @@ Eigen::VectorXd Residuals(const EmulatorConfig& cfg, bool print) {
     r.push_back(1.0);
     r.push_back(1.0);
   }
+  if (print) {
+    // Motor 1's small-signal gain near OP1+ (a 0.01 V change of 1.13 V, from motion), printed only:
+    // pulling it towards G1+'s 24.88 costs the validation's gain and did not help the MPC's steps.
+    const auto from_motion = [&](double u) {
+      RigEmulator emu(cfg, 0.005);
+      for (int k = 0; k < 600; ++k) emu.Step(RigCommand{2.0, 0.0, 0.0, true});
+      for (int k = 0; k < 4000; ++k) emu.Step(RigCommand{u, 0.0, 0.0, true});
+      return emu.speed();
+    };
+    const double local = (from_motion(1.135) - from_motion(1.125)) / 0.01;
+    std::printf("motor 1 small-signal gain at 1.13 V: %.2f (24.88)\n", local);
+  }
+  {
+    // The MPC's steps (tests/mpc_closed_loop) accelerate with motor 1 at its limit on G1+'s model:
+    // its push at 2.5 V near OP1+ stays at least what it was before the command map (31.8 V).
+    const RigEmulator emu(cfg, 0.005);
+    const double push = emu.DriveEffort(0, 2.5, 2.15);
+    r.push_back(2.0 * std::min(push - 31.8, 0.0) / 31.8);
+    if (print) std::printf("motor 1 push at 2.5 V, 2.15 V: %.2f (>= 31.8)\n", push);
+  }
   for (double u : {2.5, -2.5}) {
     const double w = SteadySpeed(cfg, 1, u);
     r.push_back(2.0 * (std::abs(w) - 6.5) / 6.5);
@@ -140,8 +160,8 @@ Eigen::VectorXd Residuals(const EmulatorConfig& cfg, bool print) {
   r.push_back(0.1 * (cfg.tau_positive - 1.9) / 1.9);
   r.push_back(0.1 * (cfg.tau_negative - 1.9) / 1.9);
   for (const auto& d : cfg.drives) {
-    r.push_back(0.2 * d.gain_rise_positive);
-    r.push_back(0.2 * d.gain_rise_negative);
+    r.push_back(0.05 * d.gain_rise_positive);
+    r.push_back(0.05 * d.gain_rise_negative);
     // The command boost is used only where it pays; its knee and sharpness stay near 0.15 V and 4.
     r.push_back(0.05 * d.boost_positive);
     r.push_back(0.05 * d.boost_negative);

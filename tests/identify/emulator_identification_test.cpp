@@ -51,8 +51,8 @@ TEST_F(EmulatorIdentification, DeadZonesAreTheReports) {
 
 TEST(EmulatorValidation, GainIsAbout30Near1p2Volts) {
   // Section 1.4: from 1.2 V a 0.05 V step down; the report matched it with A0 = 30 and the same pole.
-  // Motor 1's command map (steeper just past the dead band, nominal above a knee near 1.19 V) gives
-  // about 29 there with G1+ at 24.88 +- 5 % (docs/identify.md); within 10 % of the report's 30.
+  // Motor 1's command map (steeper just past the dead band, nominal above a knee near 1.2 V) gives
+  // about 29 there with G1+ at 24.88 + 2 % and the same pole (docs/identify.md): within 10 % of 30.
   const IdentifiedStep v = RunOnEmulator(RepoEmulatorConfig(), ReportValidationExperiment());
   EXPECT_NEAR(v.model.A0, 30.0, 0.1 * 30.0);
   EXPECT_NEAR(v.model.tau, 1.915, 0.15 * 1.915);

@@ -42,21 +42,21 @@ struct DriveParams {
 struct EmulatorConfig {
   std::uint64_t seed{1};
   int substeps{10};                     // integration steps per tick
-  double tau_positive{1.8046};          // shaft time constant, w >= 0 [s]
-  double tau_negative{1.9150};          // shaft time constant, w < 0 [s]
+  double tau_positive{1.9875};          // shaft time constant, w >= 0 [s]
+  double tau_negative{1.9300};          // shaft time constant, w < 0 [s]
   double breakaway_command{1.5};        // motor-1 command that frees the shaft from rest [V]
   double coulomb_effort{0.3};           // kinetic friction of the shaft, opposes motion [effort V]
-  double quadratic_drag{0.00019};       // windage: a loss of quadratic_drag * w * |w| [effort V / V^2]
+  double quadratic_drag{0.00351};       // windage: a loss of quadratic_drag * w * |w| [effort V / V^2]
   // Speed saturation: each drive's effort is the smooth minimum of its demand and its voltage
   // headroom against the back-EMF, stiffness * (saturation_speed -+ w), with the given sharpness
   // (larger is closer to a hard minimum); one drive alone then saturates near 6.5 V.
-  double saturation_speed{6.7581};
-  double saturation_stiffness{33.4030};
+  double saturation_speed{6.7574};
+  double saturation_stiffness{34.9522};
   double saturation_sharpness{20.0};
   // config/emulator.yaml's calibrated drives (docs/identify.md).
   std::array<DriveParams, 2> drives{
-      DriveParams{18.559, 25.023, 2.15, -1.494, 1.0499, 1.0302, 0.0083, -0.0085, 0.6428, 0.0192, 0.1436, 11.438},
-      DriveParams{21.120, 24.819, 2.4, -2.51, 0.9724, 0.9874, -0.0150, 0.0157, 0.0, 0.0004, 0.15, 4.0}};
+      DriveParams{20.885, 25.127, 2.15, -1.494, 1.0551, 1.0303, -0.0044, -0.0055, 0.5682, 0.0211, 0.1407, 10.973},
+      DriveParams{23.465, 24.906, 2.4, -2.51, 0.9844, 0.9872, -0.0325, 0.0196, 0.0, 0.0032, 0.1491, 4.0}};
   double tach_noise_std{0.01};          // [V]
   double tach_quantum{0.001};           // [V] (the CAN frame carries mV)
   double counts_per_volt_second{200.0}; // position sensors: raw counts per (speed V * s)
