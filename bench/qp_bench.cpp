@@ -343,6 +343,11 @@ void BM_DenseClosedLoop(benchmark::State& state) {
   for (std::size_t k = 0; k < ticks; ++k)
     if (stats[k].working_set > 0) worst_ratio = std::max(worst_ratio, best[k] / charged[k]);
   state.counters["time_over_bound_max"] = worst_ratio;
+  // The same over the QPs whose bound is at least a tenth of the budget (where the cap can bind).
+  double worst_large = 0.0;
+  for (std::size_t k = 0; k < ticks; ++k)
+    if (charged[k] >= 100.0) worst_large = std::max(worst_large, best[k] / charged[k]);
+  state.counters["time_over_bound_max_100us"] = worst_large;
   state.counters["capped"] = capped;
   state.counters["failed"] = failed;
   state.counters["active_ticks"] = active;
@@ -353,15 +358,15 @@ void BM_DenseClosedLoop(benchmark::State& state) {
   if (const char* log = std::getenv("RIGMPC_QP_LOG")) {
     if (FILE* f = std::fopen(log, "w")) {
       std::fprintf(f, "tick,region,min_us,median_us,first_us,max_us,iterations,status,warm_kept,warm_appends,"
-                      "warm_removals,appends,removals,rebuilds,dependent,working_set,objective_gap,seeded,subproblems,batch_rounds\n");
+                      "warm_removals,appends,removals,rebuilds,dependent,working_set,objective_gap,seeded,subproblems,batch_rounds,charged_us\n");
       for (std::size_t k = 0; k < ticks; ++k) {
         const DenseSolveStats& x = stats[k];
         const double worst = *std::max_element(us.begin() + static_cast<std::ptrdiff_t>(k * kPasses),
                                                us.begin() + static_cast<std::ptrdiff_t>((k + 1) * kPasses));
-        std::fprintf(f, "%zu,%d,%.3f,%.3f,%.3f,%.3f,%d,%s,%d,%d,%d,%d,%d,%d,%d,%d,%.3g,%d,%d,%d\n", k, seq.ticks[k].qp,
+        std::fprintf(f, "%zu,%d,%.3f,%.3f,%.3f,%.3f,%d,%s,%d,%d,%d,%d,%d,%d,%d,%d,%.3g,%d,%d,%d,%.3f\n", k, seq.ticks[k].qp,
                      best[k], median[k], raw[k], worst, iterations[k], ToString(status[k]), x.warm_kept,
                      x.warm_appends, x.warm_removals, x.appends, x.removals, x.rebuilds, x.dependent,
-                     x.working_set, gap[k], x.seeded, x.subproblems, x.batch_rounds);
+                     x.working_set, gap[k], x.seeded, x.subproblems, x.batch_rounds, charged[k]);
       }
       std::fclose(f);
     }

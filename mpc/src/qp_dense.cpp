@@ -23,8 +23,10 @@ constexpr int kMaxCap = 20000;
 // entries cost a sparse dot each.
 constexpr double kUsPerRow = 0.02, kUsPerNnz = 0.0006;
 
-// Safety factor on the fits (measured time / charged bound reached 1.1 on row QPs).
-constexpr double kMargin = 1.25;
+// Safety factor on the fits: with it, measured time / charged bound stays below 1 on the
+// closed-loop QPs whose bound is >= 100 us (qp_bench DenseClosedLoop, time_over_bound_max_100us;
+// it reached 1.13 at N = 200 with 1.25); solves charged less can exceed their (small) bound.
+constexpr double kMargin = 1.45;
 // Factor updates: at least 2 multiply-adds per ns (measured 3 on block appends at n = 400).
 constexpr double kNsPerFma = 0.5;
 
