@@ -1,7 +1,9 @@
 // The dead-zone inverse at a standstill target (issue 4, item 5: "smoothed near zero speed so it
 // does not chatter"). With the reference at 0 and the shaft held by stiction, the MPC's effective
-// command is estimator noise of a few mV; the full inverse v + dz tanh(v / s) turns that into
-// commands that swing across +-1 V. mpc.friction_standstill_band fades the inverse out there.
+// command is what the disturbance estimate wanders to (a few mV to 0.2 V); the full inverse
+// v + dz tanh(v / s) turns that into commands at the edge of the dead zone or across it: chatter
+// across +-1 V, or a standing -1.2 V on a shaft at rest. mpc.friction_standstill_band fades the
+// inverse out there.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -43,10 +45,9 @@ Standstill RunToRest(double band) {
   return s;
 }
 
-TEST(FrictionStandstill, WithoutTheFadeTheInverseChattersAcrossTheDeadZone) {
+TEST(FrictionStandstill, WithoutTheFadeTheCommandSitsAtTheEdgeOfTheDeadZone) {
   const Standstill s = RunToRest(0.0);
-  EXPECT_GT(s.max_abs_u1, 0.8);   // the chatter this option exists for
-  EXPECT_GT(s.tv_u1, 40.0);
+  EXPECT_GT(s.max_abs_u1, 0.8);   // what this option exists for
 }
 
 TEST(FrictionStandstill, TheShippedBandKeepsTheCommandsQuietAndTheShaftAtRest) {
