@@ -165,7 +165,7 @@ TEST(Soak, TenMillionTicksOfScenariosAndFaults) {
 
   TickCpuClock cpu(ts);
   std::mt19937_64 rng(20240601);
-  long ticks = 0, runs = 0, safe_stops = 0, unexpected_stops = 0, loop_misses = 0;
+  long ticks = 0, runs = 0, safe_stops = 0, unexpected_stops = 0, lqi_stalls = 0, loop_misses = 0;
   long rss_warm = 0, rss_peak = 0;
   const auto t0 = std::chrono::steady_clock::now();
   while (ticks < target) {
@@ -179,7 +179,11 @@ TEST(Soak, TenMillionTicksOfScenariosAndFaults) {
     loop_misses += run.loop.deadline_misses;
     if (IsFault(run.loop.reason)) {
       ++safe_stops;
-      if (runs % 10 != 9) {
+      // The LQI puts too little on motor 2 to break a heavily braked shaft away from rest (docs/
+      // robustness.md); since the supervisor's tracking check, such a stall is a safe stop.
+      const bool lqi_stall = run.loop.reason == StopReason::kTrackingError && std::string(mix.controller) == "lqi";
+      if (lqi_stall) ++lqi_stalls;
+      if (runs % 10 != 9 && !lqi_stall) {
         ++unexpected_stops;
         std::printf("soak: run %ld (%s) stopped: %s\n%s\n", runs, mix.controller, run.loop.message.c_str(),
                     mix.yaml.c_str());
@@ -196,10 +200,10 @@ TEST(Soak, TenMillionTicksOfScenariosAndFaults) {
   const long rss_end = ResidentKiB();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("soak: %ld ticks (%.0f s emulated) in %ld runs, %.1f s wall (%.2f us/tick); %ld safe stops "
-              "(%ld unexpected); rows %ld, gaps %ld, NaN %ld, logger pushed %ld written %ld dropped %ld; "
+              "(%ld unexpected, %ld LQI stalls); rows %ld, gaps %ld, NaN %ld, logger pushed %ld written %ld dropped %ld; "
               "tick CPU time over Ts: %ld (max %.0f us); wall-clock compute over Ts: %ld (max %.0f us); rss warm %ld KiB, peak %ld KiB, end %ld KiB\n",
               ticks, static_cast<double>(ticks) * ts, runs, wall, wall / static_cast<double>(ticks) * 1e6,
-              safe_stops, unexpected_stops, check.rows_, check.gaps_, check.nan_, logger.pushed(),
+              safe_stops, unexpected_stops, lqi_stalls, check.rows_, check.gaps_, check.nan_, logger.pushed(),
               logger.written(), logger.dropped(), cpu.misses_, static_cast<double>(cpu.max_ns_) * 1e-3,
               check.deadline_misses_, check.max_solve_us_, rss_warm,
               rss_peak, rss_end);
