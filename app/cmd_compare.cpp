@@ -17,6 +17,7 @@
 #include "metrics_json.hpp"
 #include "plant_factory.hpp"
 #include "plotting.hpp"
+#include "scenario_files.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
@@ -58,17 +59,6 @@ std::vector<std::string> SplitList(const std::string& s) {
   for (std::string item; std::getline(in, item, ',');)
     if (!item.empty()) out.push_back(item);
   return out;
-}
-
-std::vector<std::string> DefaultScenarios(const std::string& config) {
-  const fs::path dir = fs::path(config).parent_path() / "scenarios";
-  std::vector<std::string> files;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_regular_file() && e.path().extension() == ".yaml") files.push_back(e.path().string());
-  if (files.empty()) throw std::invalid_argument("compare: no scenarios in " + dir.string() + " (give --scenarios)");
-  std::sort(files.begin(), files.end());
-  return files;
 }
 
 // ---- Progress on stderr ------------------------------------------------------------------------
@@ -325,7 +315,7 @@ int Run(const CompareOptions& opt) {
   for (const std::string& c : controllers) (void)MakeController(c, rig);  // bad names and sections fail now
 
   std::vector<ScenarioResult> results;
-  for (const std::string& f : opt.scenarios.empty() ? DefaultScenarios(opt.config) : opt.scenarios)
+  for (const std::string& f : opt.scenarios.empty() ? ScenarioFiles(opt.config, "compare", false) : opt.scenarios)
     results.push_back({LoadScenario(f), {}});
   fs::create_directories(opt.out);
 

@@ -12,6 +12,7 @@
 #include "live_status.hpp"
 #include "metrics_json.hpp"
 #include "plant_factory.hpp"
+#include "percentile.hpp"
 #include "plotting.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
@@ -55,13 +56,6 @@ class TeeSink final : public RecordSink {
   VectorSink& memory_;
   RecordSink* log_;
 };
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())) - 1);
-  return v[std::min(i, v.size() - 1)];
-}
 
 std::string Num(double v, int prec = 3) {
   if (std::isnan(v)) return "-";

@@ -13,7 +13,9 @@
 #include "command.hpp"
 #include "json_out.hpp"
 #include "metrics_json.hpp"
+#include "percentile.hpp"
 #include "plotting.hpp"
+#include "scenario_files.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
@@ -88,25 +90,6 @@ std::string Label(const Variant& v) {
   return s.empty() ? "(config as is)" : s;
 }
 
-std::vector<std::string> DefaultScenarios(const std::string& config) {
-  const fs::path dir = fs::path(config).parent_path() / "scenarios";
-  std::vector<std::string> files;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_regular_file() && e.path().extension() == ".yaml" && e.path().filename() != "demo.yaml")
-      files.push_back(e.path().string());
-  if (files.empty()) throw std::invalid_argument("sweep: no scenarios in " + dir.string() + " (give --scenarios)");
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
-double Quantile(std::vector<double> v, double p) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())) - 1);
-  return v[std::min(i, v.size() - 1)];
-}
-
 // What one variant did on all scenarios, reduced to the numbers a person compares.
 struct SineSummary {
   std::string scenario;
@@ -169,9 +152,9 @@ void Reduce(VariantResult& v, const std::vector<Scenario>& scenarios, const std:
     v.tv_steady = tv_sum / steady_s;
     v.motor2_share = m2_sum / steady_s;
   }
-  v.compute_median_us = Quantile(compute, 0.5);
-  v.compute_p99_us = Quantile(compute, 0.99);
-  v.compute_max_us = Quantile(compute, 1.0);
+  v.compute_median_us = Percentile(compute, 0.5);
+  v.compute_p99_us = Percentile(compute, 0.99);
+  v.compute_max_us = Percentile(compute, 1.0);
 }
 
 std::string Fmt(double v, int precision = 2) {
@@ -309,7 +292,7 @@ int Run(const SweepOptions& opt) {
   for (const std::string& s : opt.sets) axes.push_back(ParseAxis(s));
   const std::vector<Variant> grid = Grid(axes);
   std::vector<Scenario> scenarios;
-  for (const std::string& f : opt.scenarios.empty() ? DefaultScenarios(opt.config) : opt.scenarios)
+  for (const std::string& f : opt.scenarios.empty() ? ScenarioFiles(opt.config, "sweep", true) : opt.scenarios)
     scenarios.push_back(LoadScenario(f));
   fs::create_directories(opt.out);
 
