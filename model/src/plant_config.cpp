@@ -1,7 +1,47 @@
 #include "rigmpc/model/plant_config.hpp"
 
+#include <cmath>
+#include <cstdio>
+
 namespace rigmpc {
 namespace {
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// One direction of plant.motors[i].static_characteristic: [[command, speed], ...] by increasing
+// |command| with commands and speeds of the direction's sign, |command| inside the command limit,
+// |speed| strictly increasing, and a zero crossing of the first two points at a positive |command|.
+std::vector<CharacteristicPoint> ParseCharacteristic(const YamlNode& list, double sign, double command_limit) {
+  const std::vector<YamlNode> items = list.Items();
+  if (items.size() < 2 || items.size() > kMaxCharacteristicPoints)
+    list.Fail("expected 2 to " + std::to_string(kMaxCharacteristicPoints) + " points [command, speed], got " +
+              std::to_string(items.size()));
+  const char* side = sign > 0 ? "> 0" : "< 0";
+  std::vector<CharacteristicPoint> points;
+  for (const YamlNode& item : items) {
+    const std::vector<double> pair = item.AsDoubles();
+    if (pair.size() != 2) item.Fail("expected [command, speed], got " + std::to_string(pair.size()) + " numbers");
+    const CharacteristicPoint p{pair[0], pair[1]};
+    if (p.command * sign <= 0) item.Fail(std::string("command must be ") + side + ", got " + Num(p.command));
+    if (p.speed * sign <= 0) item.Fail(std::string("speed must be ") + side + ", got " + Num(p.speed));
+    if (std::abs(p.command) > command_limit)
+      item.Fail("command must be inside the command limit " + Num(command_limit) + ", got " + Num(p.command));
+    if (!points.empty() && !(std::abs(p.command) > std::abs(points.back().command)))
+      item.Fail("|command| must increase along the list, got " + Num(p.command) + " after " +
+                Num(points.back().command));
+    if (!points.empty() && !(std::abs(p.speed) > std::abs(points.back().speed)))
+      item.Fail("|speed| must increase along the list, got " + Num(p.speed) + " after " + Num(points.back().speed));
+    points.push_back(p);
+  }
+  const double zero = CharacteristicZeroCrossing(points);
+  if (!(zero * sign > 0))
+    list.Fail("the first two points reach zero speed at a command of " + Num(zero) + " V: must be " + side);
+  return points;
+}
 
 FirstOrderModel ParseModel(const YamlNode& node, const std::string& name, double sign) {
   node.CheckKeys({"A0", "tau", "op_command", "op_speed"});
@@ -28,7 +68,7 @@ PlantConfig ParsePlantConfig(const YamlNode& plant) {
   if (motors.size() != 2) plant["motors"].Fail("expected 2 motors, got " + std::to_string(motors.size()));
   for (std::size_t i = 0; i < 2; ++i) {
     const YamlNode& m = motors[i];
-    m.CheckKeys({"command_limits", "dead_zone", "positive", "negative"});
+    m.CheckKeys({"command_limits", "dead_zone", "positive", "negative", "static_characteristic"});
     MotorConfig& out = cfg.motors[i];
     const auto limits = m["command_limits"].AsDoubles();
     if (limits.size() != 2 || !(limits[0] < 0 && limits[1] > 0))
@@ -39,8 +79,19 @@ PlantConfig ParsePlantConfig(const YamlNode& plant) {
     const std::string n = std::to_string(i + 1);
     out.positive = ParseModel(m["positive"], "G" + n + "+", +1);
     out.negative = ParseModel(m["negative"], "G" + n + "-", -1);
+    if (const auto sc = m.Optional("static_characteristic")) {
+      sc->CheckKeys({"positive", "negative"});
+      if (const auto p = sc->Optional("positive")) out.characteristic_positive = ParseCharacteristic(*p, +1, out.command_max);
+      if (const auto q = sc->Optional("negative")) out.characteristic_negative = ParseCharacteristic(*q, -1, -out.command_min);
+    }
   }
   return cfg;
+}
+
+double CharacteristicZeroCrossing(const std::vector<CharacteristicPoint>& points) {
+  const CharacteristicPoint& p = points.at(0);
+  const CharacteristicPoint& q = points.at(1);
+  return p.command - p.speed * (q.command - p.command) / (q.speed - p.speed);
 }
 
 PlantConfig ReportPlantConfig() {

@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "rigmpc/model/friction.hpp"
 #include "rigmpc/model/riccati.hpp"
 
 namespace rigmpc {
@@ -29,9 +30,7 @@ CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config) : 
   ts_ = plant.ts;
   speed_limit_ = plant.speed_limit;
   for (std::size_t i = 0; i < 2; ++i) {
-    const double dz = cfg_.friction_feedforward ? plant.motors[i].dead_zone : 0.0;
-    v_lo_[i] = plant.motors[i].command_min + dz;
-    v_hi_[i] = plant.motors[i].command_max - dz;
+    std::tie(v_lo_[i], v_hi_[i]) = EffectiveCommandRange(plant.motors[i], cfg_.friction_feedforward);
     if (!(v_lo_[i] < 0 && v_hi_[i] > 0))
       throw std::invalid_argument("mpc: the dead zone of motor " + std::to_string(i + 1) +
                                   " leaves no command range inside the limits");

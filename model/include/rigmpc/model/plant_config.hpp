@@ -4,6 +4,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "rigmpc/model/yaml_node.hpp"
 
@@ -25,15 +26,35 @@ constexpr Region RegionOf(double speed) noexcept {
   return speed >= 0.0 ? Region::kPositive : Region::kNegative;
 }
 
+/// One point of the static characteristic (figure 1.1): the steady speed a held command keeps the
+/// shaft at once it moves (from motion), this motor alone.
+struct CharacteristicPoint {
+  double command{};       // [V]
+  double speed{};         // [V]
+};
+
 struct MotorConfig {
   double command_min{-2.5};   // [V]
   double command_max{2.5};    // [V]
   double dead_zone{1.0};      // Coulomb friction seen from this motor's command [V]
   FirstOrderModel positive;
   FirstOrderModel negative;
+  // Optional (plant.motors[i].static_characteristic): the measured characteristic per direction, by
+  // increasing |command|, only unsaturated points. Empty: the friction model is the dead zone.
+  std::vector<CharacteristicPoint> characteristic_positive;
+  std::vector<CharacteristicPoint> characteristic_negative;
 
   const FirstOrderModel& model(Region r) const { return r == Region::kPositive ? positive : negative; }
+  const std::vector<CharacteristicPoint>& characteristic(Region r) const {
+    return r == Region::kPositive ? characteristic_positive : characteristic_negative;
+  }
 };
+
+/// The command of a characteristic where its first two points extrapolate to zero speed (the
+/// dead zone the map implies) [V, signed]; needs two points.
+double CharacteristicZeroCrossing(const std::vector<CharacteristicPoint>& points);
+/// At most this many points per direction (the friction model's fixed-size table).
+inline constexpr std::size_t kMaxCharacteristicPoints = 32;
 
 struct PlantConfig {
   double ts{0.005};           // sample time [s]
