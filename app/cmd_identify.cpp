@@ -1,6 +1,7 @@
 // rigmpc identify: the report's identification experiments (section 1) on a plant, or the same fit
 // from a logged run; a table next to the report's models, JSON, PNG figures and the YAML block for
 // config/rig.yaml.
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,6 +18,7 @@
 #include "rigmpc/model/emulator.hpp"
 #include "rigmpc/model/emulator_config.hpp"
 #include "rigmpc/model/identify.hpp"
+#include "rigmpc/model/identify_characteristic.hpp"
 #include "rigmpc/model/identify_experiment.hpp"
 #include "rigmpc/model/rig_config.hpp"
 
@@ -78,11 +80,20 @@ nlohmann::json StepJson(const IdentifiedStep& s) {
           {"dead_zone", s.implied_dead_zone()}, {"motor", s.motor}};
 }
 
-// The plant section with the identified models in place of the configured ones (others kept).
-std::string PlantYaml(const std::vector<IdentifiedStep>& steps, const PlantConfig& base, const std::string& how) {
+std::string CharacteristicYaml(const std::vector<CharacteristicPoint>& points) {
+  std::string s = "[";
+  for (const CharacteristicPoint& p : points)
+    s += (s.size() > 1 ? ", [" : "[") + Fmt("%.3f", p.command) + ", " + Fmt("%.3f", p.speed) + "]";
+  return s + "]";
+}
+
+// The plant section with the identified models in place of the configured ones (others kept), and
+// the static characteristics of `base` (identified ones where `identified_characteristic[motor]`).
+std::string PlantYaml(const std::vector<IdentifiedStep>& steps, const PlantConfig& base, const std::string& how,
+                      const std::array<bool, 2>& identified_characteristic = {false, false}) {
   std::ostringstream y;
   y << "# plant section identified by `" << how << "`\n"
-    << "# (models not identified here are copied from the configuration, marked 'configured')\n"
+    << "# (models and characteristics not identified here are copied from the configuration, marked 'configured')\n"
     << "plant:\n  ts: " << base.ts << "\n  speed_limit: " << base.speed_limit << "\n  motors:\n";
   for (int i = 0; i < 2; ++i) {
     const MotorConfig& m = base.motors[static_cast<std::size_t>(i)];
@@ -106,6 +117,17 @@ std::string PlantYaml(const std::vector<IdentifiedStep>& steps, const PlantConfi
         << ", op_speed: " << Fmt("%.4f", f.op_speed) << "}   # " << f.name
         << (found[d] ? ", R^2 " + Fmt("%.5f", found[d]->fit.r2) : std::string(", configured")) << "\n";
     }
+    const bool identified = identified_characteristic[static_cast<std::size_t>(i)];
+    if (m.characteristic_positive.empty() && m.characteristic_negative.empty()) {
+      if (identified) y << "      # static_characteristic: too few unsaturated moving points; the dead zone is used\n";
+      continue;
+    }
+    y << "      static_characteristic:   # " << (identified ? "steady speed from motion [command V, speed V], unsaturated"
+                                                           : "configured") << "\n";
+    if (!m.characteristic_positive.empty())
+      y << "        positive: " << CharacteristicYaml(m.characteristic_positive) << "\n";
+    if (!m.characteristic_negative.empty())
+      y << "        negative: " << CharacteristicYaml(m.characteristic_negative) << "\n";
   }
   return y.str();
 }
@@ -128,6 +150,8 @@ int Run(const IdentifyOptions& opt, const std::string& command_line) {
     const EmulatorConfig ecfg = LoadEmulatorConfig(opt.emulator_config);
     if (opt.experiment == "static") {
       json["static"] = nlohmann::json::array();
+      PlantConfig identified = rig.plant;
+      std::array<bool, 2> swept{false, false};
       for (int motor = 1; motor <= 2; ++motor) {
         if (opt.motor != 0 && opt.motor != motor) continue;
         RigEmulator emu(ecfg, ts);
@@ -155,8 +179,20 @@ int Run(const IdentifyOptions& opt, const std::string& command_line) {
                                   {"hold_negative", sc.hold_negative}, {"max_speed", sc.max_speed},
                                   {"min_speed", sc.min_speed}, {"points", points}});
         if (!opt.plot.empty()) out << "  plot: " << PlotStaticCharacteristic(opt.plot, sc) << "\n";
+        MotorConfig& m = identified.motors[static_cast<std::size_t>(motor - 1)];
+        m.characteristic_positive = SelectCharacteristic(sc, +1);
+        m.characteristic_negative = SelectCharacteristic(sc, -1);
+        swept[static_cast<std::size_t>(motor - 1)] = true;
+        out << "  static_characteristic (the friction model's input map): positive "
+            << CharacteristicYaml(m.characteristic_positive) << ", negative "
+            << CharacteristicYaml(m.characteristic_negative) << "\n";
       }
-      if (!opt.write.empty()) throw std::invalid_argument("identify: --write needs the step experiment");
+      if (!opt.write.empty()) {
+        std::ofstream f(opt.write);
+        if (!f) throw std::runtime_error(opt.write + ": cannot open for writing");
+        f << PlantYaml({}, identified, command_line, swept);
+        out << "wrote " << opt.write << "\n";
+      }
       WriteJson(json, opt.json);
       return kExitOk;
     }
@@ -232,7 +268,9 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--motor", opt->motor, "only motor 1 or 2 (default: both)")->check(CLI::IsMember({1, 2}));
   sub.add_option("--direction", opt->direction, "only + or - (the sign of the speed; default: both)")
       ->check(CLI::IsMember({"+", "-"}));
-  sub.add_option("--write", opt->write, "write the identified plant section (YAML for config/rig.yaml) to FILE");
+  sub.add_option("--write", opt->write,
+                 "write the identified plant section (YAML for config/rig.yaml) to FILE: the models (step) or the "
+                 "static characteristics (static)");
   sub.add_option("--json", opt->json, "write {\"models\": [...]} to FILE, or '-' for stdout");
   sub.add_option("--plot", opt->plot, "write PNG figures (and, for --plant, the experiment logs as CSV) to DIR");
   sub.add_option("--config", opt->config, "rig configuration (Ts, the models to compare with)")->capture_default_str();
@@ -242,6 +280,7 @@ Runner SetUp(CLI::App& sub) {
       "  rigmpc identify --plant emulator --experiment step --plot out/identify\n"
       "  rigmpc identify --plant emulator --experiment static --motor 1 --plot out/identify\n"
       "  rigmpc identify --log out/identify/step_G1p.csv --json -\n"
+      "  rigmpc identify --plant emulator --experiment static --write out/plant_static.yaml\n"
       "The step experiment: saturate, lower the command to the operating point, step by a small amount;\n"
       "A0, tau and the operating speed are fitted by least squares over the whole response.");
   return [opt] {
