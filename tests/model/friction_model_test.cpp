@@ -1,0 +1,92 @@
+// model/friction.hpp and model/static_input_map.hpp: without a static characteristic the friction
+// model is the dead zone, bit for bit as before; with one it is the Hammerstein inverse of the
+// measured characteristic (speed / A0), Effective the inverse of Compensate away from the smoothing
+// band, continuous through zero, and the MPC's effective command range follows the map.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rigmpc/model/friction.hpp"
+#include "rigmpc/model/plant_config.hpp"
+
+namespace rigmpc {
+namespace {
+
+PlantConfig WithCharacteristic() {
+  PlantConfig p = ReportPlantConfig();
+  p.motors[0].characteristic_positive = {{1.10, 1.187}, {1.15, 2.782}, {1.20, 4.217}, {1.25, 5.263}};
+  p.motors[0].characteristic_negative = {{-1.05, -0.226}, {-1.10, -1.492}, {-1.15, -2.732}};
+  return p;
+}
+
+TEST(FrictionModel, WithoutACharacteristicItIsTheDeadZoneBitForBit) {
+  const PlantConfig p = ReportPlantConfig();
+  const FrictionModel f(p, 0.05);
+  for (int i = 0; i < 2; ++i) {
+    const double dz = p.motors[static_cast<std::size_t>(i)].dead_zone;
+    EXPECT_EQ(f.dead_zone(i), dz);
+    for (double u = -2.5; u <= 2.5; u += 0.0137) {
+      const double expected = u > dz ? u - dz : (u < -dz ? u + dz : 0.0);
+      EXPECT_EQ(f.Effective(i, u), expected) << u;
+      EXPECT_EQ(f.Compensate(i, u), u + dz * std::tanh(u / 0.05)) << u;
+    }
+    const auto [lo, hi] = EffectiveCommandRange(p.motors[static_cast<std::size_t>(i)], true);
+    EXPECT_EQ(lo, p.motors[static_cast<std::size_t>(i)].command_min + dz);
+    EXPECT_EQ(hi, p.motors[static_cast<std::size_t>(i)].command_max - dz);
+    const auto [lo0, hi0] = EffectiveCommandRange(p.motors[static_cast<std::size_t>(i)], false);
+    EXPECT_EQ(lo0, -2.5);
+    EXPECT_EQ(hi0, 2.5);
+  }
+}
+
+TEST(FrictionModel, TheMapPassesThroughTheMeasuredSpeedsOverA0) {
+  const PlantConfig p = WithCharacteristic();
+  const FrictionModel f(p, 0.05);
+  for (const CharacteristicPoint& c : p.motors[0].characteristic_positive)
+    EXPECT_NEAR(f.Effective(0, c.command), c.speed / 24.88, 1e-12) << c.command;
+  for (const CharacteristicPoint& c : p.motors[0].characteristic_negative)
+    EXPECT_NEAR(f.Effective(0, c.command), c.speed / 24.31, 1e-12) << c.command;
+  // The dead zone of each direction: where the first two points reach zero speed.
+  EXPECT_NEAR(f.dead_zone(0, +1), 1.10 - 1.187 * 0.05 / (2.782 - 1.187), 1e-12);
+  EXPECT_NEAR(f.dead_zone(0, -1), 1.05 - 0.226 * 0.05 / (1.492 - 0.226), 1e-12);
+  EXPECT_EQ(f.Effective(0, 1.06), 0.0);
+  EXPECT_GT(f.Effective(0, 1.07), 0.0);
+  // Beyond the last point the last segment's slope goes on (the speed saturates there, the drive
+  // does not): at 2.5 V the effective command is 5.263 / 24.88 + 1.25 * (5.263 - 4.217) / 0.05 / 24.88.
+  const double slope = (5.263 - 4.217) / 0.05 / 24.88;
+  EXPECT_NEAR(f.Effective(0, 2.5), 5.263 / 24.88 + 1.25 * slope, 1e-12);
+  const auto [lo, hi] = EffectiveCommandRange(p.motors[0], true);
+  EXPECT_NEAR(hi, f.Effective(0, 2.5), 1e-15);
+  EXPECT_NEAR(lo, f.Effective(0, -2.5), 1e-15);
+  // Motor 2 has none: its dead zone.
+  EXPECT_EQ(f.Effective(1, 1.5), 1.5 - 1.0);
+}
+
+TEST(FrictionModel, EffectiveInvertsCompensateAwayFromTheSmoothingBand) {
+  const PlantConfig p = WithCharacteristic();
+  const double s = 0.05;
+  const FrictionModel f(p, s);
+  for (double v = -1.4; v <= 1.4; v += 0.001) {
+    const StaticInputMap m = MakeStaticInputMap(p.motors[0], v < 0 ? -1 : +1);
+    // The unsmoothed inverse U(b) = b + Offset(b) is exact.
+    const double b = std::abs(v);
+    EXPECT_NEAR(m.Effective(b + m.Offset(b)), b, 1e-12) << v;
+    // The smoothed one differs by Offset (1 - tanh(|v| / s)): < 1e-3 V beyond 4 smoothing widths.
+    if (b >= 4 * s) EXPECT_NEAR(f.Effective(0, f.Compensate(0, v)), v, 1e-3) << v;
+  }
+}
+
+TEST(FrictionModel, CompensateIsContinuousThroughZeroAndMonotone) {
+  const FrictionModel f(WithCharacteristic(), 0.05);
+  double prev = f.Compensate(0, -0.5);
+  for (double v = -0.5 + 1e-4; v <= 0.5; v += 1e-4) {
+    const double u = f.Compensate(0, v);
+    EXPECT_GT(u, prev) << v;
+    EXPECT_LT(u - prev, 1e-4 * (1.0 + 1.1 / 0.05)) << v;  // no jump: the slope stays below 1 + D / s
+    prev = u;
+  }
+  EXPECT_EQ(f.Compensate(0, 0.0), 0.0);
+}
+
+}  // namespace
+}  // namespace rigmpc
