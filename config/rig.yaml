@@ -10,10 +10,20 @@ plant:
       dead_zone: 1.04       # Coulomb friction seen from motor 1's command [V]
       positive: {A0: 24.88, tau: 1.915, op_command: 1.13, op_speed: 2.15}    # G1+
       negative: {A0: 24.31, tau: 1.85, op_command: -1.1, op_speed: -1.494}   # G1-
+      # Optional: the static characteristic (figure 1.1), steady speed from motion [command V, speed V],
+      # per direction, unsaturated points (`rigmpc identify --experiment static --write`, here on
+      # config/emulator.yaml). With it the friction model inverts the measured characteristic (speed / A0),
+      # not just the dead zone (model/friction.hpp, docs/identify.md); without it, the dead zone.
+      static_characteristic:
+        positive: [[1.100, 1.187], [1.150, 2.782], [1.200, 4.217], [1.250, 5.263]]
+        negative: [[-1.050, -0.226], [-1.100, -1.492], [-1.150, -2.732], [-1.200, -3.931], [-1.250, -5.096]]
     - command_limits: [-2.5, 2.5]
       dead_zone: 1.0
       positive: {A0: 19.51, tau: 1.7, op_command: 1.1, op_speed: 2.4}       # G2+
       negative: {A0: 26.86, tau: 2.09, op_command: -1.1, op_speed: -2.51}   # G2-
+      static_characteristic:
+        positive: [[1.050, 1.301], [1.100, 2.398], [1.150, 3.420], [1.200, 4.370], [1.250, 5.258]]
+        negative: [[-1.050, -1.240], [-1.100, -2.508], [-1.150, -3.828], [-1.200, -5.201]]
 
 estimator:                  # Kalman filter of speed and brake disturbance d (estimator/, docs/estimator.md)
   # Every key is optional (defaults in estimator/include/rigmpc/estimator/speed_estimator.hpp).

@@ -23,7 +23,7 @@ double Slope(const RigEmulator& emu, int i, double u, double w, double du = 1e-4
 }
 
 TEST(EmulatorCommandMap, BoostZeroIsAPlainDeadBand) {
-  EmulatorConfig c = ValidationEmulatorConfig();
+  EmulatorConfig c = RepoEmulatorConfig();
   for (auto& d : c.drives) d.boost_positive = d.boost_negative = 0.0;
   const RigEmulator emu(c, 0.005);
   const DriveParams& d = c.drives[0];
@@ -36,7 +36,7 @@ TEST(EmulatorCommandMap, BoostZeroIsAPlainDeadBand) {
 }
 
 TEST(EmulatorCommandMap, SteeperPastTheDeadBandNominalAboveTheKnee) {
-  const EmulatorConfig c = ValidationEmulatorConfig();
+  const EmulatorConfig c = RepoEmulatorConfig();
   const RigEmulator emu(c, 0.005);
   const DriveParams& d = c.drives[0];
   ASSERT_GT(d.boost_positive, 0.0);
@@ -62,7 +62,7 @@ TEST(EmulatorCommandMap, SteeperPastTheDeadBandNominalAboveTheKnee) {
 TEST(EmulatorCommandMap, TheValidationSharesG1plusPole) {
   // Section 1.4: "the transfer function needs to be modified by a multiplicative factor but the
   // position of the pole does not change". The command map changes the gain, not the pole.
-  const EmulatorConfig cfg = ValidationEmulatorConfig();
+  const EmulatorConfig cfg = RepoEmulatorConfig();
   const IdentifiedStep g1 = RunOnEmulator(cfg, ReportStepExperiments()[0]);
   const IdentifiedStep v = RunOnEmulator(cfg, ReportValidationExperiment());
   EXPECT_NEAR(v.model.tau, g1.model.tau, 0.06 * g1.model.tau);

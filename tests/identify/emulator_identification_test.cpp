@@ -10,20 +10,17 @@
 namespace rigmpc::test {
 namespace {
 
-// Both shipped calibrations: config/emulator.yaml (the default) and config/emulator_validation.yaml
-// (motor 1's command map, the validation's gain).
-class EmulatorIdentification : public ::testing::TestWithParam<const char*> {
+// The default emulator, config/emulator.yaml (with motor 1's command map: the validation's gain too).
+class EmulatorIdentification : public ::testing::Test {
  protected:
   void SetUp() override {
-    const EmulatorConfig cfg = LoadEmulatorConfig(SourcePath(GetParam()));
+    const EmulatorConfig cfg = RepoEmulatorConfig();
     for (const StepExperiment& e : ReportStepExperiments()) steps_.push_back(RunOnEmulator(cfg, e));
   }
   std::vector<IdentifiedStep> steps_;
 };
-INSTANTIATE_TEST_SUITE_P(ShippedCalibrations, EmulatorIdentification,
-                         ::testing::Values("config/emulator.yaml", "config/emulator_validation.yaml"));
 
-TEST_P(EmulatorIdentification, RecoversTheReportsFourModels) {
+TEST_F(EmulatorIdentification, RecoversTheReportsFourModels) {
   const PlantConfig report = ReportPlantConfig();
   const std::array<FirstOrderModel, 4> want{report.motors[0].positive, report.motors[0].negative,
                                             report.motors[1].positive, report.motors[1].negative};
@@ -44,7 +41,7 @@ TEST_P(EmulatorIdentification, RecoversTheReportsFourModels) {
   }
 }
 
-TEST_P(EmulatorIdentification, DeadZonesAreTheReports) {
+TEST_F(EmulatorIdentification, DeadZonesAreTheReports) {
   // |op_command| - |op_speed| / A0: 1.04 V for motor 1, 1.0 V for motor 2.
   EXPECT_NEAR(steps_[0].implied_dead_zone(), 1.04, 0.03);
   EXPECT_NEAR(steps_[1].implied_dead_zone(), 1.04, 0.03);
@@ -56,7 +53,7 @@ TEST(EmulatorValidation, GainIsAbout30Near1p2Volts) {
   // Section 1.4: from 1.2 V a 0.05 V step down; the report matched it with A0 = 30 and the same pole.
   // Motor 1's command map (steeper just past the dead band, nominal above a knee near 1.2 V) gives
   // about 29 there with G1+ at 24.88 + 2 % and the same pole (docs/identify.md): within 10 % of 30.
-  const IdentifiedStep v = RunOnEmulator(ValidationEmulatorConfig(), ReportValidationExperiment());
+  const IdentifiedStep v = RunOnEmulator(RepoEmulatorConfig(), ReportValidationExperiment());
   EXPECT_NEAR(v.model.A0, 30.0, 0.1 * 30.0);
   EXPECT_NEAR(v.model.tau, 1.915, 0.15 * 1.915);
   EXPECT_GT(v.fit.r2, 0.99);

@@ -13,11 +13,9 @@ namespace rigmpc::test {
 
 inline std::string SourcePath(const std::string& relative) { return std::string(RIGMPC_SOURCE_DIR) + "/" + relative; }
 
+/// The default emulator, config/emulator.yaml: the calibration with motor 1's command map that gives
+/// the report's four models and the validation's A0 near 30 (docs/identify.md).
 inline EmulatorConfig RepoEmulatorConfig() { return LoadEmulatorConfig(SourcePath("config/emulator.yaml")); }
-/// The calibration with motor 1's command map: the validation's A0 near 30 (docs/identify.md).
-inline EmulatorConfig ValidationEmulatorConfig() {
-  return LoadEmulatorConfig(SourcePath("config/emulator_validation.yaml"));
-}
 
 /// One step experiment on a fresh emulator (from rest).
 inline IdentifiedStep RunOnEmulator(const EmulatorConfig& cfg, const StepExperiment& e, double ts = 0.005) {
