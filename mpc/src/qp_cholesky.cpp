@@ -74,28 +74,28 @@ int UpdatableCholesky::AppendBlock(const double* C, double* S, int b, double dep
   if (b <= 0) return 0;
   const auto B = static_cast<std::size_t>(b);
   double* X = x_.data();
-  // X = L^-1 C, row by row: X_i = (C_i - sum_{j<i} L_ij X_j) / L_ii.
+  // X = L^-1 C with each column X_j contiguous (stride K), by forward substitution in dot-product
+  // form: x_ij = (c_ij - L_i,0:i X_j,0:i) / L_ii, the accumulation in registers. (The row-wise
+  // axpy form chained every update of a b-wide row through memory: store-forwarding stalls.)
+  const auto K = static_cast<std::size_t>(std::max(k, 1));
+  for (int j = 0; j < b; ++j) {
+    double* xj = X + static_cast<std::size_t>(j) * K;
+    for (int i = 0; i < k; ++i) xj[i] = C[static_cast<std::size_t>(i) * B + static_cast<std::size_t>(j)];
+  }
   for (int i = 0; i < k; ++i) {
-    double* xi = X + static_cast<std::size_t>(i) * B;
-    std::memcpy(xi, C + static_cast<std::size_t>(i) * B, sizeof(double) * B);
     const double* li = Row(i);
-    for (int j = 0; j < i; ++j) {
-      const double a = li[j];
-      const double* xj = X + static_cast<std::size_t>(j) * B;
-      for (int q = 0; q < b; ++q) xi[q] -= a * xj[q];
+    const double inv = inv_[static_cast<std::size_t>(i)];
+    for (int j = 0; j < b; ++j) {
+      double* xj = X + static_cast<std::size_t>(j) * K;
+      xj[i] = (xj[i] - Dot(li, xj, i)) * inv;
     }
-    const double inv = 1.0 / li[i];
-    for (int q = 0; q < b; ++q) xi[q] *= inv;
   }
   // S := S - X'X (lower triangle, row j over columns 0..j).
   for (int j = 0; j < b; ++j) diag_[static_cast<std::size_t>(j)] = S[static_cast<std::size_t>(j) * B + static_cast<std::size_t>(j)];
-  for (int i = 0; i < k; ++i) {
-    const double* xi = X + static_cast<std::size_t>(i) * B;
-    for (int j = 0; j < b; ++j) {
-      const double a = xi[j];
-      double* sj = S + static_cast<std::size_t>(j) * B;
-      for (int q = 0; q <= j; ++q) sj[q] -= a * xi[q];
-    }
+  for (int j = 0; j < b; ++j) {
+    const double* xj = X + static_cast<std::size_t>(j) * K;
+    double* sj = S + static_cast<std::size_t>(j) * B;
+    for (int q = 0; q <= j; ++q) sj[q] -= Dot(xj, X + static_cast<std::size_t>(q) * K, k);
   }
   // Right-looking factorization on the upper triangle U (row-major; U(l, j) = S[j][l] read from
   // the lower triangle once): S_new = U'U. Copy the lower triangle into the upper first.
@@ -120,19 +120,14 @@ int UpdatableCholesky::AppendBlock(const double* C, double* S, int b, double dep
   // The new rows of L: row k + j = [X(:, j)', U(0..j, j)'].
   for (int j = 0; j < done; ++j) {
     double* r = RowPtr(k + j);
-    for (int i = 0; i < k; ++i) r[i] = X[static_cast<std::size_t>(i) * B + static_cast<std::size_t>(j)];
+    if (k > 0) std::memcpy(r, X + static_cast<std::size_t>(j) * K, sizeof(double) * static_cast<std::size_t>(k));
     for (int l = 0; l <= j; ++l) r[k + l] = S[static_cast<std::size_t>(l) * B + static_cast<std::size_t>(j)];
     inv_[static_cast<std::size_t>(k + j)] = 1.0 / r[k + j];
   }
   if (u != nullptr && done > 0) {
     // u_new = U'^-1 (r_new - X'u_old).
     double* t = u + k;
-    for (int j = 0; j < done; ++j) t[j] = r_new[j];
-    for (int i = 0; i < k; ++i) {
-      const double a = u[i];
-      const double* xi = X + static_cast<std::size_t>(i) * B;
-      for (int j = 0; j < done; ++j) t[j] -= a * xi[j];
-    }
+    for (int j = 0; j < done; ++j) t[j] = r_new[j] - Dot(u, X + static_cast<std::size_t>(j) * K, k);
     for (int l = 0; l < done; ++l) {
       const double* ul = S + static_cast<std::size_t>(l) * B;
       const double y = t[l] / ul[l];
@@ -149,24 +144,28 @@ void UpdatableCholesky::Remove(int i, double* u) noexcept {
   if (i < 0 || i >= k) return;
   // Drop row i: rows below move up (row r then has entries 0..r+1, a lower Hessenberg block).
   // Rotations of column pairs (j, j+1), j = i..k-2, from the right zero the superdiagonal
-  // (L G G' L' = M). Row by row: row q takes the rotations of the rows above it, then makes its
-  // own from its (q, q+1) pair, so each row is touched once and contiguously.
-  for (int q = i; q + 1 < k; ++q) {
-    double* r = RowPtr(q);
-    std::memcpy(r, Row(q + 1), sizeof(double) * static_cast<std::size_t>(q + 2));
-    for (int j = i; j < q; ++j) {
-      const double x = r[j], y = r[j + 1];
-      r[j] = c_[j] * x + s_[j] * y;
-      r[j + 1] = -s_[j] * x + c_[j] * y;
-    }
-    const double a = r[q], b = r[q + 1];
+  // (L G G' L' = M). Column pair by column pair: rotation j comes from row j (which has taken
+  // rotations i..j-1 already) and is applied to the rows below it, which are independent of one
+  // another (a chain of rotations along one row would wait on each rotation's result).
+  for (int q = i; q + 1 < k; ++q)
+    std::memcpy(RowPtr(q), Row(q + 1), sizeof(double) * static_cast<std::size_t>(q + 2));
+  double* base = a_.data();
+  for (int j = i; j + 1 < k; ++j) {
+    double* rj = base + static_cast<std::size_t>(j) * stride_;
+    const double a = rj[j], b = rj[j + 1];
     const double h = std::sqrt(a * a + b * b);  // entries of a Cholesky factor: no overflow
     const double c = a / h, s = b / h;
-    c_[q] = c;
-    s_[q] = s;
-    r[q] = h;
-    r[q + 1] = 0.0;
-    inv_[static_cast<std::size_t>(q)] = 1.0 / h;
+    c_[j] = c;
+    s_[j] = s;
+    rj[j] = h;
+    rj[j + 1] = 0.0;
+    inv_[static_cast<std::size_t>(j)] = 1.0 / h;
+    double* x = rj + stride_ + j;  // row j + 1, column j
+    for (int q = j + 1; q + 1 < k; ++q, x += stride_) {
+      const double x0 = x[0], x1 = x[1];
+      x[0] = c * x0 + s * x1;
+      x[1] = -s * x0 + c * x1;
+    }
   }
   if (u != nullptr) {
     // r' = (L without row i) u = L' G' u: u' = the first k - 1 entries of G' u.

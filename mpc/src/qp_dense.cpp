@@ -40,6 +40,13 @@ double IterationUs(int n, int m, int w, int nnz) noexcept {
 // WarmSign() of a constraint the warm set does not hold.
 constexpr std::int8_t kNotWanted = 2;
 
+// The free-variable form (qp_dense.hpp) above this fraction of n active bounds; a solve whose
+// warm set has fewer than kFreeLeaveFraction n rows starts in the dual form (hysteresis, so that
+// a factor kept from the last tick is not thrown away for a one-row difference). Measured on the
+// N = 20 closed-loop sequence (bench/qp_bench.cpp DenseClosedLoop).
+constexpr double kFreeEnterFraction = 0.65;
+constexpr double kFreeLeaveFraction = 0.45;
+
 }  // namespace
 
 int DenseQpSolver::DefaultIterationCap(int n, int m) noexcept {
@@ -134,6 +141,14 @@ void DenseQpSolver::Setup(const QpData& qp) {
   explicit_cap_ = settings_.max_iterations > 0;
   nnz_ = static_cast<int>(val_.size());
   cap_ = explicit_cap_ ? settings_.max_iterations : WorstCaseCap(n_, m_, nnz_);
+  free_chol_.Reserve(n_);
+  f_index_.assign(static_cast<std::size_t>(n_), -1);
+  f_position_.assign(static_cast<std::size_t>(n_), -1);
+  f_size_ = 0;
+  rhs_.setZero(n_);
+  hz_.setZero(n_);
+  free_form_ = false;
+  set_free_thresholds(kFreeEnterFraction, kFreeLeaveFraction);
   set_up_ = true;
 }
 
@@ -254,6 +269,13 @@ double DenseQpSolver::SubproblemRhs(int c, std::int8_t sign) const noexcept {
 }
 
 bool DenseQpSolver::TryAppend(int k, std::int8_t sign) noexcept {
+  if (!free_form_ && WantsFree(w_size_ + 1) && !SwitchToFree()) return false;
+  if (free_form_) {
+    if (k >= n_ || w_size_ >= n_) return false;
+    AppendToWorkingSetList(k, sign);
+    RemoveFromFree(k);
+    return true;
+  }
   const int w = w_size_;
   if (k < n_) {
     const double* gk = G_.col(k).data();  // bound rows: the Schur column is a column of H^-1
@@ -306,6 +328,13 @@ int DenseQpSolver::CollectViolated(const Eigen::VectorXd& z, int limit) noexcept
 int DenseQpSolver::AppendList(int count) noexcept {
   // list_[0..count): constraints to append (not in W). Two or more go in one block append.
   if (count <= 0) return 0;
+  if (!free_form_ && WantsFree(w_size_ + count)) {
+    // Straight into the free form: W grows first, then one factor of the remaining H_FF.
+    for (int j = 0; j < count; ++j) AppendToWorkingSetList(list_[j], list_sign_[j]);
+    if (!SwitchToFree()) breakdown_ = true;
+    return count;
+  }
+  if (free_form_) return AppendListFree(count);
   int added = 0, next = 0;
   if (count >= 2 && w_size_ + count <= n_) {
     const int w = w_size_;
@@ -356,6 +385,185 @@ void DenseQpSolver::ClearWorkingSet() noexcept {
   for (int p = 0; p < w_size_; ++p) position_[w_index_[p]] = -1;
   w_size_ = 0;
   chol_.Clear();
+  free_form_ = false;
+  free_chol_.Clear();
+  f_size_ = 0;
+}
+
+// ---- The free-variable form (box QPs) ----------------------------------------------------------
+
+bool DenseQpSolver::WantsFree(int w) const noexcept {
+  if (m_ > 0 || form_ == DenseForm::kDual) return false;
+  return form_ == DenseForm::kFree || w > free_enter_;
+}
+
+bool DenseQpSolver::BuildFreeFactor() noexcept {
+  f_size_ = 0;
+  for (int i = 0; i < n_; ++i) {
+    if (position_[i] >= 0) {
+      f_position_[i] = -1;
+      continue;
+    }
+    f_position_[i] = f_size_;
+    f_index_[f_size_++] = i;
+  }
+  const int f = f_size_;
+  const auto F = static_cast<std::size_t>(f);
+  double* S = block_s_.data();
+  for (int a = 0; a < f; ++a) {
+    const double* h = H_.col(f_index_[a]).data();
+    for (int b = 0; b <= a; ++b) S[static_cast<std::size_t>(a) * F + static_cast<std::size_t>(b)] = h[f_index_[b]];
+  }
+  free_chol_.Clear();
+  if (f == 0) return true;
+  return free_chol_.AppendBlock(nullptr, S, f, kDependentTolerance, nullptr, nullptr) == f;
+}
+
+bool DenseQpSolver::SwitchToFree() noexcept {
+  // W stays; its Schur factor gives way to the factor of H_FF.
+  chol_.Clear();
+  free_form_ = true;
+  ++stats_.form_switches;
+  if (!BuildFreeFactor()) {
+    breakdown_ = true;
+    return false;
+  }
+  const double f = f_size_;
+  budget_left_us_ -= kMargin * kNsPerFma * 1e-3 * (f * f * f / 6.0 + f * f);
+  return true;
+}
+
+void DenseQpSolver::AppendToWorkingSetList(int k, std::int8_t sign) noexcept {
+  const int w = w_size_;
+  w_index_[w] = k;
+  w_sign_[w] = sign;
+  position_[k] = w;
+  y_(w) = 0.0;
+  ++w_size_;
+}
+
+void DenseQpSolver::RemoveFromFree(int k) noexcept {
+  const int q = f_position_[k];
+  free_chol_.Remove(q);
+  for (int p = q; p + 1 < f_size_; ++p) {
+    f_index_[p] = f_index_[p + 1];
+    f_position_[f_index_[p]] = p;
+  }
+  --f_size_;
+  f_position_[k] = -1;
+}
+
+bool DenseQpSolver::AddToFree(int k) noexcept {
+  const int f = f_size_;
+  const double* h = H_.col(k).data();
+  for (int q = 0; q < f; ++q) column_(q) = h[f_index_[q]];
+  const double d = free_chol_.ComputeNewRow(column_, h[k], row_);
+  if (!(d > kDependentTolerance * h[k])) {  // H_FF is a principal submatrix of H > 0: rounding only
+    breakdown_ = true;
+    return false;
+  }
+  free_chol_.Append(row_, d);
+  f_index_[f] = k;
+  f_position_[k] = f;
+  ++f_size_;
+  return true;
+}
+
+int DenseQpSolver::AppendListFree(int count) noexcept {
+  // list_[0..count) join W: their rows leave the factor of H_FF one by one (a delete at free
+  // position q rotates about 2 (f - q)^2 entries) or it is rebuilt, whichever is cheaper.
+  double delete_cost = 0.0;
+  for (int j = 0; j < count; ++j) {
+    const double tail = static_cast<double>(f_size_ - f_position_[list_[j]]);
+    delete_cost += 2.0 * tail * tail;
+  }
+  const double f_new = static_cast<double>(f_size_ - count);
+  const bool rebuild = delete_cost > f_new * f_new * f_new / 6.0 + f_new * f_new;
+  for (int j = 0; j < count; ++j) {
+    AppendToWorkingSetList(list_[j], list_sign_[j]);
+    if (!rebuild) RemoveFromFree(list_[j]);
+  }
+  if (rebuild && !BuildFreeFactor()) breakdown_ = true;
+  return count;
+}
+
+bool DenseQpSolver::MoveToWarmSetFree() noexcept {
+  // W := the warm set (index order). The factor of H_FF is kept (hot start) and moved to the new
+  // F by deletes and appends, or rebuilt when that is cheaper (a region switch, a big change).
+  int deletes = 0, appends = 0;
+  double update_cost = 0.0;
+  if (free_form_) {
+    for (int c = 0; c < n_; ++c) {
+      const bool want = WarmSign(c) != kNotWanted;
+      if (want && position_[c] < 0) {
+        const double tail = static_cast<double>(f_size_ - f_position_[c]);
+        update_cost += 2.0 * tail * tail;
+        ++deletes;
+      } else if (!want && position_[c] >= 0) {
+        ++appends;
+      }
+    }
+    const double f = static_cast<double>(f_size_ - deletes + appends);
+    update_cost += appends * f * f;
+    const bool rebuild = update_cost > f * f * f / 6.0 + f * f;
+    if (!rebuild) {
+      // Deletes first (the factor shrinks), then the appends.
+      for (int c = 0; c < n_; ++c)
+        if (WarmSign(c) != kNotWanted && position_[c] < 0) RemoveFromFree(c);
+      for (int p = 0; p < w_size_; ++p) position_[w_index_[p]] = -1;
+      w_size_ = 0;
+      for (int c = 0; c < n_; ++c) {
+        const std::int8_t s = WarmSign(c);
+        if (s != kNotWanted) {
+          AppendToWorkingSetList(c, s);
+        } else if (f_position_[c] < 0 && !AddToFree(c)) {
+          return false;
+        }
+      }
+      stats_.warm_kept = w_size_ - deletes;
+      stats_.warm_appends = deletes;
+      stats_.warm_removals = appends;
+      return true;
+    }
+  }
+  for (int p = 0; p < w_size_; ++p) position_[w_index_[p]] = -1;
+  w_size_ = 0;
+  for (int c = 0; c < n_; ++c) {
+    const std::int8_t s = WarmSign(c);
+    if (s != kNotWanted) AppendToWorkingSetList(c, s);
+  }
+  stats_.warm_appends = w_size_;
+  if (!free_form_) ++stats_.form_switches;
+  ++stats_.rebuilds;
+  chol_.Clear();
+  free_form_ = true;
+  return BuildFreeFactor();
+}
+
+void DenseQpSolver::FreeSubproblem() noexcept {
+  // z_W = b_W, H_FF z_F = -(g + H z_W)_F, y*_W = -(g + H z)_W; the primal goes to tmp_. Two
+  // products with H (one with z_W, one with z_F's columns), so the work is two n x n passes.
+  double* z = tmp_.data();
+  tmp_.setZero();
+  for (int p = 0; p < w_size_; ++p) {
+    const int c = w_index_[p];
+    z[c] = w_sign_[p] < 0 ? lo_(c) : hi_(c);
+  }
+  hz_.noalias() = H_ * tmp_;
+  for (int q = 0; q < f_size_; ++q) {
+    const int i = f_index_[q];
+    rhs_(q) = -(g_(i) + hz_(i));
+  }
+  free_chol_.Solve(rhs_);
+  for (int q = 0; q < f_size_; ++q) {
+    const int i = f_index_[q];
+    z[i] = rhs_(q);
+    hz_ += rhs_(q) * H_.col(i);
+  }
+  for (int p = 0; p < w_size_; ++p) {
+    const int c = w_index_[p];
+    y_star_(p) = -(g_(c) + hz_(c));
+  }
 }
 
 std::int8_t DenseQpSolver::WarmSign(int c) const noexcept {
@@ -367,6 +575,21 @@ std::int8_t DenseQpSolver::WarmSign(int c) const noexcept {
 }
 
 void DenseQpSolver::MoveToWarmSet() noexcept {
+  // Box QPs whose warm set holds most bounds: the free form (hysteresis on the form kept).
+  if (m_ == 0 && form_ != DenseForm::kDual) {
+    int seed = 0;
+    for (int c = 0; c < n_; ++c) seed += WarmSign(c) != kNotWanted ? 1 : 0;
+    const bool free = form_ == DenseForm::kFree || (free_form_ ? seed >= free_leave_ : seed > free_enter_);
+    if (free) {
+      if (MoveToWarmSetFree()) {
+        y_.head(w_size_).setZero();
+        return;
+      }
+      breakdown_ = true;
+      return;
+    }
+    if (free_form_) ClearWorkingSet();
+  }
   // Hot start: keep the factor of the previous working set, remove what the warm set drops and
   // append what it adds; rebuild when most of the previous set goes.
   // Keep or rebuild, whichever is cheaper: deleting position p costs about (w - p)^2 rotated
@@ -413,8 +636,9 @@ void DenseQpSolver::MoveToWarmSet() noexcept {
 }
 
 void DenseQpSolver::RemoveFromWorkingSet(int position) noexcept {
-  chol_.Remove(position, u_.data());
-  position_[w_index_[position]] = -1;
+  const int c = w_index_[position];
+  if (!free_form_) chol_.Remove(position, u_.data());
+  position_[c] = -1;
   for (int p = position; p + 1 < w_size_; ++p) {
     w_index_[p] = w_index_[p + 1];
     w_sign_[p] = w_sign_[p + 1];
@@ -422,12 +646,14 @@ void DenseQpSolver::RemoveFromWorkingSet(int position) noexcept {
     position_[w_index_[p]] = p;
   }
   --w_size_;
+  if (free_form_) AddToFree(c);
 }
 
 QpResult DenseQpSolver::Solve() noexcept {
   QpResult result;
   stats_ = DenseSolveStats{};
   if (!set_up_) return result;
+  breakdown_ = false;
   const bool warm = warm_requested_;
   warm_requested_ = false;
   if (!warm) ClearWorkingSet();
@@ -479,12 +705,22 @@ QpResult DenseQpSolver::Solve() noexcept {
 
   int iterations = 0;
   for (;;) {
+    if (breakdown_) {
+      result.iterations = iterations;
+      FallbackOutputs(QpStatus::kNumericalError, &result);
+      return result;
+    }
     if (need_subproblem) {
       // Subproblem multipliers y* = M_W^-1 (C_W z_unc - b_W), then a step toward them.
-      // u = L^-1 r is kept up to date by every append and removal: one back substitution.
+      // u = L^-1 r is kept up to date by every append and removal: one back substitution (the
+      // free form solves with H_FF instead).
       const int w = w_size_;
-      y_star_.head(w) = u_.head(w);
-      chol_.SolveTransposed(y_star_);
+      if (free_form_) {
+        FreeSubproblem();
+      } else {
+        y_star_.head(w) = u_.head(w);
+        chol_.SolveTransposed(y_star_);
+      }
       double alpha = 1.0;
       int block = -1;
       for (int p = 0; p < w; ++p) {
@@ -505,7 +741,11 @@ QpResult DenseQpSolver::Solve() noexcept {
         continue;
       }
       y_.head(w) = y_star_.head(w);
-      ComputePrimal();
+      if (free_form_) {
+        z_ = tmp_;
+      } else {
+        ComputePrimal();
+      }
       ++stats_.subproblems;
       k = MostViolated(/*skip_working_set=*/true, &violation, &sign);
       if (k < 0) {
@@ -538,6 +778,10 @@ QpResult DenseQpSolver::Solve() noexcept {
       continue;
     }
     ++stats_.dependent;
+    if (free_form_) {  // a free variable never depends on W (H_FF > 0): rounding trouble
+      breakdown_ = true;
+      continue;
+    }
 
     // Row k depends on the working set: ray step y_W += t p_W, y_k = t dir along C'p = 0.
     const double dir = sign != 0 ? sign : (RowDot(k, z_) > hi_(k) ? 1.0 : -1.0);
@@ -579,6 +823,7 @@ QpResult DenseQpSolver::Solve() noexcept {
 
 void DenseQpSolver::FinishOutputs(QpStatus status, QpResult* result) noexcept {
   stats_.working_set = w_size_;
+  stats_.free_form = free_form_ ? 1 : 0;
   solution_ = z_;
   for (int p = 0; p < out_count_; ++p) {
     multipliers_(out_index_[p]) = 0.0;

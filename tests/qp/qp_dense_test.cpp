@@ -263,6 +263,71 @@ TEST(DenseQpSolver, BatchAndSeededWorkingSetsGiveTheSameSolution) {
   std::printf("iterations: one at a time %ld, batches %ld\n", single_iterations, batch_iterations);
 }
 
+TEST(DenseQpSolver, DualAndFreeFormsGiveTheSameKktPointTickByTick) {
+  // The free-variable form (factor of H_FF) and the Schur form (factor of (H^-1)_WW) are the same
+  // iteration on different factors: a warm-started box sequence solved in each (and in kAuto,
+  // which switches between them) gives one KKT point per tick. Tight bounds, so that most ticks
+  // hold most bounds and kAuto really runs the free form.
+  SyntheticMpcOptions o;
+  o.horizon = 20;
+  o.u_max = 0.4;
+  const SyntheticQpSequence seq = MakeSyntheticSequence(o, 400, 29);
+  ASSERT_EQ(seq.qp.dims().m_general, 0);
+  DenseQpSolver dual, free, automatic;
+  dual.set_form(DenseForm::kDual);
+  free.set_form(DenseForm::kFree);
+  for (DenseQpSolver* s : {&dual, &free, &automatic}) s->Setup(seq.qp);
+  int auto_free_ticks = 0, auto_dual_ticks = 0, switches = 0;
+  for (int t = 0; t < seq.size(); ++t) {
+    QpData qp = seq.qp;
+    qp.g = seq.g[t];
+    qp.lb = seq.lb[t];
+    qp.ub = seq.ub[t];
+    for (DenseQpSolver* s : {&dual, &free, &automatic}) {
+      s->UpdateVectors(seq.g[t], seq.lb[t], seq.ub[t], seq.lbA[t], seq.ubA[t]);
+      ASSERT_EQ(s->Solve().status, QpStatus::kSolved) << t;
+      EXPECT_LE(CheckKkt(qp, s->solution(), s->multipliers()).max(), 1e-8) << t;
+      s->ShiftWarmStart(seq.stage_vars, seq.stage_rows);
+    }
+    EXPECT_EQ(dual.last_stats().free_form, 0) << t;
+    if (free.last_stats().working_set > 0) {
+      EXPECT_EQ(free.last_stats().free_form, 1) << t;
+    }
+    EXPECT_LE((dual.solution() - free.solution()).lpNorm<Eigen::Infinity>(), 1e-9) << t;
+    EXPECT_LE((dual.solution() - automatic.solution()).lpNorm<Eigen::Infinity>(), 1e-9) << t;
+    if (automatic.last_stats().working_set > 0) {
+      (automatic.last_stats().free_form ? auto_free_ticks : auto_dual_ticks) += 1;
+    }
+    switches += automatic.last_stats().form_switches;
+  }
+  std::printf("kAuto: %d ticks in the free form, %d in the dual form, %d switches\n", auto_free_ticks,
+              auto_dual_ticks, switches);
+  EXPECT_GE(auto_free_ticks, 10);  // both forms ran, and kAuto moved between them
+  EXPECT_GE(auto_dual_ticks, 10);
+  EXPECT_GT(switches, 0);
+}
+
+TEST(DenseQpSolver, FreeFormOnRandomBoxQpsMatchesTheDualForm) {
+  for (std::uint32_t seed = 1; seed <= 60; ++seed) {
+    const testing::NamedQp p = testing::RandomMpcQp(seed);
+    SCOPED_TRACE(p.name);
+    QpSettings uncapped;
+    uncapped.max_iterations = 20000;
+    DenseQpSolver dual(uncapped), free(uncapped);
+    dual.set_form(DenseForm::kDual);
+    free.set_form(DenseForm::kFree);
+    dual.Setup(p.qp);
+    free.Setup(p.qp);
+    const QpResult a = dual.Solve();
+    const QpResult b = free.Solve();
+    ASSERT_EQ(a.status, QpStatus::kSolved);
+    ASSERT_EQ(b.status, QpStatus::kSolved);
+    EXPECT_LE(CheckKkt(p.qp, free.solution(), free.multipliers()).max(), 1e-8);
+    EXPECT_LE((dual.solution() - free.solution()).lpNorm<Eigen::Infinity>(), 1e-8);
+    EXPECT_NEAR(a.objective, b.objective, 1e-10 * (1.0 + std::abs(a.objective)));
+  }
+}
+
 TEST(UpdatableCholesky, BlockAppendMatchesSingleAppendsAndKeepsU) {
   std::mt19937 rng(7);
   std::normal_distribution<double> nd;

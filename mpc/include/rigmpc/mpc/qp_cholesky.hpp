@@ -30,7 +30,7 @@ class UpdatableCholesky {
   /// Appends the row computed by ComputeNewRow with pivot d > 0.
   void Append(const Eigen::Ref<const Eigen::VectorXd>& l, double d) noexcept;
   /// Appends b rows at once: C (size() x b, row-major) holds M(0:k, new), S (b x b, row-major,
-  /// lower triangle read, overwritten) M(new, new). Blocked: X = L^-1 C by rows (axpys of width b),
+  /// lower triangle read, overwritten) M(new, new). Blocked: X = L^-1 C by forward substitutions,
   /// then a right-looking factorization of S - X'X (rank-one updates of contiguous rows), so the
   /// dependency chain is k + b steps instead of about b (k + b / 2) for b single appends. Stops at
   /// the first pivot d <= dependent_tolerance * diagonal and returns the number of rows appended

@@ -33,6 +33,15 @@
 // applies). Several rows are appended in one blocked factor update (UpdatableCholesky::
 // AppendBlock). With general rows batches were measured to add changes, and are off.
 //
+// Two forms of the same iteration (box QPs): the Schur factor above costs O(|W|^2) a change and
+// O(|W|^3) to build, which dominates when most bounds are active (a saturated transient: 30 of
+// 40 at N = 20). For box rows M_W^-1 = H_WW - H_WF H_FF^-1 H_FW (F: the free variables), so the
+// same subproblem is z_W = b_W, H_FF z_F = -(g + H z_W)_F, y*_W = -(g + H z)_W, on a Cholesky
+// factor of H_FF (O(|F|^2) a change, O(|F|^3) to build). The free form takes over when |W|
+// exceeds 0.65 n (within a solve it stays); a solve starts in the dual form when its warm set
+// has fewer than 0.45 n rows. Same iterates, same termination, same results (tests compare the
+// forms); with general rows only the dual form.
+//
 // Subproblem: u = L^-1 r_W is kept through every append (one entry) and removal (the deletion's
 // Givens rotations), so each step is one back substitution for y* plus the primal update
 // z = z_unc - G_W y* (O(|W|^2 + n |W|)); no refactorization after a change.
@@ -81,7 +90,12 @@ struct DenseSolveStats {
   int subproblems{0};   // full steps (back substitution and primal update)
   int batch_rounds{0};  // rounds that appended every violated constraint at once
   int working_set{0};   // final working-set size
+  int free_form{0};     // 1 when the solve ended in the free-variable form
+  int form_switches{0}; // dual -> free switches (factor of H_FF built)
 };
+
+/// Which factorization the dense solver iterates on (DenseQpSolver::set_form; tests, bench).
+enum class DenseForm { kAuto, kDual, kFree };
 
 class DenseQpSolver final : public QpSolver {
  public:
@@ -122,6 +136,13 @@ class DenseQpSolver final : public QpSolver {
     seed_always_ = always;
   }
   const DenseSolveStats& last_stats() const noexcept { return stats_; }
+  /// kAuto (default): the form by working-set size; kDual / kFree force one (box QPs only).
+  void set_form(DenseForm form) noexcept { form_ = form; }
+  /// kAuto's switch points as fractions of n (after Setup; bench experiments).
+  void set_free_thresholds(double enter, double leave) noexcept {
+    free_enter_ = static_cast<int>(enter * n_);
+    free_leave_ = static_cast<int>(leave * n_);
+  }
   /// The unconstrained minimizer -H^-1 g of the current vectors (the floor of Solve()).
   void SolveUnconstrained(Eigen::Ref<Eigen::VectorXd> z) const noexcept;
 
@@ -142,6 +163,16 @@ class DenseQpSolver final : public QpSolver {
   int AppendList(int count) noexcept;  // appends list_[0..count), returns the count
   int Affordable(int iterations, int want) noexcept;  // changes that fit the cap (charges them)
   void RemoveFromWorkingSet(int position) noexcept;
+  // The free-variable form (box QPs).
+  bool WantsFree(int w) const noexcept;  // whether a working set of w rows should use it
+  bool SwitchToFree() noexcept;          // builds the factor of H_FF for the current W
+  bool BuildFreeFactor() noexcept;
+  void RemoveFromFree(int k) noexcept;   // variable k joins W
+  bool AddToFree(int k) noexcept;        // variable k leaves W
+  void AppendToWorkingSetList(int k, std::int8_t sign) noexcept;  // W bookkeeping, y_k = 0
+  int AppendListFree(int count) noexcept;
+  bool MoveToWarmSetFree() noexcept;     // false: the warm set asks for the dual form
+  void FreeSubproblem() noexcept;        // y_star_ and the subproblem's primal in tmp_
   void FinishOutputs(QpStatus status, QpResult* result) noexcept;
   void FallbackOutputs(QpStatus status, QpResult* result) noexcept;
 
@@ -180,6 +211,16 @@ class DenseQpSolver final : public QpSolver {
   int nnz_{0};  // nonzeros of A
   double budget_us_{kDefaultBudgetUs};
   double budget_left_us_{0.0};
+
+  DenseForm form_{DenseForm::kAuto};
+  bool free_form_{false};          // W's factor is free_chol_ (H_FF), not chol_ (M_W)
+  bool breakdown_{false};          // a non-positive pivot in the free factor
+  int free_enter_{0}, free_leave_{0};  // |W| above which the free form takes over / below which a solve starts dual
+  UpdatableCholesky free_chol_;
+  std::vector<int> f_index_;     // variable of each free position
+  std::vector<int> f_position_;  // free position of each variable, -1 in W
+  int f_size_{0};
+  Eigen::VectorXd rhs_, hz_;
 };
 
 }  // namespace rigmpc
