@@ -53,7 +53,7 @@ ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
   for (int i = 0; i < 2; ++i) {
     const double v = step.v[i];
     last_v_[i] = v;
-    double u = mpc_.config().friction_feedforward ? v + engage * (friction_.Compensate(i, v) - v) : v;
+    double u = mpc_.config().friction_feedforward ? v + engage * (friction_.Compensate(i, v, step.region) - v) : v;
     if (i == 1 && std::abs(v) < mpc_.config().motor2_threshold) u = 0.0;
     out.u[i] = std::clamp(u, limits_.u_min[i], limits_.u_max[i]);
   }

@@ -153,8 +153,9 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1, do
   const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
   double v1 = u1, v2 = u2;
   if (cfg_.friction_model) {
-    v1 = friction_.Effective(0, u1);
-    v2 = friction_.Effective(1, u2);
+    // The same blend as the model: a braking command acts with the rotation's gain.
+    v1 = s * friction_.Effective(0, u1, Region::kPositive) + (1.0 - s) * friction_.Effective(0, u1, Region::kNegative);
+    v2 = s * friction_.Effective(1, u2, Region::kPositive) + (1.0 - s) * friction_.Effective(1, u2, Region::kNegative);
   }
   const Vec3 x_pred = A * x_ + (s * pos.Bu + (1.0 - s) * neg.Bu) * Eigen::Vector2d(v1, v2);
   const Mat3 P_pred = A * P_ * A.transpose() + W_;

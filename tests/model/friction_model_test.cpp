@@ -29,6 +29,10 @@ TEST(FrictionModel, WithoutACharacteristicItIsTheDeadZoneBitForBit) {
       const double expected = u > dz ? u - dz : (u < -dz ? u + dz : 0.0);
       EXPECT_EQ(f.Effective(i, u), expected) << u;
       EXPECT_EQ(f.Compensate(i, u), u + dz * std::tanh(u / 0.05)) << u;
+      for (Region r : {Region::kPositive, Region::kNegative}) {
+        EXPECT_EQ(f.Effective(i, u, r), expected) << u;
+        EXPECT_EQ(f.Compensate(i, u, r), u + dz * std::tanh(u / 0.05)) << u;
+      }
     }
     const auto [lo, hi] = EffectiveCommandRange(p.motors[static_cast<std::size_t>(i)], true);
     EXPECT_EQ(lo, p.motors[static_cast<std::size_t>(i)].command_min + dz);
@@ -74,6 +78,28 @@ TEST(FrictionModel, EffectiveInvertsCompensateAwayFromTheSmoothingBand) {
     // The smoothed one differs by Offset (1 - tanh(|v| / s)): < 1e-3 V beyond 4 smoothing widths.
     if (b >= 4 * s) EXPECT_NEAR(f.Effective(0, f.Compensate(0, v)), v, 1e-3) << v;
   }
+}
+
+TEST(FrictionModel, ABrakingCommandHasItsSignsDeadZoneAndTheRotationsGain) {
+  // Motor 1 with both maps: past their last points the positive one rises 0.841 per volt, the
+  // negative one 1.020 (speed / A0 per volt of command). A negative command on a shaft turning
+  // forward (region positive) acts with the forward slope: the negative map times 0.841 / 1.020.
+  PlantConfig p = WithCharacteristic();
+  const FrictionModel f(p, 0.05);
+  const double slope_pos = (5.263 - 4.217) / 0.05 / 24.88;
+  const double slope_neg = (2.732 - 1.492) / 0.05 / 24.31;
+  for (const double u : {-1.1, -1.5, -2.5}) {
+    EXPECT_EQ(f.Effective(0, u, Region::kNegative), f.Effective(0, u));
+    EXPECT_NEAR(f.Effective(0, u, Region::kPositive), f.Effective(0, u) * slope_pos / slope_neg, 1e-12);
+  }
+  for (const double u : {1.1, 1.5, 2.5}) {
+    EXPECT_EQ(f.Effective(0, u, Region::kPositive), f.Effective(0, u));
+    EXPECT_NEAR(f.Effective(0, u, Region::kNegative), f.Effective(0, u) * slope_neg / slope_pos, 1e-12);
+  }
+  // The inverse in each region (the smoothing acts on the rescaled command).
+  for (Region r : {Region::kPositive, Region::kNegative})
+    for (double v = -1.2; v <= 1.2; v += 0.01)
+      if (std::abs(v) >= 0.25) EXPECT_NEAR(f.Effective(0, f.Compensate(0, v, r), r), v, 1e-3) << v;  // 4 widths of the scaled v
 }
 
 TEST(FrictionModel, CompensateIsContinuousThroughZeroAndMonotone) {

@@ -10,6 +10,12 @@
 // command that hovers around zero does not chatter between +D and -D. Away from the smoothing band
 // Effective(Compensate(v)) = v. The estimator turns the applied commands back into effective ones,
 // so that its disturbance estimate carries only the brake and what the linear model misses.
+// Each map is measured with the shaft turning the way the command pushes. A command against the
+// rotation (braking: the MPC's reverse push) keeps its sign's dead zone but acts with the rotation's
+// incremental gain, as the models are per speed sign (G1+ / G1-): the map scaled by the ratio of the
+// two maps' slopes past their last points (the Region overloads; 1 for dead zones). Without it the
+// reverse push of motor 1 at 2.5 V was predicted 14 % stronger than the emulator's, and the
+// disturbance estimate it left behind made the 2.5 -> 2 V step overshoot.
 
 #include <array>
 #include <cmath>
@@ -34,22 +40,41 @@ class FrictionModel {
   FrictionModel() = default;
   FrictionModel(const PlantConfig& plant, double smoothing);
 
-  /// What reaches the shaft of command u on motor i [V].
+  /// What reaches the shaft of command u on motor i [V], turning the way u pushes.
   double Effective(int i, double u) const noexcept {
     const StaticInputMap& m = map(i, u);
     return std::copysign(m.Effective(std::abs(u)), u) + 0.0;
   }
+  /// ... and with the shaft in `region`: a command against the rotation (braking) has its command
+  /// sign's dead zone and the rotation's incremental gain, the ratio of the two maps' slopes past
+  /// their last points (1 for dead zones).
+  double Effective(int i, double u, Region region) const noexcept {
+    return Effective(i, u) * (Opposes(u, region) ? brake_ratio(i, region) : 1.0);
+  }
   /// The command that makes motor i deliver the effective command v (smoothed inverse) [V].
   double Compensate(int i, double v) const noexcept {
     return v + map(i, v).Offset(std::abs(v)) * std::tanh(v / smoothing_);
+  }
+  /// ... with the shaft in `region`: Effective(i, Compensate(i, v, region), region) = v away from
+  /// the smoothing band.
+  double Compensate(int i, double v, Region region) const noexcept {
+    return Compensate(i, Opposes(v, region) ? v / brake_ratio(i, region) : v);
   }
   /// The dead zone in the direction of u (the plain dead zone, or where the map reaches zero) [V].
   double dead_zone(int i, double u = 1.0) const noexcept { return map(i, u).dead_zone(); }
   double smoothing() const noexcept { return smoothing_; }
 
  private:
+  static bool Opposes(double u, Region region) noexcept {
+    return region == Region::kPositive ? u < 0 : u > 0;
+  }
   const StaticInputMap& map(int i, double u) const noexcept {
     return maps_[static_cast<std::size_t>(i)][u < 0 ? 1 : 0];
+  }
+  // The rotation's slope over the command's: region positive brakes with a negative command.
+  double brake_ratio(int i, Region region) const noexcept {
+    const auto& m = maps_[static_cast<std::size_t>(i)];
+    return region == Region::kPositive ? m[0].slope() / m[1].slope() : m[1].slope() / m[0].slope();
   }
 
   std::array<std::array<StaticInputMap, 2>, 2> maps_{};  // [motor][positive, negative]

@@ -61,6 +61,8 @@ class StaticInputMap {
     return a - b;
   }
   double dead_zone() const noexcept { return a_[0]; }
+  /// dV/da beyond the last knot (1 for a plain dead zone).
+  double slope() const noexcept { return slope_; }
   std::size_t knots() const noexcept { return n_; }
 
  private:
