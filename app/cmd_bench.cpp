@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <cstdint>
+#include <fstream>
 #include <map>
 #include <optional>
 
@@ -28,7 +30,75 @@ struct BenchOptions {
   std::string plot;
   int passes = 3;
   int ipopt_max_horizon = 200;
+  bool floors = true;  // time the matvec and unconstrained floors beside the backends
+  std::string inputs_cache;  // directory of recorded tick inputs (sparse only)
 };
+
+// The recorded ticks' MPC inputs (what backend sparse replays) in a binary file, so that timing
+// the sparse MPC again at a large N does not re-run the condensed closed loops (at N = 1000 they
+// take most of a minute). Only the sparse MPC can be timed from such a file.
+constexpr std::uint64_t kInputsMagic = 0x31736b6369746d72ULL;  // "rmtick1s"
+
+void WriteTickInputs(const QpSequence& seq, const std::string& path) {
+  std::ofstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(path + ": cannot open for writing");
+  auto put = [&](const auto& v) { f.write(reinterpret_cast<const char*>(&v), sizeof(v)); };
+  put(kInputsMagic);
+  put(static_cast<std::int64_t>(seq.horizon));
+  put(static_cast<std::int64_t>(seq.stage_vars));
+  put(static_cast<std::int64_t>(seq.ticks.size()));
+  for (const QpSequenceTick& t : seq.ticks) {
+    put(t.x0);
+    put(t.d);
+    put(t.v_prev[0]);
+    put(t.v_prev[1]);
+    put(static_cast<std::int64_t>(t.reset ? 1 : 0));
+    put(t.reset_x0);
+    put(static_cast<std::int64_t>(t.r.size()));
+    f.write(reinterpret_cast<const char*>(t.r.data()), static_cast<std::streamsize>(t.r.size() * sizeof(double)));
+    put(static_cast<std::int64_t>(t.z.size()));
+    f.write(reinterpret_cast<const char*>(t.z.data()), static_cast<std::streamsize>(t.z.size() * sizeof(double)));
+  }
+  if (!f) throw std::runtime_error(path + ": write failed");
+}
+
+std::optional<QpSequence> ReadTickInputs(const std::string& path, const SimulationSetup& setup, MpcConfig mpc) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return std::nullopt;
+  auto get = [&](auto& v) { f.read(reinterpret_cast<char*>(&v), sizeof(v)); };
+  std::uint64_t magic = 0;
+  std::int64_t horizon = 0, stage_vars = 0, count = 0;
+  get(magic);
+  get(horizon);
+  get(stage_vars);
+  get(count);
+  if (!f || magic != kInputsMagic || horizon != mpc.horizon) return std::nullopt;
+  QpSequence seq;
+  seq.horizon = static_cast<int>(horizon);
+  seq.stage_vars = static_cast<int>(stage_vars);
+  seq.plant = setup.plant;
+  seq.mpc = mpc;
+  seq.has_inputs = true;
+  seq.ticks.resize(static_cast<std::size_t>(count));
+  for (QpSequenceTick& t : seq.ticks) {
+    std::int64_t reset = 0, nr = 0, nz = 0;
+    get(t.x0);
+    get(t.d);
+    get(t.v_prev[0]);
+    get(t.v_prev[1]);
+    get(reset);
+    t.reset = reset != 0;
+    get(t.reset_x0);
+    get(nr);
+    t.r.resize(static_cast<std::size_t>(nr));
+    f.read(reinterpret_cast<char*>(t.r.data()), static_cast<std::streamsize>(t.r.size() * sizeof(double)));
+    get(nz);
+    t.z.resize(nz);
+    f.read(reinterpret_cast<char*>(t.z.data()), static_cast<std::streamsize>(nz * static_cast<std::int64_t>(sizeof(double))));
+  }
+  if (!f) throw std::runtime_error(path + ": truncated");
+  return seq;
+}
 
 std::vector<std::string> DefaultScenarios() {
   std::vector<std::string> files;
@@ -97,6 +167,11 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--ipopt-max-horizon", opt->ipopt_max_horizon,
                  "largest N Ipopt is timed at (the condensed QP takes it seconds a solve beyond)")
       ->capture_default_str();
+  sub.add_flag("!--no-floors", opt->floors,
+               "skip the matvec and unconstrained floors (e.g. to time only --backends sparse at N = 1000)");
+  sub.add_option("--inputs-cache", opt->inputs_cache,
+                 "directory for the recorded ticks' MPC inputs per N (written when missing, read when present; "
+                 "only --backends sparse can be timed from it)");
   sub.footer(
       "Records the MPC's QP at every tick of closed-loop runs of the scenarios on the emulator, then\n"
       "times each backend on that sequence (warm-started as in the loop). Beside them two floors of the\n"
@@ -115,6 +190,8 @@ Runner SetUp(CLI::App& sub) {
       scenarios.push_back(LoadScenario(f));
     for (const auto& b : opt->backends)
       if (!QpBackendAvailable(b)) throw std::invalid_argument("--backends: '" + b + "' is not available in this build");
+    if (!opt->inputs_cache.empty() && (opt->floors || opt->backends != std::vector<std::string>{"sparse"}))
+      throw std::invalid_argument("--inputs-cache times the sparse MPC only: use it with --backends sparse --no-floors");
 
     nlohmann::json out;
     out["results"] = nlohmann::json::array();
@@ -124,7 +201,8 @@ Runner SetUp(CLI::App& sub) {
     std::map<std::string, std::vector<SolveTiming>> by_backend;
     std::vector<std::string> skipped;
     auto run_one = [&](const QpSequence& seq) {
-      std::vector<std::string> names{"matvec", "unconstrained"};
+      std::vector<std::string> names;
+      if (opt->floors) names = {"matvec", "unconstrained"};
       names.insert(names.end(), opt->backends.begin(), opt->backends.end());
       for (const auto& b : names) {
         if (b == "ipopt" && seq.horizon > opt->ipopt_max_horizon) {
@@ -153,9 +231,22 @@ Runner SetUp(CLI::App& sub) {
       for (int N : opt->horizons) {
         MpcConfig c = base;
         c.horizon = N;
+        const std::string cache =
+            opt->inputs_cache.empty() ? "" : opt->inputs_cache + "/inputs_N" + std::to_string(N) + ".bin";
+        std::optional<QpSequence> cached;
+        if (!cache.empty()) cached = ReadTickInputs(cache, setup, c);
+        if (cached) {
+          std::cerr << "bench: tick inputs at N = " << N << " from " << cache << "\n";
+          run_one(*cached);
+          continue;
+        }
         std::cerr << "bench: recording the closed-loop QP sequence at N = " << N << "..." << std::flush;
         const QpSequence seq = RecordQpSequence(setup, c, scenarios);
         std::cerr << "\r" << std::string(70, ' ') << "\r";
+        if (!cache.empty()) {
+          std::filesystem::create_directories(opt->inputs_cache);
+          WriteTickInputs(seq, cache);
+        }
         if (!opt->export_qp.empty() && !exported) {
           WriteQpSequence(seq, opt->export_qp);
           exported = true;

@@ -21,14 +21,18 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPrimalReg = 1e-10;   // rho on the H block
 constexpr double kDualReg = 1e-9;      // delta on the equality rows
 constexpr double kFreeRowW = 1e30;     // W of a row with no finite side (its multiplier stays 0)
+// The step goes this fraction of the way to the boundary, or 1 - mu when that is closer to 1: far
+// from the solution the iterates keep off the boundary, near it (mu -> 0) the step tends to the
+// full Newton step, so that the residuals fall by more than 1 / (1 - 0.995) per iteration.
 constexpr double kFractionToBoundary = 0.995;
 constexpr int kRefinementSteps = 3;
 constexpr double kRefinementTolerance = 1e-9;
 // Warm start: slacks at least kWarmFloor, multipliers at least kWarmMu / slack (the shifted
 // iterate near the central path at mu ~ kWarmMu instead of on the boundary). Tuned on the
-// closed-loop sequences: 5 iterations median at N = 1000 (12 cold).
-constexpr double kWarmFloor = 1e-2;
-constexpr double kWarmMu = 1e-4;
+// closed-loop sequence of `rigmpc bench` at N = 1000: 2 iterations median (71 % of the ticks
+// take at most 2, p90 7, p99 12; with 1e-2 / 1e-4: 3 median, p90 5, p99 8), 12 cold.
+constexpr double kWarmFloor = 1e-5;
+constexpr double kWarmMu = 1e-6;
 
 void CheckVector(const Eigen::VectorXd& v, Eigen::Index size, const char* field) {
   if (v.size() != size) {
@@ -48,6 +52,37 @@ bool AllFinite(const Eigen::SparseMatrix<double>& m) {
     for (Eigen::SparseMatrix<double>::InnerIterator it(m, k); it; ++it)
       if (!std::isfinite(it.value())) return false;
   return true;
+}
+
+// The elimination order `perm` (new -> old) with its chain eliminated from both ends: the
+// independent rows that `perm` starts with (no children in the elimination tree `parent`) first,
+// then the rest alternately from its start and from its end, meeting in the middle.
+std::vector<int> TwoEndedOrder(const std::vector<int>& perm, const std::vector<int>& parent) {
+  const std::size_t nk = perm.size();
+  std::vector<char> has_child(nk, 0);
+  for (std::size_t k = 0; k < nk; ++k)
+    if (parent[k] >= 0) has_child[static_cast<std::size_t>(parent[k])] = 1;
+  std::size_t lead = 0;
+  while (lead < nk && !has_child[lead]) ++lead;
+  std::vector<int> order(perm.begin(), perm.begin() + static_cast<std::ptrdiff_t>(lead));
+  std::size_t lo = lead, hi = nk;
+  while (lo < hi) {
+    order.push_back(perm[lo++]);
+    if (lo < hi) order.push_back(perm[--hi]);
+  }
+  return order;
+}
+
+// 1/t and 1/lambda of one side of every inequality entry from one division, 1/(t lambda); a
+// masked side (mask 0: t = 1, lambda = 0) counts lambda as 1.
+void SideInverses(int n, const double* __restrict t, const double* __restrict lambda, const double* __restrict mask,
+                  double* __restrict inv_t, double* __restrict inv_lambda) noexcept {
+  for (int i = 0; i < n; ++i) {
+    const double l = lambda[i] + (1.0 - mask[i]);
+    const double w = 1.0 / (t[i] * l);
+    inv_t[i] = l * w;
+    inv_lambda[i] = t[i] * w;
+  }
 }
 
 }  // namespace
@@ -109,11 +144,11 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
   n_ = static_cast<int>(qp.H.rows());
   m_ = static_cast<int>(qp.A.rows());
   nc_ = n_ + m_;
+  const auto n = static_cast<std::size_t>(n_);
 
   // H's upper triangle by columns, every diagonal entry present (last in its column).
-  h_col_.assign(static_cast<std::size_t>(n_) + 1, 0);
-  h_row_.clear();
-  h_val_.clear();
+  std::vector<int> h_col(n + 1, 0), h_row;
+  std::vector<double> h_val;
   {
     Eigen::SparseMatrix<double> H = qp.H;
     H.makeCompressed();
@@ -122,21 +157,52 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
       for (Eigen::SparseMatrix<double>::InnerIterator it(H, j); it; ++it) {
         const int i = static_cast<int>(it.row());
         if (i < j) {
-          h_row_.push_back(i);
-          h_val_.push_back(it.value());
+          h_row.push_back(i);
+          h_val.push_back(it.value());
         } else if (i == j) {
           diag += it.value();
         }
       }
-      h_row_.push_back(j);
-      h_val_.push_back(diag);
-      h_col_[static_cast<std::size_t>(j) + 1] = static_cast<int>(h_row_.size());
+      h_row.push_back(j);
+      h_val.push_back(diag);
+      h_col[static_cast<std::size_t>(j) + 1] = static_cast<int>(h_row.size());
     }
   }
-  // A by rows.
+  // The same H with both triangles, by rows (for the products), and its diagonal.
+  {
+    std::vector<std::vector<std::pair<int, double>>> rows(n);
+    h_diag_.assign(n, 0.0);
+    for (int j = 0; j < n_; ++j)
+      for (int p = h_col[static_cast<std::size_t>(j)]; p < h_col[static_cast<std::size_t>(j) + 1]; ++p) {
+        const int i = h_row[static_cast<std::size_t>(p)];
+        const double v = h_val[static_cast<std::size_t>(p)];
+        if (i == j) {
+          h_diag_[static_cast<std::size_t>(j)] = v;
+          if (v != 0.0) rows[static_cast<std::size_t>(j)].emplace_back(j, v);
+        } else if (v != 0.0) {
+          rows[static_cast<std::size_t>(i)].emplace_back(j, v);
+          rows[static_cast<std::size_t>(j)].emplace_back(i, v);
+        }
+      }
+    hs_start_.assign(n + 1, 0);
+    hs_col_.clear();
+    hs_val_.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      std::sort(rows[i].begin(), rows[i].end());
+      for (const auto& [col, v] : rows[i]) {
+        hs_col_.push_back(col);
+        hs_val_.push_back(v);
+      }
+      hs_start_[i + 1] = static_cast<int>(hs_col_.size());
+    }
+  }
+  // A by rows and by columns.
   a_start_.assign(static_cast<std::size_t>(m_) + 1, 0);
   a_col_.clear();
   a_val_.clear();
+  at_start_.assign(n + 1, 0);
+  at_row_.clear();
+  at_val_.clear();
   if (m_ > 0) {
     Eigen::SparseMatrix<double, Eigen::RowMajor> A = qp.A;
     A.makeCompressed();
@@ -147,6 +213,16 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
         a_val_.push_back(it.value());
       }
       a_start_[static_cast<std::size_t>(j) + 1] = static_cast<int>(a_col_.size());
+    }
+    Eigen::SparseMatrix<double, Eigen::ColMajor> Ac = qp.A;
+    Ac.makeCompressed();
+    for (int k = 0; k < n_; ++k) {
+      for (Eigen::SparseMatrix<double, Eigen::ColMajor>::InnerIterator it(Ac, k); it; ++it) {
+        if (it.value() == 0.0) continue;
+        at_row_.push_back(static_cast<int>(it.row()));
+        at_val_.push_back(it.value());
+      }
+      at_start_[static_cast<std::size_t>(k) + 1] = static_cast<int>(at_row_.size());
     }
   }
   g_ = qp.g;
@@ -176,10 +252,10 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
     double value;
   };
   std::vector<Entry> entries;
-  entries.reserve(h_val_.size() + a_val_.size() + static_cast<std::size_t>(nk_));
+  entries.reserve(h_val.size() + a_val_.size() + static_cast<std::size_t>(nk_));
   for (int j = 0; j < n_; ++j)
-    for (int p = h_col_[static_cast<std::size_t>(j)]; p < h_col_[static_cast<std::size_t>(j) + 1]; ++p)
-      entries.push_back({h_row_[static_cast<std::size_t>(p)], j, h_val_[static_cast<std::size_t>(p)]});
+    for (int p = h_col[static_cast<std::size_t>(j)]; p < h_col[static_cast<std::size_t>(j) + 1]; ++p)
+      entries.push_back({h_row[static_cast<std::size_t>(p)], j, h_val[static_cast<std::size_t>(p)]});
   for (int s = 0; s < nk_ - n_; ++s) {
     const int c = slot_constraint_[static_cast<std::size_t>(s)];
     const int col = n_ + s;
@@ -210,44 +286,70 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
     if (status != AMD_OK && status != AMD_OK_BUT_JUMBLED)
       throw std::runtime_error("SparseQpSolver: AMD ordering failed (" + std::to_string(status) + ")");
   }
-  pinv_.assign(static_cast<std::size_t>(nk_), 0);
-  for (int k = 0; k < nk_; ++k) pinv_[static_cast<std::size_t>(perm_[static_cast<std::size_t>(k)])] = k;
-
-  // The permuted upper triangle, by columns.
-  std::vector<Entry> permuted;
-  permuted.reserve(entries.size());
-  for (const Entry& e : entries) {
-    const int pi = pinv_[static_cast<std::size_t>(e.row)], pj = pinv_[static_cast<std::size_t>(e.col)];
-    permuted.push_back({std::min(pi, pj), std::max(pi, pj), e.value});
-  }
-  std::sort(permuted.begin(), permuted.end(), [](const Entry& a, const Entry& b) {
-    return std::tie(a.col, a.row) < std::tie(b.col, b.row);
-  });
-  k_col_.assign(static_cast<std::size_t>(nk_) + 1, 0);
-  k_row_.clear();
-  k_val_.clear();
-  diag_pos_.assign(static_cast<std::size_t>(nk_), -1);
-  for (const Entry& e : permuted) {
-    if (e.row == e.col) diag_pos_[static_cast<std::size_t>(perm_[static_cast<std::size_t>(e.col)])] =
-        static_cast<int>(k_row_.size());
-    k_row_.push_back(e.row);
-    k_val_.push_back(e.value);
-    ++k_col_[static_cast<std::size_t>(e.col) + 1];
-  }
-  for (int j = 0; j < nk_; ++j) k_col_[static_cast<std::size_t>(j) + 1] += k_col_[static_cast<std::size_t>(j)];
-  k_base_ = k_val_;
-
-  // Symbolic analysis, once.
+  // Permutes the pattern by `perm` (new -> old) into k_col_/k_row_/k_val_ and runs ldl_symbolic:
+  // the factor's size, and the height of the elimination tree (the longest chain of rows that
+  // depend on each other: the critical path of the factorization and of the triangular solves).
   const auto nk = static_cast<std::size_t>(nk_);
-  lp_.assign(nk + 1, 0);
-  parent_.assign(nk, 0);
-  lnz_.assign(nk, 0);
-  flag_.assign(nk, 0);
+  auto analyse = [&](const std::vector<int>& perm, int* height) {
+    pinv_.assign(nk, 0);
+    for (int k = 0; k < nk_; ++k) pinv_[static_cast<std::size_t>(perm[static_cast<std::size_t>(k)])] = k;
+    std::vector<Entry> permuted;
+    permuted.reserve(entries.size());
+    for (const Entry& e : entries) {
+      const int pi = pinv_[static_cast<std::size_t>(e.row)], pj = pinv_[static_cast<std::size_t>(e.col)];
+      permuted.push_back({std::min(pi, pj), std::max(pi, pj), e.value});
+    }
+    std::sort(permuted.begin(), permuted.end(), [](const Entry& a, const Entry& b) {
+      return std::tie(a.col, a.row) < std::tie(b.col, b.row);
+    });
+    k_col_.assign(nk + 1, 0);
+    k_row_.clear();
+    k_val_.clear();
+    diag_pos_.assign(nk, -1);
+    for (const Entry& e : permuted) {
+      if (e.row == e.col) diag_pos_[static_cast<std::size_t>(perm[static_cast<std::size_t>(e.col)])] =
+          static_cast<int>(k_row_.size());
+      k_row_.push_back(e.row);
+      k_val_.push_back(e.value);
+      ++k_col_[static_cast<std::size_t>(e.col) + 1];
+    }
+    for (int j = 0; j < nk_; ++j) k_col_[static_cast<std::size_t>(j) + 1] += k_col_[static_cast<std::size_t>(j)];
+    lp_.assign(nk + 1, 0);
+    parent_.assign(nk, 0);
+    lnz_.assign(nk, 0);
+    flag_.assign(nk, 0);
+    ldl_symbolic(nk_, k_col_.data(), k_row_.data(), lp_.data(), parent_.data(), lnz_.data(),
+                 flag_.data(), nullptr, nullptr);
+    std::vector<int> level(nk, 1);
+    *height = nk_ > 0 ? 1 : 0;
+    for (int k = 0; k < nk_; ++k) {
+      const int p = parent_[static_cast<std::size_t>(k)];
+      if (p >= 0) level[static_cast<std::size_t>(p)] = std::max(level[static_cast<std::size_t>(p)], level[static_cast<std::size_t>(k)] + 1);
+      *height = std::max(*height, level[static_cast<std::size_t>(k)]);
+    }
+    return lp_[nk];
+  };
+  int height = 0;
+  const int amd_nnz = analyse(perm_, &height);
+  {
+    // A banded matrix (the MPC's) gives AMD one long chain from one end of the horizon to the
+    // other: each row of the factorization and of the solves waits for the one before. The same
+    // chain eliminated from both ends at once, interleaved, has the same fill but half the
+    // height, and the processor overlaps the two halves. Kept only when it is that.
+    std::vector<int> two_ended = TwoEndedOrder(perm_, parent_);
+    int two_height = 0;
+    const int two_nnz = analyse(two_ended, &two_height);
+    if (two_nnz <= amd_nnz + amd_nnz / 20 && 4 * two_height <= 3 * height) {
+      perm_ = std::move(two_ended);
+    } else {
+      analyse(perm_, &height);
+    }
+  }
+  diag_reg_.assign(nk, 0.0);
   pattern_.assign(nk, 0);
-  ldl_symbolic(nk_, k_col_.data(), k_row_.data(), lp_.data(), parent_.data(), lnz_.data(),
-               flag_.data(), nullptr, nullptr);
   li_.assign(static_cast<std::size_t>(std::max(lp_[nk], 1)), 0);
   lx_.assign(static_cast<std::size_t>(std::max(lp_[nk], 1)), 0.0);
+  l_row_.assign(static_cast<std::size_t>(std::max(lp_[nk], 1)), 0.0);
   d_.assign(nk, 0.0);
   inv_d_.assign(nk, 0.0);
   y_work_.assign(nk, 0.0);
@@ -288,31 +390,34 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
       if (used[static_cast<std::size_t>(k)] != lnz_[static_cast<std::size_t>(k)])
         throw std::logic_error("SparseQpSolver: the recorded factor pattern disagrees with ldl_symbolic");
   }
-  w_diag_.setZero(nk_);
 
   const auto nc = static_cast<std::size_t>(nc_);
   has_l_.assign(nc, 0);
   has_u_.assign(nc, 0);
   is_eq_.assign(nc, 0);
-  side_l_.assign(nc, -1);
-  side_u_.assign(nc, -1);
-  side_c_.assign(2 * nc, 0);
-  eq_c_.assign(nc, 0);
-  ns_ = neq_ = 0;
-  for (Eigen::VectorXd* v : {&side_sig_, &side_b_, &t_, &lam_, &dt_, &dlam_, &rps_, &rcs_, &its_, &paff_})
-    v->setZero(2 * nc_);
-  for (Eigen::VectorXd* v : {&l_eff_, &u_eff_, &y_, &cz_, &tl_, &tu_, &ll_, &lu_, &dy_, &e_, &dd_, &corr_,
-                             &ymult_, &prev_tl_, &prev_tu_, &prev_ll_, &prev_lu_, &prev_y_}) {
+  ic_.assign(nc, 0);
+  ikp_.assign(nc, 0);
+  idiag_.assign(nc, 0);
+  eqc_.assign(nc, 0);
+  eqkp_.assign(nc, 0);
+  ni_ = nib_ = pairs_ = neq_ = 0;
+  kind_.assign(nc, 0);
+  lists_valid_ = false;
+  for (Eigen::VectorXd* v : {&ihd_, &bl_, &bu_, &ml_, &mu_, &tl_, &tu_, &ll_, &lu_, &itl_, &itu_, &ill_, &ilu_,
+                             &dtl_, &dtu_, &dll_, &dlu_, &rpl_, &rpu_, &rcl_, &rcu_, &id_, &ie_, &iadz_, &istep_, &eqv_,
+                             &yeq_, &dyeq_, &l_eff_, &u_eff_, &cz_, &ymult_, &c_tl_, &c_tu_, &c_ll_, &c_lu_,
+                             &prev_y_, &prev_ll_, &prev_lu_}) {
     v->setZero(nc_);
   }
   for (Eigen::VectorXd* v : {&z_, &rd_, &dz_, &tmp_n_, &prev_z_}) v->setZero(n_);
-  for (Eigen::VectorXd* v : {&rhs_, &sol_, &res_, &tmp_k_, &perm_x_, &true_diag_}) v->setZero(nk_);
+  for (Eigen::VectorXd* v : {&sol_, &res_, &perm_x_, &true_diag_}) v->setZero(nk_);
   have_prev_ = false;
   warm_requested_ = false;
 
   ResizeOutputs({n_, m_});
   set_up_ = true;
 }
+
 bool SparseQpSolver::UpdateVectors(const Eigen::Ref<const Eigen::VectorXd>& g,
                                    const Eigen::Ref<const Eigen::VectorXd>& lb,
                                    const Eigen::Ref<const Eigen::VectorXd>& ub,
@@ -332,94 +437,89 @@ bool SparseQpSolver::UpdateVectors(const Eigen::Ref<const Eigen::VectorXd>& g,
   return true;
 }
 
-void SparseQpSolver::HTimes(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept {
-  out.setZero();
-  for (int j = 0; j < n_; ++j) {
-    for (int p = h_col_[static_cast<std::size_t>(j)]; p < h_col_[static_cast<std::size_t>(j) + 1]; ++p) {
-      const int i = h_row_[static_cast<std::size_t>(p)];
-      const double v = h_val_[static_cast<std::size_t>(p)];
-      out(i) += v * z(j);
-      if (i != j) out(j) += v * z(i);
-    }
-  }
+double SparseQpSolver::RowTimes(int row, const double* z) const noexcept {
+  const int* col = a_col_.data();
+  const double* val = a_val_.data();
+  double s = 0.0;
+  for (int p = a_start_[static_cast<std::size_t>(row)]; p < a_start_[static_cast<std::size_t>(row) + 1]; ++p)
+    s += val[p] * z[col[p]];
+  return s;
 }
 
 void SparseQpSolver::ConstraintValues(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept {
   out.head(n_) = z;
-  for (int j = 0; j < m_; ++j) {
-    double s = 0.0;
-    for (int p = a_start_[static_cast<std::size_t>(j)]; p < a_start_[static_cast<std::size_t>(j) + 1]; ++p)
-      s += a_val_[static_cast<std::size_t>(p)] * z(a_col_[static_cast<std::size_t>(p)]);
-    out(n_ + j) = s;
+  for (int j = 0; j < m_; ++j) out(n_ + j) = RowTimes(j, z.data());
+}
+
+void SparseQpSolver::Gradient(const Eigen::VectorXd& z, const Eigen::VectorXd& y, bool with_h_g,
+                              Eigen::VectorXd& out) const noexcept {
+  // Row k: (H z)_k + g_k + y_k + (A'y)_k, all as gathers (H by rows, A by columns).
+  const int* hs = hs_start_.data();
+  const int* hc = hs_col_.data();
+  const double* hv = hs_val_.data();
+  const int* as = at_start_.data();
+  const int* ar = at_row_.data();
+  const double* av = at_val_.data();
+  const double* zv = z.data();
+  const double* yv = y.data();
+  const double* yr = yv + n_;
+  const double* g = g_.data();
+  double* o = out.data();
+  for (int k = 0; k < n_; ++k) {
+    double s = yv[k];
+    if (with_h_g) {
+      s += g[k];
+      for (int p = hs[k]; p < hs[k + 1]; ++p) s += hv[p] * zv[hc[p]];
+    }
+    for (int p = as[k]; p < as[k + 1]; ++p) s += av[p] * yr[ar[p]];
+    o[k] = s;
   }
 }
 
-void SparseQpSolver::AddCTranspose(const Eigen::VectorXd& y, Eigen::VectorXd& out) const noexcept {
-  out += y.head(n_);
-  for (int j = 0; j < m_; ++j) {
-    const double yj = y(n_ + j);
-    if (yj == 0.0) continue;
-    for (int p = a_start_[static_cast<std::size_t>(j)]; p < a_start_[static_cast<std::size_t>(j) + 1]; ++p)
-      out(a_col_[static_cast<std::size_t>(p)]) += a_val_[static_cast<std::size_t>(p)] * yj;
+void SparseQpSolver::HTimes(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept {
+  const int* hs = hs_start_.data();
+  const int* hc = hs_col_.data();
+  const double* hv = hs_val_.data();
+  for (int k = 0; k < n_; ++k) {
+    double s = 0.0;
+    for (int p = hs[k]; p < hs[k + 1]; ++p) s += hv[p] * z(hc[p]);
+    out(k) = s;
   }
 }
 
 void SparseQpSolver::Factor() noexcept {
-  // D per constraint from its sides' slacks and multipliers; 1/t per side (reused by both
-  // directions of the iteration).
-  const double* t = t_.data();
-  const double* lam = lam_.data();
-  const int* sl = side_l_.data();
-  const int* su = side_u_.data();
-  double* it = its_.data();
-  double* dd = dd_.data();
-  for (int c = 0; c < nc_; ++c) {
-    double d = 0.0;
-    if (const int q = sl[c]; q >= 0) {
-      it[q] = 1.0 / t[q];
-      d += lam[q] * it[q];
-    }
-    if (const int q = su[c]; q >= 0) {
-      it[q] = 1.0 / t[q];
-      d += lam[q] * it[q];
-    }
-    dd[c] = d;
-  }
-  for (int k = 0; k < n_; ++k) {
-    const auto kk = static_cast<std::size_t>(k);
-    const double h = h_val_[static_cast<std::size_t>(h_col_[kk + 1] - 1)];
-    const double box = slot_of_[kk] < 0 ? dd[k] : 0.0;
-    k_val_[static_cast<std::size_t>(diag_pos_[kk])] = h + box + kPrimalReg;
-    true_diag_(pinv_[kk]) = h + box;
-  }
-  for (int s = 0; s < nk_ - n_; ++s) {
-    const int c = slot_constraint_[static_cast<std::size_t>(s)];
-    double w_reg, w_true;
-    if (is_eq_[static_cast<std::size_t>(c)]) {
-      w_reg = kDualReg;
-      w_true = 0.0;
-    } else if (dd[c] > 1.0 / kFreeRowW) {
-      w_reg = w_true = 1.0 / dd[c];
-    } else {
-      w_reg = w_true = kFreeRowW;
-    }
-    const auto orig = static_cast<std::size_t>(n_ + s);
-    k_val_[static_cast<std::size_t>(diag_pos_[orig])] = -w_reg;
-    true_diag_(pinv_[orig]) = -w_true;
-  }
+  // Per inequality entry: D = sum lambda / t; then the diagonal: D on the variable's (bounds) or
+  // -1/D on the slot's (rows). The other diagonal entries were set for this Solve() by
+  // BuildLists. Also 1/t and 1/lambda (used by both directions of the iteration), from one
+  // division per side: 1/(t lambda) (a masked side, t = 1 and lambda = 0, counts lambda as 1).
+  SideInverses(ni_, tl_.data(), ll_.data(), ml_.data(), itl_.data(), ill_.data());
+  SideInverses(ni_, tu_.data(), lu_.data(), mu_.data(), itu_.data(), ilu_.data());
+  const double* __restrict ll = ll_.data();
+  const double* __restrict lu = lu_.data();
+  const double* __restrict itl = itl_.data();
+  const double* __restrict itu = itu_.data();
+  double* __restrict dd = id_.data();
+  for (int i = 0; i < ni_; ++i) dd[i] = ll[i] * itl[i] + lu[i] * itu[i];
+  double* __restrict kv = k_val_.data();
+  const int* __restrict diag = idiag_.data();
+  const double* __restrict hd = ihd_.data();
+  for (int i = 0; i < nib_; ++i) kv[diag[i]] = hd[i] + dd[i];
+  for (int i = nib_; i < ni_; ++i) kv[diag[i]] = dd[i] > 1.0 / kFreeRowW ? -1.0 / dd[i] : -kFreeRowW;
   factor_ok_ = NumericFactor();
 }
 
 bool SparseQpSolver::NumericFactor() noexcept {
   // ldl_numeric's up-looking LDL' (row k of L from a sparse triangular solve with the rows above),
   // on the pattern recorded at Setup: same operations in the same order, without the elimination
-  // tree walk, and with 1/D kept so that each L entry is a product.
+  // tree walk, and with 1/D kept so that each L entry is a product. Row k's entries are also
+  // stored in row order (l_row_) for the forward solve.
   const int* kc = k_col_.data();
   const int* kr = k_row_.data();
   const double* kv = k_val_.data();
   const int* lp = lp_.data();
   const int* li = li_.data();
   double* lx = lx_.data();
+  double* lr = l_row_.data();
   double* d = d_.data();
   double* inv_d = inv_d_.data();
   double* y = y_work_.data();
@@ -439,9 +539,10 @@ bool SparseQpSolver::NumericFactor() noexcept {
       const double lki = yi * inv_d[i];
       dk -= lki * yi;
       lx[pos] = lki;
+      lr[q] = lki;
     }
     d[k] = dk;
-    if (dk == 0.0) return false;
+    if (dk == 0.0) return false;  // (y is clean: every entry touched was in row k's pattern)
     inv_d[k] = 1.0 / dk;
   }
   return true;
@@ -462,6 +563,9 @@ double SparseQpSolver::ReferenceFactorDifference() {
   double err = 0.0;
   for (std::size_t p = 0; p < lx_.size(); ++p) err = std::max(err, std::abs(lx_[p] - lx_ref[p]) / (1.0 + std::abs(lx_ref[p])));
   for (std::size_t k = 0; k < d_.size(); ++k) err = std::max(err, std::abs(d_[k] - d_ref[k]) / (1.0 + std::abs(d_ref[k])));
+  // The row-ordered copy is the same factor.
+  for (std::size_t q = 0; q < l_row_.size() && q < sched_pos_.size(); ++q)
+    if (l_row_[q] != lx_[static_cast<std::size_t>(sched_pos_[q])]) return kNoMatch;
   return err;
 }
 
@@ -486,146 +590,357 @@ void SparseQpSolver::KktTimes(const Eigen::VectorXd& x, Eigen::VectorXd& out) co
   }
 }
 
+void SparseQpSolver::SolveWithFactor(double* x) const noexcept {
+  // ldl_lsolve, ldl_dsolve and ldl_ltsolve on the factor, fused and in gather form: the forward
+  // solve reads L by rows (l_row_), so each x_k is one running sum; the backward solve reads L by
+  // columns and applies D^-1 on the way.
+  const int* ss = sched_start_.data();
+  const int* sc = sched_col_.data();
+  const double* lr = l_row_.data();
+  for (int k = 0; k < nk_; ++k) {
+    double s = x[k];
+    for (int q = ss[k]; q < ss[k + 1]; ++q) s -= lr[q] * x[sc[q]];
+    x[k] = s;
+  }
+  const int* lp = lp_.data();
+  const int* li = li_.data();
+  const double* lx = lx_.data();
+  const double* inv_d = inv_d_.data();
+  for (int j = nk_ - 1; j >= 0; --j) {
+    double s = x[j] * inv_d[j];
+    for (int p = lp[j]; p < lp[j + 1]; ++p) s -= lx[p] * x[li[p]];
+    x[j] = s;
+  }
+}
+
 void SparseQpSolver::SolveKkt() noexcept {
   // sol_ holds P b on entry and P K^-1 b on return: K_reg^-1 by the factor, then, when refine_,
   // refinement against the unregularized K while the residual is above kRefinementTolerance.
   if (refine_) perm_x_ = sol_;
-  ldl_lsolve(nk_, sol_.data(), lp_.data(), li_.data(), lx_.data());
-  ldl_dsolve(nk_, sol_.data(), d_.data());
-  ldl_ltsolve(nk_, sol_.data(), lp_.data(), li_.data(), lx_.data());
+  SolveWithFactor(sol_.data());
   if (!refine_) return;
+  for (int k = 0; k < nk_; ++k)
+    true_diag_(k) = k_val_[static_cast<std::size_t>(diag_pos_[static_cast<std::size_t>(perm_[static_cast<std::size_t>(k)])])] -
+                    diag_reg_[static_cast<std::size_t>(k)];
   const double scale = 1.0 + perm_x_.lpNorm<Eigen::Infinity>();
   for (int step = 0; step < kRefinementSteps; ++step) {
     KktTimes(sol_, res_);
     res_ = perm_x_ - res_;
     if (res_.lpNorm<Eigen::Infinity>() <= kRefinementTolerance * scale) break;
-    ldl_lsolve(nk_, res_.data(), lp_.data(), li_.data(), lx_.data());
-    ldl_dsolve(nk_, res_.data(), d_.data());
-    ldl_ltsolve(nk_, res_.data(), lp_.data(), li_.data(), lx_.data());
+    SolveWithFactor(res_.data());
     sol_ += res_;
   }
 }
 
-bool SparseQpSolver::Direction(bool corrector, double sigma_mu) noexcept {
-  // Per side q of constraint c (sigma = +1 lower, -1 upper) with complementarity target
-  // rc = -t lambda (predictor) or -t lambda - dt_aff dlambda_aff + sigma mu (corrector):
-  // dt = sigma a_c dz + rp and dlambda = (rc - lambda dt) / t, so that
-  // dy_c = sum -sigma dlambda = D_c a_c dz + e_c with e_c = sum -sigma (rc - lambda rp) / t.
-  // The right-hand side goes straight into the permuted vector; the step to the boundary is
-  // found on the way (amax_).
-  const double* t = t_.data();
-  const double* lam = lam_.data();
-  const double* it = its_.data();
-  const double* rp = rps_.data();
-  const double* paff = paff_.data();
-  const int* sl = side_l_.data();
-  const int* su = side_u_.data();
-  const int* pinv = pinv_.data();
-  double* rc = rcs_.data();
-  double* x = sol_.data();
-  double* e = e_.data();
-  auto side_e = [&](int q, double sig) {
-    const double r = corrector ? sigma_mu - t[q] * lam[q] - paff[q] : -t[q] * lam[q];
-    rc[q] = r;
-    return -sig * (r - lam[q] * rp[q]) * it[q];
-  };
-  auto constraint_e = [&](int c) {
-    double v = 0.0;
-    if (sl[c] >= 0) v += side_e(sl[c], 1.0);
-    if (su[c] >= 0) v += side_e(su[c], -1.0);
-    e[c] = v;
-    return v;
-  };
-  for (int k = 0; k < n_; ++k) {
-    const double v = constraint_e(k);
-    x[pinv[k]] = -rd_(k) - (slot_of_[static_cast<std::size_t>(k)] < 0 ? v : 0.0);
+bool SparseQpSolver::BuildLists(bool* infeasible) noexcept {
+  // Which sides of each constraint are finite, and whether it is fixed: when that is what the
+  // lists were built for (the MPC's ticks change values, not this), only the values are renewed.
+  bool bad = false, same = lists_valid_;
+  *infeasible = false;
+  const double* lo = lo_.data();
+  const double* hi = hi_.data();
+  for (int c = 0; c < nc_; ++c) {
+    const double l = lo[c], u = hi[c];
+    bad = bad || std::isnan(l) || std::isnan(u);
+    *infeasible = *infeasible || l > u;
+    const auto kind = static_cast<unsigned char>((l > -kInf ? 1 : 0) | (u < kInf ? 2 : 0) | (l == u ? 4 : 0));
+    same = same && kind == kind_[static_cast<std::size_t>(c)];
+    kind_[static_cast<std::size_t>(c)] = kind;
   }
+  if (bad || *infeasible) {
+    lists_valid_ = false;
+    RebuildLists();
+    return !bad;
+  }
+  if (!same) {
+    RebuildLists();
+    lists_valid_ = true;
+    return true;
+  }
+  for (int i = 0; i < ni_; ++i) {
+    const int c = ic_[static_cast<std::size_t>(i)];
+    double l = lo[c], u = hi[c];
+    if (l == u && c < n_ && slot_of_[static_cast<std::size_t>(c)] < 0) {  // the thin interval
+      l -= 0.25 * settings_.primal_tolerance;
+      u += 0.25 * settings_.primal_tolerance;
+    }
+    l_eff_(c) = l;
+    u_eff_(c) = u;
+    bl_(i) = ml_(i) > 0.0 ? l : 0.0;
+    bu_(i) = mu_(i) > 0.0 ? u : 0.0;
+  }
+  for (int q = 0; q < neq_; ++q) {
+    const int c = eqc_[static_cast<std::size_t>(q)];
+    eqv_(q) = l_eff_(c) = u_eff_(c) = lo[c];
+  }
+  return true;
+}
+
+void SparseQpSolver::RebuildLists() noexcept {
+  // The bounds without a slot go first (their D is on their variable's diagonal), then every
+  // slot: an equality, or an inequality row (a free row too: masked sides, W = kFreeRowW).
+  ni_ = nib_ = pairs_ = neq_ = 0;
+  ymult_.setZero();
+  // The fixed part of the diagonal: H's diagonal + rho for every variable, -delta for the
+  // equalities' slots (the inequality entries overwrite theirs at every Factor()).
+  for (int k = 0; k < n_; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    k_val_[static_cast<std::size_t>(diag_pos_[kk])] = h_diag_[kk] + kPrimalReg;
+    diag_reg_[static_cast<std::size_t>(pinv_[kk])] = kPrimalReg;
+  }
+  auto add_inequality = [&](int c, double l, double u, int kkt_index) {
+    const auto k = static_cast<std::size_t>(c);
+    has_l_[k] = l > -kInf;
+    has_u_[k] = u < kInf;
+    const int i = ni_++;
+    ic_[static_cast<std::size_t>(i)] = c;
+    ikp_[static_cast<std::size_t>(i)] = pinv_[static_cast<std::size_t>(kkt_index)];
+    idiag_[static_cast<std::size_t>(i)] = diag_pos_[static_cast<std::size_t>(kkt_index)];
+    ihd_(i) = c < n_ ? h_diag_[k] + kPrimalReg : 0.0;
+    ml_(i) = has_l_[k] ? 1.0 : 0.0;
+    mu_(i) = has_u_[k] ? 1.0 : 0.0;
+    bl_(i) = has_l_[k] ? l : 0.0;
+    bu_(i) = has_u_[k] ? u : 0.0;
+    pairs_ += (has_l_[k] ? 1 : 0) + (has_u_[k] ? 1 : 0);
+  };
+  for (int c = 0; c < n_; ++c) {
+    const auto k = static_cast<std::size_t>(c);
+    if (slot_of_[k] >= 0) continue;
+    double l = lo_(c), u = hi_(c);
+    is_eq_[k] = has_l_[k] = has_u_[k] = 0;
+    if (l == u) {  // fixed after Setup without a slot: a thin interval inside the tolerance
+      l -= 0.25 * settings_.primal_tolerance;
+      u += 0.25 * settings_.primal_tolerance;
+    }
+    l_eff_(c) = l;
+    u_eff_(c) = u;
+    if (l > -kInf || u < kInf) add_inequality(c, l, u, c);
+  }
+  nib_ = ni_;
   for (int s = 0; s < nk_ - n_; ++s) {
     const int c = slot_constraint_[static_cast<std::size_t>(s)];
-    const double v = c >= n_ ? constraint_e(c) : e[c];
-    double f;
-    if (is_eq_[static_cast<std::size_t>(c)]) f = l_eff_(c) - cz_(c);
-    else if (dd_(c) > 1.0 / kFreeRowW) f = -v / dd_(c);
-    else f = 0.0;
-    x[pinv[n_ + s]] = f;
+    const auto k = static_cast<std::size_t>(c);
+    const int kkt_index = n_ + s;
+    const int pos = pinv_[static_cast<std::size_t>(kkt_index)];
+    const double l = lo_(c), u = hi_(c);
+    is_eq_[k] = has_l_[k] = has_u_[k] = 0;
+    l_eff_(c) = l;
+    u_eff_(c) = u;
+    diag_reg_[static_cast<std::size_t>(pos)] = 0.0;
+    if (l == u && std::isfinite(l)) {
+      is_eq_[k] = 1;
+      eqc_[static_cast<std::size_t>(neq_)] = c;
+      eqkp_[static_cast<std::size_t>(neq_)] = pos;
+      eqv_(neq_++) = l;
+      k_val_[static_cast<std::size_t>(diag_pos_[static_cast<std::size_t>(kkt_index)])] = -kDualReg;
+      diag_reg_[static_cast<std::size_t>(pos)] = -kDualReg;
+    } else {
+      add_inequality(c, l, u, kkt_index);
+    }
   }
+}
+
+SparseQpSolver::Residuals SparseQpSolver::ComputeResiduals() noexcept {
+  // Primal residuals of the sides (rp = a_c z - l - t_l, u - a_c z - t_u) and of the equalities,
+  // complementarity, the multipliers y_c = lambda_u - lambda_l (and the equalities'), and the
+  // dual residual H z + g + C'y.
+  Residuals r;
+  ConstraintValues(z_, cz_);
+  const double* cz = cz_.data();
+  const int* ic = ic_.data();
+  const double* bl = bl_.data();
+  const double* bu = bu_.data();
+  const double* ml = ml_.data();
+  const double* mu = mu_.data();
+  const double* tl = tl_.data();
+  const double* tu = tu_.data();
+  const double* ll = ll_.data();
+  const double* lu = lu_.data();
+  double* rpl = rpl_.data();
+  double* rpu = rpu_.data();
+  double* ym = ymult_.data();
+  double rp = 0.0, comp = 0.0, sum = 0.0, ybig = 0.0;
+  for (int i = 0; i < ni_; ++i) {
+    const double v = cz[ic[i]];
+    const double a = ml[i] * (v - bl[i] - tl[i]);
+    const double b = mu[i] * (bu[i] - v - tu[i]);
+    rpl[i] = a;
+    rpu[i] = b;
+    rp = std::max(rp, std::max(std::abs(a), std::abs(b)));
+    const double pl = tl[i] * ll[i], pu = tu[i] * lu[i];
+    comp = std::max(comp, std::max(pl, pu));
+    sum += pl + pu;
+    const double y = lu[i] - ll[i];
+    ybig = std::max(ybig, std::abs(y));
+    ym[ic[i]] = y;
+  }
+  for (int q = 0; q < neq_; ++q) {
+    const int c = eqc_[static_cast<std::size_t>(q)];
+    rp = std::max(rp, std::abs(cz[c] - eqv_(q)));
+    ym[c] = yeq_(q);
+    ybig = std::max(ybig, std::abs(yeq_(q)));
+  }
+  Gradient(z_, ymult_, true, rd_);
+  r.primal = rp;
+  r.dual = rd_.lpNorm<Eigen::Infinity>();
+  r.complementarity = comp;
+  r.mu = pairs_ > 0 ? sum / pairs_ : 0.0;
+  r.largest_multiplier = ybig;
+  return r;
+}
+
+namespace {
+
+// The larger of a and b in the form that maps onto one vector instruction (maxpd).
+inline double Larger(double a, double b) noexcept { return a > b ? a : b; }
+
+// Per inequality entry: the complementarity right-hand sides rc of both sides (predictor:
+// -t lambda; corrector: sigma_mu - t lambda - dt_aff dlambda_aff, from the predictor's steps) and
+// e = sum -sigma (rc - lambda rp) / t. Masked sides give 0 (their t = 1, lambda = 0, step 0).
+template <bool kCorrector>
+void ComplementarityRhs(int n, double sigma_mu, const double* __restrict ml, const double* __restrict mu,
+                        const double* __restrict tl, const double* __restrict tu, const double* __restrict ll,
+                        const double* __restrict lu, const double* __restrict dtl, const double* __restrict dtu,
+                        const double* __restrict dll, const double* __restrict dlu, const double* __restrict itl,
+                        const double* __restrict itu, const double* __restrict rpl, const double* __restrict rpu,
+                        double* __restrict rcl, double* __restrict rcu, double* __restrict e) noexcept {
+  for (int i = 0; i < n; ++i) {
+    double a = -tl[i] * ll[i], b = -tu[i] * lu[i];
+    if constexpr (kCorrector) {
+      a += ml[i] * sigma_mu - dtl[i] * dll[i];
+      b += mu[i] * sigma_mu - dtu[i] * dlu[i];
+    }
+    rcl[i] = a;
+    rcu[i] = b;
+    e[i] = (b - lu[i] * rpu[i]) * itu[i] - (a - ll[i] * rpl[i]) * itl[i];
+  }
+}
+
+// Per inequality entry, from a_c dz: the slacks' steps dt = sigma a_c dz + rp and the
+// multipliers' dlambda = (rc - lambda dt) / t, and the largest of -dt / t, -dlambda / lambda
+// over both sides (the inverse of the entry's step to the boundary; <= 0 when it has none).
+void SideSteps(int n, const double* __restrict ml, const double* __restrict mu, const double* __restrict ll,
+               const double* __restrict lu, const double* __restrict itl, const double* __restrict itu,
+               const double* __restrict ill, const double* __restrict ilu, const double* __restrict rpl,
+               const double* __restrict rpu, const double* __restrict rcl, const double* __restrict rcu,
+               const double* __restrict adz, double* __restrict dtl, double* __restrict dtu,
+               double* __restrict dll, double* __restrict dlu, double* __restrict inv_step) noexcept {
+  for (int i = 0; i < n; ++i) {
+    const double a = ml[i] * adz[i] + rpl[i];
+    const double b = rpu[i] - mu[i] * adz[i];
+    const double la = (rcl[i] - ll[i] * a) * itl[i];
+    const double lb = (rcu[i] - lu[i] * b) * itu[i];
+    dtl[i] = a;
+    dtu[i] = b;
+    dll[i] = la;
+    dlu[i] = lb;
+    inv_step[i] = Larger(Larger(-a * itl[i], -b * itu[i]), Larger(-la * ill[i], -lb * ilu[i]));
+  }
+}
+
+}  // namespace
+
+bool SparseQpSolver::Direction(bool corrector, double sigma_mu) noexcept {
+  // Per inequality entry with sides l (sigma = +1) and u (sigma = -1), complementarity target
+  // rc = -t lambda (predictor) or sigma_mu - t lambda - dt_aff dlambda_aff (corrector):
+  // dt = sigma a_c dz + rp and dlambda = (rc - lambda dt) / t, so that
+  // dy_c = sum -sigma dlambda = D_c a_c dz + e_c with e_c = sum -sigma (rc - lambda rp) / t.
+  // The corrector reads the predictor's dt, dlambda before overwriting them.
+  if (corrector) {
+    ComplementarityRhs<true>(ni_, sigma_mu, ml_.data(), mu_.data(), tl_.data(), tu_.data(), ll_.data(), lu_.data(),
+                             dtl_.data(), dtu_.data(), dll_.data(), dlu_.data(), itl_.data(), itu_.data(),
+                             rpl_.data(), rpu_.data(), rcl_.data(), rcu_.data(), ie_.data());
+  } else {
+    ComplementarityRhs<false>(ni_, 0.0, ml_.data(), mu_.data(), tl_.data(), tu_.data(), ll_.data(), lu_.data(),
+                              dtl_.data(), dtu_.data(), dll_.data(), dlu_.data(), itl_.data(), itu_.data(),
+                              rpl_.data(), rpu_.data(), rcl_.data(), rcu_.data(), ie_.data());
+  }
+  // The right-hand side, straight into the permuted vector.
+  double* __restrict x = sol_.data();
+  const int* __restrict pinv = pinv_.data();
+  const int* __restrict kp = ikp_.data();
+  const int* __restrict ic = ic_.data();
+  const double* __restrict e = ie_.data();
+  const double* __restrict dd = id_.data();
+  const double* __restrict rd = rd_.data();
+  const double* __restrict cz = cz_.data();
+  const int* __restrict eqc = eqc_.data();
+  const int* __restrict eqkp = eqkp_.data();
+  const double* __restrict eqv = eqv_.data();
+  for (int k = 0; k < n_; ++k) x[pinv[k]] = -rd[k];
+  for (int i = 0; i < nib_; ++i) x[kp[i]] -= e[i];
+  for (int i = nib_; i < ni_; ++i) x[kp[i]] = dd[i] > 1.0 / kFreeRowW ? -e[i] / dd[i] : 0.0;
+  for (int q = 0; q < neq_; ++q) x[eqkp[q]] = eqv[q] - cz[eqc[q]];
   SolveKkt();
-  double* dz = dz_.data();
+  double* __restrict dz = dz_.data();
+  double* __restrict dy = dyeq_.data();
   double check = 0.0;
   for (int k = 0; k < n_; ++k) {
     dz[k] = x[pinv[k]];
     check += dz[k];
   }
-  double* dt = dt_.data();
-  double* dl = dlam_.data();
-  auto side_step = [&](int q, double sig, double adz) {
-    const double d_t = sig * adz + rp[q];
-    dt[q] = d_t;
-    dl[q] = (rc[q] - lam[q] * d_t) * it[q];
-  };
-  for (int k = 0; k < n_; ++k) {
-    const auto kk = static_cast<std::size_t>(k);
-    if (sl[k] >= 0) side_step(sl[k], 1.0, dz[k]);
-    if (su[k] >= 0) side_step(su[k], -1.0, dz[k]);
-    if (is_eq_[kk]) {
-      dy_(k) = x[pinv[n_ + slot_of_[kk]]];
-      check += dy_(k);
-    }
+  for (int q = 0; q < neq_; ++q) {
+    dy[q] = x[eqkp[q]];
+    check += dy[q];
   }
-  for (int j = 0; j < m_; ++j) {
-    const int c = n_ + j;
-    const auto cc = static_cast<std::size_t>(c);
-    double adz = 0.0;
-    for (int p = a_start_[static_cast<std::size_t>(j)]; p < a_start_[static_cast<std::size_t>(j) + 1]; ++p)
-      adz += a_val_[static_cast<std::size_t>(p)] * dz[a_col_[static_cast<std::size_t>(p)]];
-    if (sl[c] >= 0) side_step(sl[c], 1.0, adz);
-    if (su[c] >= 0) side_step(su[c], -1.0, adz);
-    if (is_eq_[cc]) {
-      dy_(c) = x[pinv[n_ + slot_of_[cc]]];
-      check += dy_(c);
-    }
+  double* __restrict adz = iadz_.data();
+  for (int i = 0; i < nib_; ++i) adz[i] = x[kp[i]];
+  for (int i = nib_; i < ni_; ++i) adz[i] = ic[i] < n_ ? dz[ic[i]] : RowTimes(ic[i] - n_, dz);
+  // The steps of the slacks and multipliers and the largest step that keeps them >= 0.
+  double* __restrict inv_step = istep_.data();
+  SideSteps(ni_, ml_.data(), mu_.data(), ll_.data(), lu_.data(), itl_.data(), itu_.data(), ill_.data(),
+            ilu_.data(), rpl_.data(), rpu_.data(), rcl_.data(), rcu_.data(), adz, dtl_.data(), dtu_.data(),
+            dll_.data(), dlu_.data(), inv_step);
+  double m0 = 0.0, m1 = 0.0;
+  int i = 0;
+  for (; i + 1 < ni_; i += 2) {
+    m0 = Larger(m0, inv_step[i]);
+    m1 = Larger(m1, inv_step[i + 1]);
   }
-  // The largest step that keeps every t and lambda >= 0: branch-free ratios (the compiler
-  // vectorizes them), four running minima.
-  constexpr double kBig = std::numeric_limits<double>::infinity();
-  double m0 = kBig, m1 = kBig, m2 = kBig, m3 = kBig;
-  int q = 0;
-  for (; q + 1 < ns_; q += 2) {
-    const double r0 = dt[q] < 0.0 ? -t[q] / dt[q] : kBig;
-    const double r1 = dl[q] < 0.0 ? -lam[q] / dl[q] : kBig;
-    const double r2 = dt[q + 1] < 0.0 ? -t[q + 1] / dt[q + 1] : kBig;
-    const double r3 = dl[q + 1] < 0.0 ? -lam[q + 1] / dl[q + 1] : kBig;
-    m0 = r0 < m0 ? r0 : m0;
-    m1 = r1 < m1 ? r1 : m1;
-    m2 = r2 < m2 ? r2 : m2;
-    m3 = r3 < m3 ? r3 : m3;
-  }
-  for (; q < ns_; ++q) {
-    if (dt[q] < 0.0) m0 = std::min(m0, -t[q] / dt[q]);
-    if (dl[q] < 0.0) m1 = std::min(m1, -lam[q] / dl[q]);
-  }
-  amax_ = std::min(std::min(m0, m1), std::min(m2, m3));
-  return std::isfinite(check);
+  if (i < ni_) m0 = Larger(m0, inv_step[i]);
+  const double inv_amax = Larger(m0, m1);
+  amax_ = inv_amax > 0.0 ? 1.0 / inv_amax : std::numeric_limits<double>::infinity();
+  return std::isfinite(check) && std::isfinite(inv_amax);
 }
 
 double SparseQpSolver::StepToBoundary(double fraction) const noexcept {
   return std::min(1.0, fraction * amax_);
 }
 
-bool SparseQpSolver::Infeasible() noexcept {
+double SparseQpSolver::AffineMu(double alpha) const noexcept {
+  const double* tl = tl_.data();
+  const double* tu = tu_.data();
+  const double* ll = ll_.data();
+  const double* lu = lu_.data();
+  const double* dtl = dtl_.data();
+  const double* dtu = dtu_.data();
+  const double* dll = dll_.data();
+  const double* dlu = dlu_.data();
+  double s = 0.0;
+  for (int i = 0; i < ni_; ++i)
+    s += (tl[i] + alpha * dtl[i]) * (ll[i] + alpha * dll[i]) + (tu[i] + alpha * dtu[i]) * (lu[i] + alpha * dlu[i]);
+  return pairs_ > 0 ? s / pairs_ : 0.0;
+}
+
+void SparseQpSolver::TakeStep(double alpha) noexcept {
+  z_ += alpha * dz_;
+  tl_.head(ni_) += alpha * dtl_.head(ni_);
+  tu_.head(ni_) += alpha * dtu_.head(ni_);
+  ll_.head(ni_) += alpha * dll_.head(ni_);
+  lu_.head(ni_) += alpha * dlu_.head(ni_);
+  yeq_.head(neq_) += alpha * dyeq_.head(neq_);
+}
+
+bool SparseQpSolver::Infeasible(double largest_multiplier) noexcept {
   // Farkas: y = lambda_u - lambda_l (and the equalities' y) with C'y ~ 0 and u'lambda_u -
   // l'lambda_l < 0 proves that no z satisfies the constraints.
-  const double big = ymult_.lpNorm<Eigen::Infinity>();
+  const double big = largest_multiplier;
   if (!(big >= 1e8)) return false;
   double support = 0.0;
-  for (int q = 0; q < neq_; ++q) {
-    const int c = eq_c_[static_cast<std::size_t>(q)];
-    support += ymult_(c) * l_eff_(c);
-  }
-  for (int s = 0; s < ns_; ++s) support -= side_sig_(s) * lam_(s) * side_b_(s);
+  for (int q = 0; q < neq_; ++q) support += yeq_(q) * eqv_(q);
+  for (int i = 0; i < ni_; ++i) support += lu_(i) * bu_(i) - ll_(i) * bl_(i);
   Eigen::VectorXd& cty = tmp_n_;
-  cty.setZero();
-  AddCTranspose(ymult_, cty);
+  Gradient(z_, ymult_, false, cty);
   return cty.lpNorm<Eigen::Infinity>() <= 1e-6 * big && support < -1e-6 * big;
 }
 
@@ -647,27 +962,33 @@ int ShiftSource(int k, int count, int stage) noexcept {
 }  // namespace
 
 void SparseQpSolver::InitialPoint(bool warm) noexcept {
-  y_.setZero();
+  yeq_.setZero();
+  auto source = [&](int c) {
+    return c < n_ ? ShiftSource(c, n_, warm_stage_vars_) : n_ + ShiftSource(c - n_, m_, warm_stage_rows_);
+  };
   if (warm) {
     // The previous solution shifted by one stage; slacks from the new constraint values and
     // multipliers from the previous ones, kept off zero (an interior point started on the
     // boundary stalls): t >= kWarmFloor, lambda >= kWarmMu / t.
     for (int k = 0; k < n_; ++k) z_(k) = prev_z_(ShiftSource(k, n_, warm_stage_vars_));
     ConstraintValues(z_, cz_);
-    for (int c = 0; c < nc_; ++c) {
-      const int src = c < n_ ? ShiftSource(c, n_, warm_stage_vars_)
-                             : n_ + ShiftSource(c - n_, m_, warm_stage_rows_);
-      const auto k = static_cast<std::size_t>(c);
-      if (is_eq_[k]) y_(c) = prev_y_(src);
-      if (side_l_[k] >= 0) {
-        const int s = side_l_[k];
-        t_(s) = std::max(cz_(c) - l_eff_(c), kWarmFloor);
-        lam_(s) = std::max(prev_ll_(src), kWarmMu / t_(s));
+    for (int q = 0; q < neq_; ++q) yeq_(q) = prev_y_(source(eqc_[static_cast<std::size_t>(q)]));
+    for (int i = 0; i < ni_; ++i) {
+      const int c = ic_[static_cast<std::size_t>(i)];
+      const int src = source(c);
+      if (ml_(i) > 0.0) {
+        tl_(i) = std::max(cz_(c) - bl_(i), kWarmFloor);
+        ll_(i) = std::max(prev_ll_(src), kWarmMu / tl_(i));
+      } else {
+        tl_(i) = 1.0;
+        ll_(i) = 0.0;
       }
-      if (side_u_[k] >= 0) {
-        const int s = side_u_[k];
-        t_(s) = std::max(u_eff_(c) - cz_(c), kWarmFloor);
-        lam_(s) = std::max(prev_lu_(src), kWarmMu / t_(s));
+      if (mu_(i) > 0.0) {
+        tu_(i) = std::max(bu_(i) - cz_(c), kWarmFloor);
+        lu_(i) = std::max(prev_lu_(src), kWarmMu / tu_(i));
+      } else {
+        tu_(i) = 1.0;
+        lu_(i) = 0.0;
       }
     }
     return;
@@ -686,9 +1007,12 @@ void SparseQpSolver::InitialPoint(bool warm) noexcept {
     z_(k) = v;
   }
   ConstraintValues(z_, cz_);
-  for (int s = 0; s < ns_; ++s) {
-    t_(s) = std::max(side_sig_(s) * (cz_(side_c_[static_cast<std::size_t>(s)]) - side_b_(s)), 1.0);
-    lam_(s) = 1.0;
+  for (int i = 0; i < ni_; ++i) {
+    const double v = cz_(ic_[static_cast<std::size_t>(i)]);
+    tl_(i) = ml_(i) > 0.0 ? std::max(v - bl_(i), 1.0) : 1.0;
+    tu_(i) = mu_(i) > 0.0 ? std::max(bu_(i) - v, 1.0) : 1.0;
+    ll_(i) = ml_(i);
+    lu_(i) = mu_(i);
   }
 }
 
@@ -698,49 +1022,16 @@ QpResult SparseQpSolver::Solve() noexcept {
     result.status = QpStatus::kNotSetUp;
     return result;
   }
-  // Sides of each constraint for this solve.
-  bool bad = !g_.allFinite();
   bool infeasible = false;
-  ns_ = neq_ = 0;
-  for (int c = 0; c < nc_; ++c) {
-    const auto k = static_cast<std::size_t>(c);
-    double l = lo_(c), u = hi_(c);
-    if (std::isnan(l) || std::isnan(u)) bad = true;
-    if (l > u) infeasible = true;
-    is_eq_[k] = 0;
-    if (l == u && std::isfinite(l)) {
-      if (slot_of_[k] >= 0) {
-        is_eq_[k] = 1;
-        eq_c_[static_cast<std::size_t>(neq_++)] = c;
-      } else {  // fixed after Setup without a slot: a thin interval inside the tolerance
-        l -= 0.25 * settings_.primal_tolerance;
-        u += 0.25 * settings_.primal_tolerance;
-      }
-    }
-    l_eff_(c) = l;
-    u_eff_(c) = u;
-    has_l_[k] = !is_eq_[k] && l > -kInf;
-    has_u_[k] = !is_eq_[k] && u < kInf;
-    side_l_[k] = side_u_[k] = -1;
-    if (has_l_[k]) {
-      side_l_[k] = ns_;
-      side_c_[static_cast<std::size_t>(ns_)] = c;
-      side_sig_(ns_) = 1.0;
-      side_b_(ns_++) = l;
-    }
-    if (has_u_[k]) {
-      side_u_[k] = ns_;
-      side_c_[static_cast<std::size_t>(ns_)] = c;
-      side_sig_(ns_) = -1.0;
-      side_b_(ns_++) = u;
-    }
-  }
-  y_.setZero();
+  const bool bad = !BuildLists(&infeasible) || !g_.allFinite();
+  yeq_.setZero();
   if (bad || infeasible) {
     warm_requested_ = false;
     z_.setZero();
-    t_.setZero();
-    lam_.setZero();
+    tl_.setOnes();
+    tu_.setOnes();
+    ll_.setZero();
+    lu_.setZero();
     Finish(bad ? QpStatus::kNumericalError : QpStatus::kInfeasible, 0, &result);
     return result;
   }
@@ -771,64 +1062,21 @@ QpResult SparseQpSolver::Solve() noexcept {
 
 QpStatus SparseQpSolver::Iterate(bool warm, int cap, int* iterations) noexcept {
   InitialPoint(warm);
-  const int pairs = ns_;
   const double primal_tol = 0.1 * settings_.primal_tolerance;
   const double dual_tol = kDualTolerance * (1.0 + g_.lpNorm<Eigen::Infinity>());
   QpStatus status = QpStatus::kMaxIterations;
-  const int* sl = side_l_.data();
-  const int* su = side_u_.data();
-  const double* sb = side_b_.data();
-  double* t = t_.data();
-  double* lam = lam_.data();
-  double* rps = rps_.data();
-  double* paff = paff_.data();
   int it = 0;
   for (;; ++it) {
-    // Residuals at the current iterate.
-    ConstraintValues(z_, cz_);
-    const double* cz = cz_.data();
-    double* ym = ymult_.data();
-    double rp = 0.0, comp = 0.0, mu = 0.0;
-    for (int c = 0; c < nc_; ++c) {
-      double y = 0.0;
-      if (is_eq_[static_cast<std::size_t>(c)]) {
-        y = y_(c);
-        rp = std::max(rp, std::abs(cz[c] - l_eff_(c)));
-      }
-      if (const int q = sl[c]; q >= 0) {
-        const double r = cz[c] - sb[q] - t[q];
-        rps[q] = r;
-        rp = std::max(rp, std::abs(r));
-        const double p = t[q] * lam[q];
-        comp = std::max(comp, p);
-        mu += p;
-        y -= lam[q];
-      }
-      if (const int q = su[c]; q >= 0) {
-        const double r = sb[q] - cz[c] - t[q];
-        rps[q] = r;
-        rp = std::max(rp, std::abs(r));
-        const double p = t[q] * lam[q];
-        comp = std::max(comp, p);
-        mu += p;
-        y += lam[q];
-      }
-      ym[c] = y;
-    }
-    mu = pairs > 0 ? mu / pairs : 0.0;
-    HTimes(z_, rd_);
-    rd_ += g_;
-    AddCTranspose(ymult_, rd_);
-    const double rdual = rd_.lpNorm<Eigen::Infinity>();
-    if (!std::isfinite(rdual) || !std::isfinite(rp) || !std::isfinite(mu)) {
+    const Residuals r = ComputeResiduals();
+    if (!std::isfinite(r.dual) || !std::isfinite(r.primal) || !std::isfinite(r.mu)) {
       status = QpStatus::kNumericalError;
       break;
     }
-    if (rp <= primal_tol && rdual <= dual_tol && comp <= kComplementarityTolerance) {
+    if (r.primal <= primal_tol && r.dual <= dual_tol && r.complementarity <= kComplementarityTolerance) {
       status = QpStatus::kSolved;
       break;
     }
-    if (Infeasible()) {
+    if (Infeasible(r.largest_multiplier)) {
       status = QpStatus::kInfeasible;
       break;
     }
@@ -844,34 +1092,17 @@ QpStatus SparseQpSolver::Iterate(bool warm, int cap, int* iterations) noexcept {
       status = QpStatus::kNumericalError;
       break;
     }
-    const double* dt = dt_.data();
-    const double* dl = dlam_.data();
-    if (pairs > 0) {
-      const double a = StepToBoundary(1.0);
-      double mu_aff = 0.0;
-      for (int q = 0; q < ns_; ++q) {
-        mu_aff += (t[q] + a * dt[q]) * (lam[q] + a * dl[q]);
-        paff[q] = dt[q] * dl[q];
-      }
-      mu_aff /= pairs;
-      double sigma = std::clamp(mu_aff / mu, 0.0, 1.0);
+    if (pairs_ > 0) {
+      const double mu_aff = AffineMu(StepToBoundary(1.0));
+      double sigma = std::clamp(mu_aff / r.mu, 0.0, 1.0);
       sigma = sigma * sigma * sigma;
       // Corrector: centring plus the second-order term of the predictor.
-      if (!Direction(true, sigma * mu)) {
+      if (!Direction(true, sigma * r.mu)) {
         status = QpStatus::kNumericalError;
         break;
       }
     }
-    const double alpha = pairs > 0 ? StepToBoundary(kFractionToBoundary) : 1.0;
-    z_ += alpha * dz_;
-    for (int q = 0; q < ns_; ++q) {
-      t[q] += alpha * dt[q];
-      lam[q] += alpha * dl[q];
-    }
-    for (int q = 0; q < neq_; ++q) {
-      const int c = eq_c_[static_cast<std::size_t>(q)];
-      y_(c) += alpha * dy_(c);
-    }
+    TakeStep(pairs_ > 0 ? StepToBoundary(std::max(kFractionToBoundary, 1.0 - r.mu)) : 1.0);
   }
   *iterations = it;
   return status;
@@ -879,19 +1110,16 @@ QpStatus SparseQpSolver::Iterate(bool warm, int cap, int* iterations) noexcept {
 
 void SparseQpSolver::Finish(QpStatus status, int iterations, QpResult* result) noexcept {
   // Per-constraint slacks and multipliers (for the active set and the next warm start).
-  tl_.setZero();
-  tu_.setZero();
-  ll_.setZero();
-  lu_.setZero();
-  for (int s = 0; s < ns_; ++s) {
-    const int c = side_c_[static_cast<std::size_t>(s)];
-    if (side_sig_(s) > 0) {
-      tl_(c) = t_(s);
-      ll_(c) = lam_(s);
-    } else {
-      tu_(c) = t_(s);
-      lu_(c) = lam_(s);
-    }
+  c_tl_.setZero();
+  c_tu_.setZero();
+  c_ll_.setZero();
+  c_lu_.setZero();
+  for (int i = 0; i < ni_; ++i) {
+    const int c = ic_[static_cast<std::size_t>(i)];
+    c_tl_(c) = tl_(i);
+    c_tu_(c) = tu_(i);
+    c_ll_(c) = ll_(i);
+    c_lu_(c) = lu_(i);
   }
   for (int k = 0; k < n_; ++k) {
     double v = std::isfinite(z_(k)) && status != QpStatus::kNumericalError ? z_(k) : 0.0;
@@ -899,18 +1127,20 @@ void SparseQpSolver::Finish(QpStatus status, int iterations, QpResult* result) n
     if (!std::isfinite(v)) v = 0.0;
     solution_(k) = v;
   }
+  ymult_.setZero();
+  for (int q = 0; q < neq_; ++q) ymult_(eqc_[static_cast<std::size_t>(q)]) = yeq_(q);
   int active = 0;
   for (int c = 0; c < nc_; ++c) {
     const auto k = static_cast<std::size_t>(c);
     double y;
     ActiveSide side = ActiveSide::kInactive;
     if (is_eq_[k]) {
-      y = y_(c);
+      y = ymult_(c);
       side = y >= 0.0 ? ActiveSide::kUpper : ActiveSide::kLower;
     } else {
-      y = lu_(c) - ll_(c);
-      if (has_u_[k] && lu_(c) > tu_(c)) side = ActiveSide::kUpper;
-      else if (has_l_[k] && ll_(c) > tl_(c)) side = ActiveSide::kLower;
+      y = c_lu_(c) - c_ll_(c);
+      if (has_u_[k] && c_lu_(c) > c_tu_(c)) side = ActiveSide::kUpper;
+      else if (has_l_[k] && c_ll_(c) > c_tl_(c)) side = ActiveSide::kLower;
     }
     if (status == QpStatus::kNumericalError || !std::isfinite(y)) y = 0.0;
     multipliers_(c) = y;
@@ -919,14 +1149,13 @@ void SparseQpSolver::Finish(QpStatus status, int iterations, QpResult* result) n
   }
   // The warm start of a later ShiftWarmStart(): this iterate when it is a usable one.
   have_prev_ = (status == QpStatus::kSolved || status == QpStatus::kMaxIterations) && z_.allFinite() &&
-               y_.allFinite() && t_.head(ns_).allFinite() && lam_.head(ns_).allFinite();
+               yeq_.head(neq_).allFinite() && tl_.head(ni_).allFinite() && tu_.head(ni_).allFinite() &&
+               ll_.head(ni_).allFinite() && lu_.head(ni_).allFinite();
   if (have_prev_) {
     prev_z_ = z_;
-    prev_y_ = y_;
-    prev_tl_ = tl_;
-    prev_tu_ = tu_;
-    prev_ll_ = ll_;
-    prev_lu_ = lu_;
+    prev_y_ = ymult_;
+    prev_ll_ = c_ll_;
+    prev_lu_ = c_lu_;
   }
   result->status = status;
   result->iterations = iterations;

@@ -15,12 +15,17 @@
 //
 // with W = 1/(lambda_l/t_l + lambda_u/t_u) for an inequality row and W = delta (a small
 // regularization) for an equality. The matrix has the same pattern at every iteration (only its
-// diagonal changes), so Setup orders it once (AMD), permutes it once, runs ldl_symbolic once
-// (elimination tree, column counts, the factor's storage) and records the nonzero pattern of each
-// row of L that ldl_numeric would find by walking the elimination tree at every call; Solve fills
-// the diagonal and replays ldl_numeric's arithmetic on that pattern (NumericFactor; the same
-// factor, tests/sparse compare it with ldl_numeric's), then ldl_lsolve/dsolve/ltsolve, all in
-// preallocated arrays. Quasi-definiteness makes the LDL' factor exist for any symmetric ordering
+// diagonal changes), so Setup orders it once (AMD; for a banded matrix, whose AMD order is one
+// chain from one end of the horizon to the other, the same chain taken from both ends at once,
+// interleaved: same fill, half the elimination tree's height, so the processor overlaps the two
+// halves), permutes it once, runs ldl_symbolic once (elimination tree, column counts, the
+// factor's storage) and records the nonzero pattern of each row of L that ldl_numeric would find
+// by walking the elimination tree at every call; Solve fills the diagonal and replays
+// ldl_numeric's arithmetic on that pattern (NumericFactor; the same factor, tests/sparse compare
+// it with ldl_numeric's), then the triangular solves of ldl_lsolve/dsolve/ltsolve fused into two
+// gather passes (L by rows forward, by columns backward with D^-1), all in preallocated arrays.
+// The inequality constraints are held as a list (structure of arrays, both sides per entry, an
+// infinite side masked) so that every per-iteration pass is one branch-free loop. Quasi-definiteness makes the LDL' factor exist for any symmetric ordering
 // (Vanderbei 1995), so no pivoting is needed. The regularization rho = 1e-10, delta = 1e-9 is
 // left in the directions (the residuals are always computed exactly); only a solve that broke
 // down numerically is repeated, cold, with iterative refinement against the unregularized matrix.
@@ -119,30 +124,46 @@ class SparseQpSolver final : public QpSolver {
   double ReferenceFactorDifference();
 
  private:
+  // Per Solve(): which sides of each constraint are finite; the inequality and equality lists.
+  // Returns false for NaN bounds; *infeasible for lb > ub.
+  bool BuildLists(bool* infeasible) noexcept;
+  void RebuildLists() noexcept;
   void Factor() noexcept;  // fills the diagonal from t, lambda and factors; sets factor_ok_
   bool NumericFactor() noexcept;  // LDL' of k_val_ on the recorded pattern
   void SolveKkt() noexcept;  // sol_: P b in, P K^-1 b out (refined when refine_)
+  void SolveWithFactor(double* x) const noexcept;  // x <- (L D L')^-1 x
   void KktTimes(const Eigen::VectorXd& x, Eigen::VectorXd& out) const noexcept;  // unregularized
   void ConstraintValues(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept;  // C z
-  void AddCTranspose(const Eigen::VectorXd& y, Eigen::VectorXd& out) const noexcept;  // out += C'y
+  double RowTimes(int row, const double* z) const noexcept;  // A(row, :) z
+  // out = H z + g + C'y (with_h_g) or C'y.
+  void Gradient(const Eigen::VectorXd& z, const Eigen::VectorXd& y, bool with_h_g, Eigen::VectorXd& out) const noexcept;
   void HTimes(const Eigen::VectorXd& z, Eigen::VectorXd& out) const noexcept;
+  struct Residuals {
+    double primal{0.0}, dual{0.0}, complementarity{0.0}, mu{0.0}, largest_multiplier{0.0};
+  };
+  Residuals ComputeResiduals() noexcept;  // at the current iterate: fills rpl_, rpu_, ymult_, rd_
   // The Newton direction of the predictor, or of the corrector with centring sigma_mu: fills
-  // rcs_, dz_, dy_ (equalities), dt_, dlam_ and amax_. Returns false on a non-finite result.
+  // rcl_/rcu_, dz_, dyeq_, dtl_/dll_/dtu_/dlu_ and amax_. Returns false on a non-finite result.
   bool Direction(bool corrector, double sigma_mu) noexcept;
+  double AffineMu(double alpha) const noexcept;  // mean complementarity after the predictor's step
+  void TakeStep(double alpha) noexcept;
   void InitialPoint(bool warm) noexcept;  // cold, or the shifted previous iterate
   QpStatus Iterate(bool warm, int cap, int* iterations) noexcept;  // from InitialPoint(warm)
   double StepToBoundary(double fraction) const noexcept;
-  bool Infeasible() noexcept;
+  bool Infeasible(double largest_multiplier) noexcept;
   void Finish(QpStatus status, int iterations, QpResult* result) noexcept;
 
   bool set_up_{false};
   int n_{0}, m_{0}, nc_{0};  // variables, rows, constraints (n + m)
   int nk_{0};                // KKT dimension n + slots
-  // H upper triangle (CSC, with every diagonal entry present) and A by rows (CSR).
-  std::vector<int> h_col_, h_row_;
-  std::vector<double> h_val_;
+  // H, both triangles, by rows (the gather form of H z) and its diagonal; A by rows (CSR) and by
+  // columns (A' by rows, the gather form of A'y).
+  std::vector<int> hs_start_, hs_col_;
+  std::vector<double> hs_val_, h_diag_;
   std::vector<int> a_start_, a_col_;
   std::vector<double> a_val_;
+  std::vector<int> at_start_, at_row_;
+  std::vector<double> at_val_;
   Eigen::VectorXd g_, lo_, hi_;  // size nc: bounds then rows
   // Slots: the constraints that own a row of the KKT matrix (every general row, the bounds fixed
   // at Setup). slot_of_[c] is c's slot or -1.
@@ -151,38 +172,55 @@ class SparseQpSolver final : public QpSolver {
   // The permuted upper-triangular KKT matrix (CSC) and the positions of its entries.
   std::vector<int> perm_, pinv_;  // new index -> original, original -> new
   std::vector<int> k_col_, k_row_;
-  std::vector<double> k_val_, k_base_;  // values, and the fixed part (H, A entries; H's diagonal)
-  std::vector<int> diag_pos_;           // original index -> position of its diagonal in k_val_
+  std::vector<double> k_val_;
+  std::vector<int> diag_pos_;     // original index -> position of its diagonal in k_val_
+  std::vector<double> diag_reg_;  // per permuted index: the regularization in its diagonal
   // LDL's factor and workspace (sized by ldl_symbolic at Setup).
   std::vector<int> lp_, parent_, lnz_, li_, pattern_, flag_;
   std::vector<double> lx_, d_, inv_d_, y_work_;
   // Row k of L: entries sched_col_[q] (the column i) at positions sched_pos_[q] of lx_, for q in
-  // [sched_start_[k], sched_start_[k + 1]), in ldl_numeric's order.
+  // [sched_start_[k], sched_start_[k + 1]), in ldl_numeric's order; l_row_[q] the same values in
+  // this row order (the forward solve reads L by rows, the backward one by columns).
   std::vector<int> sched_start_, sched_col_, sched_pos_;
+  std::vector<double> l_row_;
   bool factor_ok_{false};
-  Eigen::VectorXd w_diag_;
   Eigen::VectorXd true_diag_;  // the unregularized diagonal, permuted (for the refinement)
 
-  // Per constraint c (size nc): which sides are finite this solve, its sides' indices.
+  // Per constraint c (size nc): which sides are finite this solve, its effective bounds.
   std::vector<char> has_l_, has_u_, is_eq_;
-  std::vector<int> side_l_, side_u_;
+  std::vector<unsigned char> kind_;  // finite lower (1), finite upper (2), fixed (4): the lists' key
+  bool lists_valid_{false};
   Eigen::VectorXd l_eff_, u_eff_;
-  // Sides (ns_ of them, capacity 2 nc): each finite side of an inequality, lower (sigma = +1,
-  // t = a_c z - l) or upper (sigma = -1, t = u - a_c z), with its slack t and multiplier lambda.
-  int ns_{0}, neq_{0};
-  std::vector<int> side_c_, eq_c_;  // constraint of each side; the equality constraints
-  Eigen::VectorXd side_sig_, side_b_, t_, lam_, dt_, dlam_, rps_, rcs_, its_, paff_;
+  // The inequality list (structure of arrays, capacity nc): every inequality constraint with a
+  // finite side, and the free rows (which own a slot). Entries [0, nib_) are bounds whose D goes
+  // on their variable's diagonal, entries [nib_, ni_) own a slot row (-1/D on its diagonal). Each
+  // has a lower and an upper side, t_l = a_c z - l >= 0 and t_u = u - a_c z >= 0 with multipliers
+  // lambda_l, lambda_u; an infinite side is masked (mask 0, bound 0, t = 1, lambda = 0) so that
+  // every pass runs branch-free over all entries.
+  int ni_{0}, nib_{0}, pairs_{0};
+  std::vector<int> ic_, ikp_, idiag_;  // constraint; its KKT index (permuted); its diagonal in k_val_
+  Eigen::VectorXd ihd_;                // bounds: H's diagonal + rho (the fixed part of the diagonal)
+  Eigen::VectorXd bl_, bu_, ml_, mu_;  // bounds and masks of the sides
+  Eigen::VectorXd tl_, tu_, ll_, lu_;  // slacks and multipliers
+  Eigen::VectorXd itl_, itu_, ill_, ilu_;  // their inverses (of this iteration)
+  Eigen::VectorXd dtl_, dtu_, dll_, dlu_;  // the direction
+  Eigen::VectorXd rpl_, rpu_, rcl_, rcu_;  // primal residuals, complementarity right-hand sides
+  Eigen::VectorXd id_, ie_, iadz_, istep_;  // D = sum lambda / t, e (see Direction), a_c dz, 1 / step
+  // The equality list: constraint, KKT index, value, multiplier and its step.
+  int neq_{0};
+  std::vector<int> eqc_, eqkp_;
+  Eigen::VectorXd eqv_, yeq_, dyeq_;
   double amax_{0.0};     // the largest step to the boundary of the last direction
   bool refine_{false};   // iterative refinement of the KKT solves (the retry after a breakdown)
-  Eigen::VectorXd z_, y_, cz_, tl_, tu_, ll_, lu_, rd_;
-  Eigen::VectorXd dz_, dy_, e_, dd_;
-  Eigen::VectorXd rhs_, sol_, res_, corr_, tmp_n_, tmp_k_;
-  Eigen::VectorXd ymult_;                  // multipliers in the convention of qp_problem.hpp
-  Eigen::VectorXd perm_x_;
+  Eigen::VectorXd z_, cz_, rd_, dz_, tmp_n_;
+  Eigen::VectorXd sol_, res_, perm_x_;
+  Eigen::VectorXd ymult_;  // multipliers in the convention of qp_problem.hpp (size nc)
+  // Per constraint, at Finish: slacks and multipliers of the sides (the active set).
+  Eigen::VectorXd c_tl_, c_tu_, c_ll_, c_lu_;
   // The last usable iterate, per constraint (for ShiftWarmStart).
   bool have_prev_{false}, warm_requested_{false};
   int warm_stage_vars_{0}, warm_stage_rows_{0};
-  Eigen::VectorXd prev_z_, prev_y_, prev_tl_, prev_tu_, prev_ll_, prev_lu_;
+  Eigen::VectorXd prev_z_, prev_y_, prev_ll_, prev_lu_;
 };
 
 }  // namespace rigmpc
