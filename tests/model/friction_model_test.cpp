@@ -76,7 +76,9 @@ TEST(FrictionModel, EffectiveInvertsCompensateAwayFromTheSmoothingBand) {
     const double b = std::abs(v);
     EXPECT_NEAR(m.Effective(b + m.Offset(b)), b, 1e-12) << v;
     // The smoothed one differs by Offset (1 - tanh(|v| / s)): < 1e-3 V beyond 4 smoothing widths.
-    if (b >= 4 * s) EXPECT_NEAR(f.Effective(0, f.Compensate(0, v)), v, 1e-3) << v;
+    if (b >= 4 * s) {
+      EXPECT_NEAR(f.Effective(0, f.Compensate(0, v)), v, 1e-3) << v;
+    }
   }
 }
 
@@ -97,9 +99,13 @@ TEST(FrictionModel, ABrakingCommandHasItsSignsDeadZoneAndTheRotationsGain) {
     EXPECT_NEAR(f.Effective(0, u, Region::kNegative), f.Effective(0, u) * slope_neg / slope_pos, 1e-12);
   }
   // The inverse in each region (the smoothing acts on the rescaled command).
-  for (Region r : {Region::kPositive, Region::kNegative})
-    for (double v = -1.2; v <= 1.2; v += 0.01)
-      if (std::abs(v) >= 0.25) EXPECT_NEAR(f.Effective(0, f.Compensate(0, v, r), r), v, 1e-3) << v;  // 4 widths of the scaled v
+  for (Region r : {Region::kPositive, Region::kNegative}) {
+    for (double v = -1.2; v <= 1.2; v += 0.01) {
+      if (std::abs(v) >= 0.25) {  // 4 widths of the rescaled v
+        EXPECT_NEAR(f.Effective(0, f.Compensate(0, v, r), r), v, 1e-3) << v;
+      }
+    }
+  }
 }
 
 TEST(FrictionModel, CompensateIsContinuousThroughZeroAndMonotone) {
