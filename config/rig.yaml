@@ -34,7 +34,7 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
   outlier_sigmas: 30.0      # innovation gate [std]: passes brake steps up to ~1.7 V, rejects a 2 V spike
   fault_after_rejections: 20  # consecutive rejected or missing samples that make a sensor fault
   reacquire_after: 3        # consecutive same-sign out-of-gate samples are a real transient, not a spike
-  friction_smoothing: 0.05  # the friction model's smoothing [V] (the estimator uses the exact dead zones)
+  friction_smoothing: 0.05  # the friction model's smoothing [V] (the estimator uses the exact map)
   gain: steady_state        # steady_state (DARE) or time_varying (Riccati recursion from the initial covariance)
   initial_speed_std: 0.0100 # time-varying start [V]
   initial_disturbance_std: 1.0    # time-varying start [command V]
@@ -66,7 +66,7 @@ mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
   soft_speed_limit: false   # |y| <= speed_limit + slack, exact penalty
   soft_limit_penalty: 100.0 # weight on the slack
   terminal_cost: true       # Riccati terminal weight at stage N
-  friction_feedforward: true  # dead-zone inverse outside the QP
+  friction_feedforward: true  # the drives' static input map inverted outside the QP (plant.motors[i]: dead zone or static_characteristic)
   friction_smoothing: 0.05  # [V] of effective command over which the inverse is smoothed
   friction_standstill_band: 0.05 # [V]: the inverse fades out while max |r| of the preview and |y_hat| are inside it
   motor2_threshold: 0.1     # motor 2's effective commands below this are not sent (R5) [V]

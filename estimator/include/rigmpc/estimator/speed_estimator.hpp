@@ -11,8 +11,9 @@
 // Units of d: motor-1 command volts of the current region's model, i.e. the command motor 1 would
 // need to add to cancel it. A brake command of b V opposes the motion with the effort of b V on
 // motor 1 (DESIGN.md); in d that is d ~ -b * sign(w) * (gain_1 / tau) / B1, about 1.06 b with the
-// shipped emulator (its shaft pole and gain differ a little from eq. 3.9's). v_i is the command u_i
-// with the drive's dead zone taken off (FrictionModel::Effective) when the friction model is
+// shipped emulator (its shaft pole and gain differ a little from eq. 3.9's). v_i is the effective
+// part of the command u_i (FrictionModel::Effective: the dead zone, or the identified static
+// characteristic, inverted; blended over the regions as the model) when the friction model is
 // enabled, else u_i itself; then d also carries the dead zones (about -1 V * sign(u)), the gain error
 // and every other offset of the linear model: a static inverse u1 = u1_model(r) - d is offset-free.
 //
@@ -60,7 +61,7 @@ struct EstimatorConfig {
   // change (a fast transient the linear model misses), not a spike: the speed state takes the
   // measurement and the filter goes on. 0 disables it.
   int reacquire_after{3};
-  bool friction_model{false};              // take the dead zones off the commands (set by the controller)
+  bool friction_model{false};              // commands -> effective commands (set by the controller)
   double friction_smoothing{0.05};         // FrictionModel's smoothing (not used by the estimator) [V]
   KalmanGainMode gain{KalmanGainMode::kSteadyState};
   double initial_speed_std{0.0100};        // time-varying start: std of the speed at Reset [V]
