@@ -152,6 +152,19 @@ void PrintRow(const SolveTiming& t) {
             << std::defaultfloat;
 }
 
+// Sparse MPC: the median time of the ticks that took 1, 2, 3 ... iterations (the share of the
+// ticks in brackets), the most common counts only.
+void PrintByIterations(const SolveTiming& t) {
+  if (t.by_iterations.empty() || t.ticks <= 0) return;
+  std::cout << "  " << t.backend << " N = " << t.horizon << ", median by iterations:";
+  for (const auto& b : t.by_iterations) {
+    if (100 * b.ticks < t.ticks) continue;  // under 1 % of the ticks
+    std::cout << " " << b.iterations << ": " << std::fixed << std::setprecision(0) << b.median_us << " us ("
+              << 100.0 * b.ticks / t.ticks << " %);";
+  }
+  std::cout << std::defaultfloat << "\n";
+}
+
 Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<BenchOptions>();
   sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
@@ -216,12 +229,19 @@ Runner SetUp(CLI::App& sub) {
         const SolveTiming t = TimeBackend(seq, b, slow ? 1 : opt->passes, stride);
         std::cerr << "\r" << std::string(50, ' ') << "\r";
         PrintRow(t);
+        PrintByIterations(t);
         by_backend[t.backend].push_back(t);
         out["results"].push_back({{"backend", t.backend}, {"horizon", t.horizon}, {"median_us", t.median_us},
                                   {"p99_us", t.p99_us}, {"max_us", t.max_us},
                                   {"iterations_median", t.iterations_median}, {"ticks", t.ticks},
                                   {"failures", t.failures}, {"max_objective_gap", t.max_objective_gap},
                                   {"form", t.form}});
+        if (!t.by_iterations.empty()) {
+          nlohmann::json by = nlohmann::json::array();
+          for (const auto& b : t.by_iterations)
+            by.push_back({{"iterations", b.iterations}, {"ticks", b.ticks}, {"median_us", b.median_us}});
+          out["results"].back()["by_iterations"] = by;
+        }
       }
     };
     if (!opt->qp_file.empty()) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/model/yaml_node.hpp"
@@ -259,6 +260,10 @@ SolveTiming TimeSparseMpc(const QpSequence& seq, int passes) {
   out.p99_us = Percentile(best, 0.99);
   out.max_us = Percentile(best, 1.0);
   out.iterations_median = Percentile(iterations, 0.5);
+  std::map<int, std::vector<double>> times;
+  for (std::size_t k = 0; k < best.size(); ++k) times[static_cast<int>(iterations[k])].push_back(best[k]);
+  for (const auto& [it, us] : times)
+    out.by_iterations.push_back({it, static_cast<int>(us.size()), Percentile(us, 0.5)});
   return out;
 }
 
@@ -338,6 +343,10 @@ SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int p
   out.p99_us = Percentile(best, 0.99);
   out.max_us = Percentile(best, 1.0);
   out.iterations_median = Percentile(iterations, 0.5);
+  std::map<int, std::vector<double>> times;
+  for (std::size_t k = 0; k < best.size(); ++k) times[static_cast<int>(iterations[k])].push_back(best[k]);
+  for (const auto& [it, us] : times)
+    out.by_iterations.push_back({it, static_cast<int>(us.size()), Percentile(us, 0.5)});
   return out;
 }
 

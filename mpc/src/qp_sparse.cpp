@@ -953,24 +953,25 @@ void SparseQpSolver::ShiftWarmStart(int stage_vars, int stage_rows) noexcept {
 
 namespace {
 // The source of entry k after a shift by one stage of `stage` entries: the next stage's entry;
-// the last whole stage keeps its own; entries past the whole stages (a slack) keep theirs.
-int ShiftSource(int k, int count, int stage) noexcept {
-  if (stage <= 0) return k;
-  const int staged = count / stage * stage;
-  return k + stage < staged ? k + stage : k;
-}
+// the last whole stage (up to `staged`, the entries in whole stages) keeps its own; entries past
+// the whole stages (a slack) keep theirs.
+struct StageShift {
+  int stage{0}, staged{0};
+  StageShift(int count, int stage_size) noexcept
+      : stage(stage_size > 0 ? stage_size : 0), staged(stage_size > 0 ? count / stage_size * stage_size : 0) {}
+  int operator()(int k) const noexcept { return k + stage < staged ? k + stage : k; }
+};
 }  // namespace
 
 void SparseQpSolver::InitialPoint(bool warm) noexcept {
   yeq_.setZero();
-  auto source = [&](int c) {
-    return c < n_ ? ShiftSource(c, n_, warm_stage_vars_) : n_ + ShiftSource(c - n_, m_, warm_stage_rows_);
-  };
+  const StageShift vars(n_, warm_stage_vars_), rows(m_, warm_stage_rows_);
+  auto source = [&](int c) { return c < n_ ? vars(c) : n_ + rows(c - n_); };
   if (warm) {
     // The previous solution shifted by one stage; slacks from the new constraint values and
     // multipliers from the previous ones, kept off zero (an interior point started on the
     // boundary stalls): t >= kWarmFloor, lambda >= kWarmMu / t.
-    for (int k = 0; k < n_; ++k) z_(k) = prev_z_(ShiftSource(k, n_, warm_stage_vars_));
+    for (int k = 0; k < n_; ++k) z_(k) = prev_z_(vars(k));
     ConstraintValues(z_, cz_);
     for (int q = 0; q < neq_; ++q) yeq_(q) = prev_y_(source(eqc_[static_cast<std::size_t>(q)]));
     for (int i = 0; i < ni_; ++i) {

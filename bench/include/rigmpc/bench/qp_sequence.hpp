@@ -61,6 +61,13 @@ struct SolveTiming {
   int ticks{};
   int failures{};             // ticks whose status was not solved
   double max_objective_gap{}; // vs the recorded solution, relative
+  // Sparse MPC only: per iteration count, the ticks that took it and their median time, which
+  // separates the cost of an interior-point iteration from the fixed cost of a tick.
+  struct ByIterations {
+    int iterations{}, ticks{};
+    double median_us{};
+  };
+  std::vector<ByIterations> by_iterations;
 };
 
 /// Times `backend` on every tick of the sequence (`passes` times; per-tick minimum over passes),
