@@ -156,11 +156,12 @@ void PrintRow(const SolveTiming& t) {
 // ticks in brackets), the most common counts only.
 void PrintByIterations(const SolveTiming& t) {
   if (t.by_iterations.empty() || t.ticks <= 0) return;
+  if (t.by_iterations.size() == 1 && t.by_iterations.front().iterations == 0) return;  // the floors
   std::cout << "  " << t.backend << " N = " << t.horizon << ", median by iterations:";
   for (const auto& b : t.by_iterations) {
     if (100 * b.ticks < t.ticks) continue;  // under 1 % of the ticks
-    std::cout << " " << b.iterations << ": " << std::fixed << std::setprecision(0) << b.median_us << " us ("
-              << 100.0 * b.ticks / t.ticks << " %);";
+    std::cout << " " << b.iterations << ": " << std::fixed << std::setprecision(b.median_us < 10 ? 2 : 0)
+              << b.median_us << " us (" << std::setprecision(0) << 100.0 * b.ticks / t.ticks << " %);";
   }
   std::cout << std::defaultfloat << "\n";
 }
@@ -238,8 +239,8 @@ Runner SetUp(CLI::App& sub) {
                                   {"form", t.form}});
         if (!t.by_iterations.empty()) {
           nlohmann::json by = nlohmann::json::array();
-          for (const auto& b : t.by_iterations)
-            by.push_back({{"iterations", b.iterations}, {"ticks", b.ticks}, {"median_us", b.median_us}});
+          for (const auto& count : t.by_iterations)
+            by.push_back({{"iterations", count.iterations}, {"ticks", count.ticks}, {"median_us", count.median_us}});
           out["results"].back()["by_iterations"] = by;
         }
       }

@@ -692,10 +692,15 @@ QpResult DenseQpSolver::Solve() noexcept {
   // multiply-adds (block or single appends alike) plus the gathered Schur entries; a deletion
   // about 2 w^2; at kNsPerFma each. The first subproblem and the kept rows' forward substitution
   // are two more changes.
+  // In the free form the factor is H_FF's: a rebuild is f^3 / 6 (SwitchToFree charged its own),
+  // each delete or append about 2 f^2.
   if (w_size_ > 0) {
-    const double w = w_size_, kept = stats_.warm_kept;
-    const double fmas = (w * w * w - kept * kept * kept) / 6.0 + (w - kept) * (w + n_) +
-                        2.0 * w * w * stats_.warm_removals;
+    const double w = w_size_, kept = stats_.warm_kept, f = f_size_;
+    const double changes = stats_.warm_appends + stats_.warm_removals;
+    const double fmas = !free_form_ ? (w * w * w - kept * kept * kept) / 6.0 + (w - kept) * (w + n_) +
+                                          2.0 * w * w * stats_.warm_removals
+                        : stats_.rebuilds > 0 ? f * f * f / 6.0 + f * f
+                                              : changes * 2.0 * (f + 1.0) * (f + 1.0);
     budget_left_us_ -= kMargin * kNsPerFma * 1e-3 * fmas + 2.0 * IterationUs(n_, m_, w_size_, nnz_);
   }
   if (warm || w_size_ > 0) {
