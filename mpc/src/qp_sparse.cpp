@@ -24,7 +24,12 @@ constexpr double kFreeRowW = 1e30;     // W of a row with no finite side (its mu
 // The step goes this fraction of the way to the boundary, or 1 - mu when that is closer to 1: far
 // from the solution the iterates keep off the boundary, near it (mu -> 0) the step tends to the
 // full Newton step, so that the residuals fall by more than 1 / (1 - 0.995) per iteration.
+// Below kLongStepMuFloor the step stays at the fraction: with mu ~ 1e-11 a step of 1 - mu puts
+// slacks 1e-20 from the boundary, the KKT matrix's diagonal spans 40 orders of magnitude and the
+// next directions carry its rounding (random test QP 13 without FMA contraction: the dual residual
+// rose from 4e-10 to 1e-6 and the factorization broke down).
 constexpr double kFractionToBoundary = 0.995;
+constexpr double kLongStepMuFloor = 1e-9;
 constexpr int kRefinementSteps = 3;
 constexpr double kRefinementTolerance = 1e-9;
 // Warm start: slacks at least kWarmFloor, multipliers at least kWarmMu / slack (the shifted
@@ -1103,7 +1108,8 @@ QpStatus SparseQpSolver::Iterate(bool warm, int cap, int* iterations) noexcept {
         break;
       }
     }
-    TakeStep(pairs_ > 0 ? StepToBoundary(std::max(kFractionToBoundary, 1.0 - r.mu)) : 1.0);
+    const double fraction = r.mu >= kLongStepMuFloor ? std::max(kFractionToBoundary, 1.0 - r.mu) : kFractionToBoundary;
+    TakeStep(pairs_ > 0 ? StepToBoundary(fraction) : 1.0);
   }
   *iterations = it;
   return status;
