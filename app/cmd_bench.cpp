@@ -12,6 +12,7 @@
 #include "json_out.hpp"
 #include "plotting.hpp"
 #include "rigmpc/bench/qp_sequence.hpp"
+#include "rigmpc/bench/scenario_files.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/mpc/qp_solver.hpp"
 
@@ -98,14 +99,6 @@ std::optional<QpSequence> ReadTickInputs(const std::string& path, const Simulati
   }
   if (!f) throw std::runtime_error(path + ": truncated");
   return seq;
-}
-
-std::vector<std::string> DefaultScenarios() {
-  std::vector<std::string> files;
-  for (const auto& e : std::filesystem::directory_iterator("config/scenarios"))
-    if (e.path().extension() == ".yaml") files.push_back(e.path().string());
-  std::sort(files.begin(), files.end());
-  return files;
 }
 
 // Least-squares slope of log(median) on log(N) over the horizons N >= min_n (NaN with < 2 points).
@@ -200,7 +193,7 @@ Runner SetUp(CLI::App& sub) {
     const SimulationSetup setup = LoadSimulationSetup(opt->config, opt->emulator_config);
     const MpcConfig base = ParseMpcConfig(rig.root["mpc"]);
     std::vector<Scenario> scenarios;
-    for (const auto& f : opt->scenarios.empty() ? DefaultScenarios() : opt->scenarios)
+    for (const auto& f : opt->scenarios.empty() ? ScenarioFiles(opt->config, "bench", false) : opt->scenarios)
       scenarios.push_back(LoadScenario(f));
     for (const auto& b : opt->backends)
       if (!QpBackendAvailable(b)) throw std::invalid_argument("--backends: '" + b + "' is not available in this build");

@@ -17,7 +17,7 @@
 #include "metrics_json.hpp"
 #include "plant_factory.hpp"
 #include "plotting.hpp"
-#include "scenario_files.hpp"
+#include "rigmpc/bench/scenario_files.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"

@@ -12,7 +12,7 @@
 #include "live_status.hpp"
 #include "metrics_json.hpp"
 #include "plant_factory.hpp"
-#include "percentile.hpp"
+#include "rigmpc/bench/percentile.hpp"
 #include "plotting.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
@@ -173,7 +173,9 @@ int Run(const RunOptions& opt) {
 
   std::vector<double> solve;
   for (const TickRecord& r : in_scenario) solve.push_back(r.solve_us);
-  const double med = Percentile(solve, 0.5), p99 = Percentile(solve, 0.99), mx = Percentile(solve, 1.0);
+  const double none = std::nan("");
+  const double med = Percentile(solve, 0.5, none), p99 = Percentile(solve, 0.99, none),
+               mx = Percentile(solve, 1.0, none);
   PrintMetrics(metrics, std::cout);
   std::cout << "ticks " << result.ticks << ", deadline misses " << result.deadline_misses << ", compute median "
             << Num(med, 1) << " us, p99 " << Num(p99, 1) << " us, max " << Num(mx, 1) << " us; "

@@ -13,9 +13,9 @@
 #include "command.hpp"
 #include "json_out.hpp"
 #include "metrics_json.hpp"
-#include "percentile.hpp"
+#include "rigmpc/bench/percentile.hpp"
 #include "plotting.hpp"
-#include "scenario_files.hpp"
+#include "rigmpc/bench/scenario_files.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
@@ -152,9 +152,10 @@ void Reduce(VariantResult& v, const std::vector<Scenario>& scenarios, const std:
     v.tv_steady = tv_sum / steady_s;
     v.motor2_share = m2_sum / steady_s;
   }
-  v.compute_median_us = Percentile(compute, 0.5);
-  v.compute_p99_us = Percentile(compute, 0.99);
-  v.compute_max_us = Percentile(compute, 1.0);
+  const double none = std::nan("");
+  v.compute_median_us = Percentile(compute, 0.5, none);
+  v.compute_p99_us = Percentile(compute, 0.99, none);
+  v.compute_max_us = Percentile(compute, 1.0, none);
 }
 
 std::string Fmt(double v, int precision = 2) {

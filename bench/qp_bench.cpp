@@ -17,7 +17,9 @@
 #include <string>
 #include <vector>
 
+#include "rigmpc/bench/percentile.hpp"
 #include "rigmpc/bench/qp_sequence.hpp"
+#include "rigmpc/bench/scenario_files.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/mpc/qp_dense.hpp"
 #include "rigmpc/mpc/qp_ipopt.hpp"
@@ -231,20 +233,9 @@ const QpSequence& ClosedLoopSequence(int horizon) {
   const SimulationSetup setup = LoadSimulationSetup(dir + "rig.yaml", dir + "emulator.yaml");
   MpcConfig mpc = ParseMpcConfig(LoadRigConfig(dir + "rig.yaml").root["mpc"]);
   mpc.horizon = horizon;
-  std::vector<std::string> files;
-  for (const auto& e : std::filesystem::directory_iterator(dir + "scenarios"))
-    if (e.path().extension() == ".yaml") files.push_back(e.path().string());
-  std::sort(files.begin(), files.end());
   std::vector<Scenario> scenarios;
-  for (const auto& f : files) scenarios.push_back(LoadScenario(f));
+  for (const auto& f : ScenarioFiles(dir + "rig.yaml", "qp_bench", false)) scenarios.push_back(LoadScenario(f));
   return cache.emplace(horizon, RecordQpSequence(setup, mpc, scenarios)).first->second;
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())) - 1.0);
-  return v[std::min(i, v.size() - 1)];
 }
 
 // The MPC's warm start (CondensedMpc::BuildWarmStart): the last solution's active set shifted by
@@ -318,18 +309,18 @@ void BM_DenseClosedLoop(benchmark::State& state) {
     median[k] = r[kPasses / 2];
     its[k] = iterations[k];
   }
-  state.counters["median_us"] = Quantile(best, 0.5);
-  state.counters["p99_us"] = Quantile(best, 0.99);
-  state.counters["max_us"] = Quantile(best, 1.0);
-  state.counters["med_median_us"] = Quantile(median, 0.5);
-  state.counters["med_p99_us"] = Quantile(median, 0.99);
-  state.counters["med_max_us"] = Quantile(median, 1.0);
-  state.counters["raw_median_us"] = Quantile(raw, 0.5);
-  state.counters["raw_p99_us"] = Quantile(raw, 0.99);
-  state.counters["raw_max_us"] = Quantile(raw, 1.0);
-  state.counters["iterations_median"] = Quantile(its, 0.5);
-  state.counters["iterations_p99"] = Quantile(its, 0.99);
-  state.counters["iterations_max"] = Quantile(its, 1.0);
+  state.counters["median_us"] = Percentile(best, 0.5, 0.0);
+  state.counters["p99_us"] = Percentile(best, 0.99, 0.0);
+  state.counters["max_us"] = Percentile(best, 1.0, 0.0);
+  state.counters["med_median_us"] = Percentile(median, 0.5, 0.0);
+  state.counters["med_p99_us"] = Percentile(median, 0.99, 0.0);
+  state.counters["med_max_us"] = Percentile(median, 1.0, 0.0);
+  state.counters["raw_median_us"] = Percentile(raw, 0.5, 0.0);
+  state.counters["raw_p99_us"] = Percentile(raw, 0.99, 0.0);
+  state.counters["raw_max_us"] = Percentile(raw, 1.0, 0.0);
+  state.counters["iterations_median"] = Percentile(its, 0.5, 0.0);
+  state.counters["iterations_p99"] = Percentile(its, 0.99, 0.0);
+  state.counters["iterations_max"] = Percentile(its, 1.0, 0.0);
   int capped = 0, failed = 0, active = 0;
   double worst_gap = 0.0;
   for (std::size_t k = 0; k < ticks; ++k) {

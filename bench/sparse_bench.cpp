@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "rigmpc/bench/percentile.hpp"
 #include "rigmpc/model/plant_config.hpp"
 #include "rigmpc/mpc/condensed_mpc.hpp"
 #include "rigmpc/mpc/sparse_mpc.hpp"
@@ -85,12 +86,6 @@ double ThreadCpuMicros() {
   return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
 }
 
-double Percentile(std::vector<double> v, double p) {
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())) - 1);
-  return v[std::min(i, v.size() - 1)];
-}
-
 template <typename Mpc>
 void RunSequence(benchmark::State& state, Mpc& mpc, int N) {
   const PlantConfig plant = ReportPlantConfig();
@@ -113,10 +108,10 @@ void RunSequence(benchmark::State& state, Mpc& mpc, int N) {
       failures += s.qp.status == QpStatus::kSolved ? 0 : 1;
     }
   }
-  state.counters["median_us"] = Percentile(us, 0.5);
-  state.counters["p99_us"] = Percentile(us, 0.99);
+  state.counters["median_us"] = Percentile(us, 0.5, 0.0);
+  state.counters["p99_us"] = Percentile(us, 0.99, 0.0);
   state.counters["max_us"] = *std::max_element(us.begin(), us.end());
-  state.counters["iterations_median"] = Percentile(iters, 0.5);
+  state.counters["iterations_median"] = Percentile(iters, 0.5, 0.0);
   state.counters["failures"] = failures;
   state.counters["horizon"] = N;
 }

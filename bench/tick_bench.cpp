@@ -17,6 +17,8 @@
 #include <vector>
 
 #include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/bench/percentile.hpp"
+#include "rigmpc/bench/scenario_files.hpp"
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/model/scenario.hpp"
@@ -24,24 +26,13 @@
 namespace rigmpc {
 namespace {
 
-double At(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())) - 1.0);
-  return v[std::min(i, v.size() - 1)];
-}
-
 void BM_WholeTick(benchmark::State& state) {
   const std::string dir = RIGMPC_SOURCE_DIR "/config/";
   const SimulationSetup setup = LoadSimulationSetup(dir + "rig.yaml", dir + "emulator.yaml");
   MpcConfig mpc = ParseMpcConfig(LoadRigConfig(dir + "rig.yaml").root["mpc"]);
   mpc.horizon = static_cast<int>(state.range(0));
-  std::vector<std::string> files;
-  for (const auto& e : std::filesystem::directory_iterator(dir + "scenarios"))
-    if (e.path().extension() == ".yaml") files.push_back(e.path().string());
-  std::sort(files.begin(), files.end());
   std::vector<Scenario> scenarios;
-  for (const auto& f : files) scenarios.push_back(LoadScenario(f));
+  for (const auto& f : ScenarioFiles(dir + "rig.yaml", "tick_bench", false)) scenarios.push_back(LoadScenario(f));
   constexpr int kPasses = 5;
   std::vector<double> best, raw;
   for (auto _ : state) {
@@ -63,12 +54,12 @@ void BM_WholeTick(benchmark::State& state) {
       }
     }
   }
-  state.counters["median_us"] = At(best, 0.5);
-  state.counters["p99_us"] = At(best, 0.99);
-  state.counters["max_us"] = At(best, 1.0);
-  state.counters["raw_median_us"] = At(raw, 0.5);
-  state.counters["raw_p99_us"] = At(raw, 0.99);
-  state.counters["raw_max_us"] = At(raw, 1.0);
+  state.counters["median_us"] = Percentile(best, 0.5, 0.0);
+  state.counters["p99_us"] = Percentile(best, 0.99, 0.0);
+  state.counters["max_us"] = Percentile(best, 1.0, 0.0);
+  state.counters["raw_median_us"] = Percentile(raw, 0.5, 0.0);
+  state.counters["raw_p99_us"] = Percentile(raw, 0.99, 0.0);
+  state.counters["raw_max_us"] = Percentile(raw, 1.0, 0.0);
   state.counters["ticks"] = static_cast<double>(best.size());
 }
 

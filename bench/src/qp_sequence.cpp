@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 
+#include "rigmpc/bench/percentile.hpp"
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/model/yaml_node.hpp"
 #include "rigmpc/mpc/qp_dense.hpp"
@@ -98,13 +99,6 @@ Eigen::MatrixXd MatrixFrom(const nlohmann::json& j, const std::string& where, Ei
   for (Eigen::Index i = 0; i < rows; ++i)
     m.row(i) = VectorFrom(j[static_cast<std::size_t>(i)], where + "[" + std::to_string(i) + "]", cols).transpose();
   return m;
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto idx = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())) - 1);
-  return v[std::min(idx, v.size() - 1)];
 }
 
 }  // namespace
@@ -256,14 +250,14 @@ SolveTiming TimeSparseMpc(const QpSequence& seq, int passes) {
       }
     }
   }
-  out.median_us = Percentile(best, 0.5);
-  out.p99_us = Percentile(best, 0.99);
-  out.max_us = Percentile(best, 1.0);
-  out.iterations_median = Percentile(iterations, 0.5);
+  out.median_us = Percentile(best, 0.5, 0.0);
+  out.p99_us = Percentile(best, 0.99, 0.0);
+  out.max_us = Percentile(best, 1.0, 0.0);
+  out.iterations_median = Percentile(iterations, 0.5, 0.0);
   std::map<int, std::vector<double>> times;
   for (std::size_t k = 0; k < best.size(); ++k) times[static_cast<int>(iterations[k])].push_back(best[k]);
   for (const auto& [it, us] : times)
-    out.by_iterations.push_back({it, static_cast<int>(us.size()), Percentile(us, 0.5)});
+    out.by_iterations.push_back({it, static_cast<int>(us.size()), Percentile(us, 0.5, 0.0)});
   return out;
 }
 
@@ -339,14 +333,14 @@ SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int p
     iterations.swap(its);
     out.ticks = static_cast<int>(best.size());
   }
-  out.median_us = Percentile(best, 0.5);
-  out.p99_us = Percentile(best, 0.99);
-  out.max_us = Percentile(best, 1.0);
-  out.iterations_median = Percentile(iterations, 0.5);
+  out.median_us = Percentile(best, 0.5, 0.0);
+  out.p99_us = Percentile(best, 0.99, 0.0);
+  out.max_us = Percentile(best, 1.0, 0.0);
+  out.iterations_median = Percentile(iterations, 0.5, 0.0);
   std::map<int, std::vector<double>> times;
   for (std::size_t k = 0; k < best.size(); ++k) times[static_cast<int>(iterations[k])].push_back(best[k]);
   for (const auto& [it, us] : times)
-    out.by_iterations.push_back({it, static_cast<int>(us.size()), Percentile(us, 0.5)});
+    out.by_iterations.push_back({it, static_cast<int>(us.size()), Percentile(us, 0.5, 0.0)});
   return out;
 }
 

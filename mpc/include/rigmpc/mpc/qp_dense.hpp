@@ -138,11 +138,6 @@ class DenseQpSolver final : public QpSolver {
   const DenseSolveStats& last_stats() const noexcept { return stats_; }
   /// kAuto (default): the form by working-set size; kDual / kFree force one (box QPs only).
   void set_form(DenseForm form) noexcept { form_ = form; }
-  /// kAuto's switch points as fractions of n (after Setup; bench experiments).
-  void set_free_thresholds(double enter, double leave) noexcept {
-    free_enter_ = static_cast<int>(enter * n_);
-    free_leave_ = static_cast<int>(leave * n_);
-  }
   /// The unconstrained minimizer -H^-1 g of the current vectors (the floor of Solve()).
   void SolveUnconstrained(Eigen::Ref<Eigen::VectorXd> z) const noexcept;
 
@@ -164,6 +159,10 @@ class DenseQpSolver final : public QpSolver {
   int Affordable(int iterations, int want) noexcept;  // changes that fit the cap (charges them)
   void RemoveFromWorkingSet(int position) noexcept;
   // The free-variable form (box QPs).
+  void set_free_thresholds(double enter, double leave) noexcept {  // kAuto's switch points, fractions of n
+    free_enter_ = static_cast<int>(enter * n_);
+    free_leave_ = static_cast<int>(leave * n_);
+  }
   bool WantsFree(int w) const noexcept;  // whether a working set of w rows should use it
   bool SwitchToFree() noexcept;          // builds the factor of H_FF for the current W
   bool BuildFreeFactor() noexcept;

@@ -1,13 +1,13 @@
 #pragma once
 // The scenario files next to a rig config (CONFIG_DIR/scenarios/*.yaml, sorted), the default of the
-// subcommands that run many scenarios.
+// subcommands that run many scenarios and of the benchmarks' closed-loop sequences.
 #include <algorithm>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-namespace rigmpc::app {
+namespace rigmpc {
 
 /// `command` names the caller in the error when there are none; `requirement_only` leaves out
 /// demo.yaml (the main job's tour, not a requirement scenario).
@@ -25,4 +25,4 @@ inline std::vector<std::string> ScenarioFiles(const std::string& config, const s
   return files;
 }
 
-}  // namespace rigmpc::app
+}  // namespace rigmpc
