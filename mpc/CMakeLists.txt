@@ -10,3 +10,6 @@ target_include_directories(rigmpc_suitesparse SYSTEM INTERFACE ${SUITESPARSE_INC
 target_link_libraries(rigmpc_suitesparse INTERFACE ${SUITESPARSE_LDL_LIBRARY} ${SUITESPARSE_AMD_LIBRARY}
                       ${SUITESPARSE_CONFIG_LIBRARY})
 rigmpc_library(mpc DEPS rigmpc_model Eigen3::Eigen PkgConfig::IPOPT rigmpc_suitesparse)
+# `#pragma omp simd` in the dense solver's kernels (reductions over a few short rows, vectorized
+# without -ffast-math); only the pragma, no OpenMP runtime.
+target_compile_options(rigmpc_mpc PRIVATE -fopenmp-simd)

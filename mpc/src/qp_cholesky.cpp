@@ -30,15 +30,60 @@ void UpdatableCholesky::Reserve(int capacity) {
 }
 
 void UpdatableCholesky::Forward(double* x) const noexcept {
-  for (int i = 0; i < size_; ++i) {
-    const double* r = Row(i);
-    x[i] = (x[i] - Dot(r, x, i)) * inv_[static_cast<std::size_t>(i)];
+  // Four rows per step: their dot products with the solved prefix x(0:i) in one pass (four
+  // independent accumulations), then the 4 x 4 triangle. One row at a time chained each row's
+  // reduction and loop exit on the previous row's result.
+  const int k = size_;
+  int i = 0;
+  for (; i + 4 <= k; i += 4) {
+    const double* r0 = Row(i);
+    const double* r1 = Row(i + 1);
+    const double* r2 = Row(i + 2);
+    const double* r3 = Row(i + 3);
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+#pragma omp simd reduction(+ : s0, s1, s2, s3)
+    for (int p = 0; p < i; ++p) {
+      s0 += r0[p] * x[p];
+      s1 += r1[p] * x[p];
+      s2 += r2[p] * x[p];
+      s3 += r3[p] * x[p];
+    }
+    const auto u = static_cast<std::size_t>(i);
+    const double x0 = (x[i] - s0) * inv_[u];
+    const double x1 = (x[i + 1] - s1 - r1[i] * x0) * inv_[u + 1];
+    const double x2 = (x[i + 2] - s2 - r2[i] * x0 - r2[i + 1] * x1) * inv_[u + 2];
+    const double x3 = (x[i + 3] - s3 - r3[i] * x0 - r3[i + 1] * x1 - r3[i + 2] * x2) * inv_[u + 3];
+    x[i] = x0;
+    x[i + 1] = x1;
+    x[i + 2] = x2;
+    x[i + 3] = x3;
   }
+  for (; i < k; ++i) x[i] = (x[i] - Dot(Row(i), x, i)) * inv_[static_cast<std::size_t>(i)];
 }
 
 void UpdatableCholesky::Backward(double* x) const noexcept {
-  // L' x = y by columns of L' = rows of L: x_j = y_j / L_jj, then y_0..j-1 -= x_j L(j, 0..j-1).
-  for (int j = size_ - 1; j >= 0; --j) {
+  // L' x = y by columns of L' = rows of L, four at a time from the bottom: the 4 x 4 triangle of
+  // rows j-4..j-1, then y(0:j-4) -= their rows times their x in one pass (one row at a time made
+  // a pass per row, each reading the entry the previous pass had just stored).
+  int j = size_;
+  for (; j >= 4; j -= 4) {
+    const int a = j - 1, b = j - 2, c = j - 3, d = j - 4;
+    const double* ra = Row(a);
+    const double* rb = Row(b);
+    const double* rc = Row(c);
+    const double* rd = Row(d);
+    const double xa = x[a] * inv_[static_cast<std::size_t>(a)];
+    const double xb = (x[b] - ra[b] * xa) * inv_[static_cast<std::size_t>(b)];
+    const double xc = (x[c] - ra[c] * xa - rb[c] * xb) * inv_[static_cast<std::size_t>(c)];
+    const double xd = (x[d] - ra[d] * xa - rb[d] * xb - rc[d] * xc) * inv_[static_cast<std::size_t>(d)];
+    x[a] = xa;
+    x[b] = xb;
+    x[c] = xc;
+    x[d] = xd;
+#pragma omp simd
+    for (int i = 0; i < d; ++i) x[i] -= (xa * ra[i] + xb * rb[i]) + (xc * rc[i] + xd * rd[i]);
+  }
+  for (--j; j >= 0; --j) {
     const double* r = Row(j);
     const double xj = x[j] * inv_[static_cast<std::size_t>(j)];
     x[j] = xj;
@@ -75,21 +120,14 @@ int UpdatableCholesky::AppendBlock(const double* C, double* S, int b, double dep
   const auto B = static_cast<std::size_t>(b);
   double* X = x_.data();
   // X = L^-1 C with each column X_j contiguous (stride K), by forward substitution in dot-product
-  // form: x_ij = (c_ij - L_i,0:i X_j,0:i) / L_ii, the accumulation in registers. (The row-wise
-  // axpy form chained every update of a b-wide row through memory: store-forwarding stalls.)
+  // form (Forward()), the accumulation in registers. (The row-wise axpy form chained every update
+  // of a b-wide row through memory: store-forwarding stalls.)
   const auto K = static_cast<std::size_t>(std::max(k, 1));
   for (int j = 0; j < b; ++j) {
     double* xj = X + static_cast<std::size_t>(j) * K;
     for (int i = 0; i < k; ++i) xj[i] = C[static_cast<std::size_t>(i) * B + static_cast<std::size_t>(j)];
   }
-  for (int i = 0; i < k; ++i) {
-    const double* li = Row(i);
-    const double inv = inv_[static_cast<std::size_t>(i)];
-    for (int j = 0; j < b; ++j) {
-      double* xj = X + static_cast<std::size_t>(j) * K;
-      xj[i] = (xj[i] - Dot(li, xj, i)) * inv;
-    }
-  }
+  for (int j = 0; j < b; ++j) Forward(X + static_cast<std::size_t>(j) * K);
   // S := S - X'X (lower triangle, row j over columns 0..j).
   for (int j = 0; j < b; ++j) diag_[static_cast<std::size_t>(j)] = S[static_cast<std::size_t>(j) * B + static_cast<std::size_t>(j)];
   for (int j = 0; j < b; ++j) {
@@ -154,12 +192,13 @@ void UpdatableCholesky::Remove(int i, double* u) noexcept {
     double* rj = base + static_cast<std::size_t>(j) * stride_;
     const double a = rj[j], b = rj[j + 1];
     const double h = std::sqrt(a * a + b * b);  // entries of a Cholesky factor: no overflow
-    const double c = a / h, s = b / h;
+    const double inv_h = 1.0 / h;
+    const double c = a * inv_h, s = b * inv_h;
     c_[j] = c;
     s_[j] = s;
     rj[j] = h;
     rj[j + 1] = 0.0;
-    inv_[static_cast<std::size_t>(j)] = 1.0 / h;
+    inv_[static_cast<std::size_t>(j)] = inv_h;
     double* x = rj + stride_ + j;  // row j + 1, column j
     for (int q = j + 1; q + 1 < k; ++q, x += stride_) {
       const double x0 = x[0], x1 = x[1];

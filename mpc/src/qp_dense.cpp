@@ -128,6 +128,7 @@ void DenseQpSolver::Setup(const QpData& qp) {
   y_star_.setZero(n_);
   u_.setZero(n_ + 1);
   list_.assign(static_cast<std::size_t>(n_ + m_), 0);
+  violation_.assign(static_cast<std::size_t>(n_ + m_), 0.0);
   list_sign_.assign(static_cast<std::size_t>(n_ + m_), 0);
   block_c_.assign(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_) + 4, 0.0);
   block_s_.assign(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_) + 4, 0.0);
@@ -237,30 +238,42 @@ void DenseQpSolver::ComputePrimal() noexcept {
 
 int DenseQpSolver::MostViolated(bool skip_working_set, double* violation,
                                 std::int8_t* sign) noexcept {
-  int best = -1;
-  double worst = settings_.primal_tolerance;
+  // The bounds in one branch-free pass (vectorized), then the first index of the largest
+  // violation: a compare-and-branch per entry mispredicted on the working set's pattern.
+  // A NaN never wins (every comparison with it is false).
+  const int n = n_;
+  const double* z = z_.data();
+  const double* lo = lo_.data();
+  const double* hi = hi_.data();
+  const int* position = position_.data();
+  double* v = violation_.data();
+  constexpr double kSkipped = -std::numeric_limits<double>::infinity();
   double largest = 0.0;
-  auto consider = [&](int k, double v) {
-    if (skip_working_set && position_[k] >= 0) return;
-    const double below = lo_(k) - v;
-    const double above = v - hi_(k);
-    largest = std::max(largest, std::max(below, above));
-    if (below > worst) {
-      worst = below;
-      best = k;
-      *sign = -1;
-    }
-    if (above > worst) {
-      worst = above;
-      best = k;
-      *sign = 1;
-    }
-  };
-  for (int i = 0; i < n_; ++i) consider(i, z_(i));
-  for (int j = 0; j < m_; ++j) consider(n_ + j, RowDot(n_ + j, z_));
-  if (best >= 0 && lo_(best) == hi_(best)) *sign = 0;
-  *violation = best >= 0 ? worst : 0.0;
+#pragma omp simd reduction(max : largest)
+  for (int i = 0; i < n; ++i) {
+    const double below = lo[i] - z[i], above = z[i] - hi[i];
+    double vi = below > above ? below : above;
+    vi = skip_working_set && position[i] >= 0 ? kSkipped : vi;
+    v[i] = vi;
+    largest = vi > largest ? vi : largest;
+  }
+  for (int j = 0; j < m_; ++j) {
+    const int k = n + j;
+    const double r = RowDot(k, z_);
+    const double below = lo[k] - r, above = r - hi[k];
+    double vk = below > above ? below : above;
+    vk = skip_working_set && position[k] >= 0 ? kSkipped : vk;
+    v[k] = vk;
+    largest = vk > largest ? vk : largest;
+  }
   max_violation_ = largest;
+  *violation = 0.0;
+  if (!(largest > settings_.primal_tolerance)) return -1;
+  int best = 0;
+  while (v[best] != largest) ++best;
+  *violation = largest;
+  const double at = best < n ? z[best] : RowDot(best, z_);
+  *sign = lo[best] == hi[best] ? 0 : at > hi[best] ? 1 : -1;
   return best;
 }
 
@@ -304,8 +317,24 @@ bool DenseQpSolver::TryAppend(int k, std::int8_t sign) noexcept {
 int DenseQpSolver::CollectViolated(const Eigen::VectorXd& z, int limit) noexcept {
   // Every constraint that z violates joins the working set with a zero multiplier.
   const double tol = settings_.primal_tolerance;
-  int count = 0;
   limit = std::min(limit, n_ - w_size_);
+  if (m_ == 0 && limit >= n_ - w_size_) {
+    // Box QPs (the limit cannot bind: at most the n - |W| bounds outside W): a branch-free
+    // compaction, every entry written and the count advanced by the test.
+    const double* zp = z.data();
+    const double* lo = lo_.data();
+    const double* hi = hi_.data();
+    int count = 0;
+    for (int c = 0; c < n_; ++c) {
+      const bool above = zp[c] > hi[c] + tol;
+      const bool below = zp[c] < lo[c] - tol;
+      list_[count] = c;
+      list_sign_[count] = static_cast<std::int8_t>(lo[c] == hi[c] ? 0 : above ? 1 : -1);
+      count += (above || below) && position_[c] < 0 ? 1 : 0;
+    }
+    return count;
+  }
+  int count = 0;
   for (int c = 0; c < n_ + m_ && count < limit; ++c) {
     if (position_[c] >= 0) continue;
     const double v = RowDot(c, z);

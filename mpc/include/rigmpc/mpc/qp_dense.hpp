@@ -192,6 +192,7 @@ class DenseQpSolver final : public QpSolver {
   int w_size_{0};
   Eigen::VectorXd y_, y_star_, column_, row_;  // capacity n
   Eigen::VectorXd u_;  // L^-1 r_W, r_W = C_W z_unc - b_W, kept through appends and removals
+  std::vector<double> violation_;        // MostViolated: each constraint's violation (-inf: in W)
   std::vector<int> list_;                // constraints to append
   std::vector<std::int8_t> list_sign_;
   std::vector<double> block_c_, block_s_;  // block append: M(W, new), M(new, new)
