@@ -171,6 +171,7 @@ QpSequence ReadQpSequence(const std::string& path) {
       qp.H = MatrixFrom(pj.at("H"), where + ".H", n, n);
       const auto m = static_cast<Eigen::Index>(pj.at("A").size());
       qp.A = MatrixFrom(pj.at("A"), where + ".A", m, n);
+      qp.stage_vars = seq.stage_vars;
       seq.problems.push_back(qp);
     }
     int k = 0;

@@ -163,6 +163,7 @@ void CondensedMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out
     }
   }
 
+  qp.stage_vars = stage_vars_;
   QpSettings settings;
   settings.max_iterations = cfg_.max_iterations;
   out.solver = MakeQpSolver(cfg_.backend, settings);

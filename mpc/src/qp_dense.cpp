@@ -150,6 +150,7 @@ void DenseQpSolver::Setup(const QpData& qp) {
   hz_.setZero(n_);
   free_form_ = false;
   set_free_thresholds(kFreeEnterFraction, kFreeLeaveFraction);
+  stage_vars_ = m_ == 0 && qp.stage_vars > 0 && n_ % qp.stage_vars == 0 ? qp.stage_vars : 0;
   set_up_ = true;
 }
 
@@ -664,6 +665,44 @@ void DenseQpSolver::MoveToWarmSet() noexcept {
   y_.head(w_size_).setZero();
 }
 
+bool DenseQpSolver::SolvedSaturated() noexcept {
+  // Every channel's stage-0 move beyond a bound: z = that bound at every stage (qp_dense.hpp).
+  const int sv = stage_vars_;
+  const double tol = settings_.primal_tolerance;
+  for (int c = 0; c < sv; ++c) {
+    const bool above = z_unc_(c) > hi_(c) + tol, below = z_unc_(c) < lo_(c) - tol;
+    if (!above && !below) return false;
+    w_sign_[c] = above ? 1 : -1;
+  }
+  for (int i = 0; i < n_; ++i) {
+    const std::int8_t s = w_sign_[i % sv];
+    const double bound = s > 0 ? hi_(i) : lo_(i);
+    if (!std::isfinite(bound) || lo_(i) == hi_(i)) return false;
+    tmp_(i) = bound;
+  }
+  hz_.noalias() = H_ * tmp_;
+  bool optimal = true;
+  for (int i = 0; i < n_; ++i) {
+    const double y = -(g_(i) + hz_(i));
+    y_(i) = y;
+    optimal = optimal && w_sign_[i % sv] * y >= 0.0;
+  }
+  if (!optimal) return false;
+  // W = every bound, F empty: the free form's (empty) factor, so the next tick hot-starts from it.
+  ClearWorkingSet();
+  for (int i = 0; i < n_; ++i) {
+    w_index_[i] = i;
+    w_sign_[i] = w_sign_[i % sv];
+    position_[i] = i;
+    f_position_[i] = -1;
+  }
+  w_size_ = n_;
+  free_form_ = true;
+  z_ = tmp_;
+  stats_.saturated = 1;
+  return true;
+}
+
 void DenseQpSolver::RemoveFromWorkingSet(int position) noexcept {
   const int c = w_index_[position];
   if (!free_form_) chol_.Remove(position, u_.data());
@@ -715,6 +754,11 @@ QpResult DenseQpSolver::Solve() noexcept {
   // Batches pay off on box QPs; with general rows (rate limits, soft limits: many rows depend on
   // the bounds) they were measured to add changes (tests/qp random family): one at a time there.
   const bool batches = m_ == 0;
+  if (stage_vars_ > 0 && w_size_ == 0 && SolvedSaturated()) {
+    max_violation_ = 0.0;  // z is on the bounds
+    FinishOutputs(QpStatus::kSolved, &result);
+    return result;
+  }
   if (batches && seed_violated_ && (seed_always_ || w_size_ == 0)) SeedViolated();
   // The warm start's changes are charged too (not limited: at most n appends).
   // The warm start's factor work: growing the factor from `kept` to w rows is (w^3 - kept^3) / 6

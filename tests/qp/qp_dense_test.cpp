@@ -328,6 +328,111 @@ TEST(DenseQpSolver, FreeFormOnRandomBoxQpsMatchesTheDualForm) {
   }
 }
 
+// One cold QP of the synthetic family: from x0 toward the preview r, with the stage layout hint.
+QpData ColdMpcQp(const SyntheticMpcOptions& o, double x0, const Eigen::VectorXd& r) {
+  const SyntheticMpc mpc(o);
+  QpData qp = mpc.Fixed();
+  mpc.Update(x0, Eigen::Vector2d::Zero(), r, &qp);
+  qp.stage_vars = mpc.stage_vars();
+  return qp;
+}
+
+// The same QP solved with the layout hint and without it (stage_vars = 0: no saturation test).
+void ExpectSameAsWithoutTheHint(const QpData& qp, const DenseQpSolver& hinted, const QpResult& r) {
+  QpData plain = qp;
+  plain.stage_vars = 0;
+  DenseQpSolver reference;
+  reference.Setup(plain);
+  const QpResult expected = reference.Solve();
+  ASSERT_EQ(expected.status, QpStatus::kSolved);
+  ASSERT_EQ(r.status, QpStatus::kSolved);
+  EXPECT_EQ(reference.last_stats().saturated, 0);
+  EXPECT_LE(CheckKkt(qp, hinted.solution(), hinted.multipliers()).max(), 1e-8);
+  EXPECT_LE((hinted.solution() - reference.solution()).lpNorm<Eigen::Infinity>(), 1e-9);
+  EXPECT_LE((hinted.multipliers() - reference.multipliers()).lpNorm<Eigen::Infinity>(), 1e-7);
+  EXPECT_NEAR(r.objective, expected.objective, 1e-10 * (1.0 + std::abs(expected.objective)));
+}
+
+TEST(DenseQpSolver, SaturationTestSolvesAColdStepIntoEveryLimit) {
+  // From rest toward a reference far beyond what the limits reach: every move of the horizon at
+  // its upper limit is the solution, found by the one product of the test (no iterations), and
+  // the next, warm-started tick goes on from that working set.
+  SyntheticMpcOptions o;
+  o.horizon = 20;
+  o.u_max = 0.4;
+  const QpData qp = ColdMpcQp(o, 0.0, Eigen::VectorXd::Constant(o.horizon, 6.0));
+  DenseQpSolver s;
+  s.Setup(qp);
+  const QpResult r = s.Solve();
+  EXPECT_EQ(s.last_stats().saturated, 1);
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_EQ(r.active_constraints, qp.dims().n);
+  EXPECT_EQ(r.max_violation, 0.0);
+  EXPECT_TRUE((s.solution().array() == o.u_max).all());
+  ExpectSameAsWithoutTheHint(qp, s, r);
+
+  // The next tick (a little closer, hot-started from every bound): the same answer as a cold solve.
+  const QpData next = ColdMpcQp(o, 0.05, Eigen::VectorXd::Constant(o.horizon, 6.0));
+  s.ShiftWarmStart(qp.stage_vars, 0);
+  s.UpdateVectors(next.g, next.lb, next.ub, next.lbA, next.ubA);
+  const QpResult r2 = s.Solve();
+  EXPECT_EQ(s.last_stats().saturated, 0);  // warm: the test is for cold starts only
+  ExpectSameAsWithoutTheHint(next, s, r2);
+}
+
+TEST(DenseQpSolver, SaturationTestFailsOverToTheIterationWhenALimitIsNotOptimal) {
+  // A short pulse in the preview: both inputs leave the box at stage 0 (the test runs), but the
+  // later moves come back inside (the test's multipliers have the wrong sign somewhere), so the
+  // usual iteration gives the answer, the same as without the layout hint.
+  SyntheticMpcOptions o;
+  o.horizon = 20;
+  o.u_max = 0.4;
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(o.horizon);
+  r.head(2).setConstant(3.0);
+  const QpData qp = ColdMpcQp(o, 0.0, r);
+  DenseQpSolver s;
+  s.Setup(qp);
+  const QpResult result = s.Solve();
+  EXPECT_EQ(s.last_stats().saturated, 0);
+  EXPECT_GT(result.active_constraints, 0);
+  EXPECT_LT(result.active_constraints, qp.dims().n);
+  Eigen::VectorXd z_unc(qp.dims().n);
+  s.SolveUnconstrained(z_unc);
+  EXPECT_GT(z_unc(0), o.u_max);  // the test really ran: both channels beyond the limit at stage 0
+  EXPECT_GT(z_unc(1), o.u_max);
+  ExpectSameAsWithoutTheHint(qp, s, result);
+}
+
+TEST(DenseQpSolver, SaturationTestNeverChangesTheAnswerOnRandomQps) {
+  // The random family (plants, weights, limits, states), box QPs and QPs with rows (where the hint
+  // is ignored): with the hint, the same solution as without it.
+  int saturated = 0;
+  for (std::uint32_t seed = 1; seed <= 80; ++seed) {
+    for (bool rows : {false, true}) {
+      testing::NamedQp p = testing::RandomMpcQp(seed, rows);
+      SCOPED_TRACE(p.name);
+      p.qp.stage_vars = p.stage_vars;
+      QpSettings uncapped;
+      uncapped.max_iterations = 20000;
+      DenseQpSolver s(uncapped);
+      s.Setup(p.qp);
+      const QpResult r = s.Solve();
+      saturated += s.last_stats().saturated;
+      if (rows) {
+        EXPECT_EQ(s.last_stats().saturated, 0);
+      }
+      QpData plain = p.qp;
+      plain.stage_vars = 0;
+      DenseQpSolver reference(uncapped);
+      reference.Setup(plain);
+      const QpResult expected = reference.Solve();
+      ASSERT_EQ(r.status, expected.status);
+      EXPECT_LE((s.solution() - reference.solution()).lpNorm<Eigen::Infinity>(), 1e-9);
+    }
+  }
+  std::printf("saturation test answered %d of 160 random QPs\n", saturated);
+}
+
 TEST(UpdatableCholesky, BlockAppendMatchesSingleAppendsAndKeepsU) {
   std::mt19937 rng(7);
   std::normal_distribution<double> nd;

@@ -42,6 +42,12 @@
 // has fewer than 0.45 n rows. Same iterates, same termination, same results (tests compare the
 // forms); with general rows only the dual form.
 //
+// Saturation test (box QPs with QpData::stage_vars): a cold start (no warm set) at which z_unc
+// violates a bound at stage 0 in every input channel (a large step from rest: every move at its
+// limit is the likely answer) first tries z = that bound in every stage: one product H z, and when
+// every multiplier -(g + H z)_i has its side's sign, z is the KKT point (W = all bounds, an empty
+// free set) and the solve ends there. Otherwise it costs that product and the method runs as usual.
+//
 // Subproblem: u = L^-1 r_W is kept through every append (one entry) and removal (the deletion's
 // Givens rotations), so each step is one back substitution for y* plus the primal update
 // z = z_unc - G_W y* (O(|W|^2 + n |W|)); no refactorization after a change.
@@ -92,6 +98,7 @@ struct DenseSolveStats {
   int working_set{0};   // final working-set size
   int free_form{0};     // 1 when the solve ended in the free-variable form
   int form_switches{0}; // dual -> free switches (factor of H_FF built)
+  int saturated{0};     // 1 when the saturation test gave the solution (every bound active)
 };
 
 /// Which factorization the dense solver iterates on (DenseQpSolver::set_form; tests, bench).
@@ -172,6 +179,7 @@ class DenseQpSolver final : public QpSolver {
   int AppendListFree(int count) noexcept;
   bool MoveToWarmSetFree() noexcept;     // false: the warm set asks for the dual form
   void FreeSubproblem() noexcept;        // y_star_ and the subproblem's primal in tmp_
+  bool SolvedSaturated() noexcept;       // the saturation test (QpData::stage_vars)
   void FinishOutputs(QpStatus status, QpResult* result) noexcept;
   void FallbackOutputs(QpStatus status, QpResult* result) noexcept;
 
@@ -221,6 +229,7 @@ class DenseQpSolver final : public QpSolver {
   std::vector<int> f_position_;  // free position of each variable, -1 in W
   int f_size_{0};
   Eigen::VectorXd rhs_, hz_;
+  int stage_vars_{0};  // QpData::stage_vars for a box QP that it divides, else 0
 };
 
 }  // namespace rigmpc

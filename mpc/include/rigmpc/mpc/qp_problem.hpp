@@ -30,6 +30,9 @@ struct QpData {
   Eigen::VectorXd lb, ub;  // n
   Eigen::MatrixXd A;       // m x n (m = 0: A may be 0 x n or empty)
   Eigen::VectorXd lbA, ubA;  // m
+  /// Optional layout hint: z is stage-major with this many variables per stage (0: no layout).
+  /// Results never depend on it; the dense solver uses it for its saturation test.
+  int stage_vars{0};
 
   QpDims dims() const { return {static_cast<int>(H.rows()), static_cast<int>(A.rows())}; }
 };
