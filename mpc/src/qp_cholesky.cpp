@@ -187,19 +187,37 @@ void UpdatableCholesky::Remove(int i, double* u) noexcept {
   // another (a chain of rotations along one row would wait on each rotation's result).
   for (int q = i; q + 1 < k; ++q)
     std::memcpy(RowPtr(q), Row(q + 1), sizeof(double) * static_cast<std::size_t>(q + 2));
+  // The rotations form a chain (rotation j needs row j's pivot pair after rotation j - 1). It runs
+  // on a_j (row j's entry j after rotation j - 1) and h2_j = a_j^2 + b_j^2 (b_j: its entry j + 1,
+  // which no earlier rotation touches) without waiting on the square root: with row j + 1's entries
+  // x0 (column j, rotated up to j - 1) and x1 (column j + 1),
+  //   t = a_j x1 - b_j x0 = h_j a_{j+1},   h2_{j+1} = t^2 / h2_j + b_{j+1}^2,   a_{j+1} = t / h_j,
+  // so h2 advances by a division and the square roots, which only the rows below need, overlap.
   double* base = a_.data();
+  double a = 0.0, h2 = 0.0;
+  if (i + 1 < k) {
+    const double* ri = Row(i);
+    a = ri[i];
+    h2 = a * a + ri[i + 1] * ri[i + 1];
+  }
   for (int j = i; j + 1 < k; ++j) {
     double* rj = base + static_cast<std::size_t>(j) * stride_;
-    const double a = rj[j], b = rj[j + 1];
-    const double h = std::sqrt(a * a + b * b);  // entries of a Cholesky factor: no overflow
+    const double b = rj[j + 1];
+    const double h = std::sqrt(h2);  // entries of a Cholesky factor: no overflow
     const double inv_h = 1.0 / h;
     const double c = a * inv_h, s = b * inv_h;
+    double* x = rj + stride_ + j;  // row j + 1, column j
+    if (j + 2 < k) {
+      const double t = a * x[1] - b * x[0];
+      const double b_next = x[2];
+      h2 = t * t / h2 + b_next * b_next;
+      a = t * inv_h;
+    }
     c_[j] = c;
     s_[j] = s;
     rj[j] = h;
     rj[j + 1] = 0.0;
     inv_[static_cast<std::size_t>(j)] = inv_h;
-    double* x = rj + stride_ + j;  // row j + 1, column j
     for (int q = j + 1; q + 1 < k; ++q, x += stride_) {
       const double x0 = x[0], x1 = x[1];
       x[0] = c * x0 + s * x1;
