@@ -61,6 +61,52 @@ void UpdatableCholesky::Forward(double* x) const noexcept {
   for (; i < k; ++i) x[i] = (x[i] - Dot(Row(i), x, i)) * inv_[static_cast<std::size_t>(i)];
 }
 
+void UpdatableCholesky::ForwardPair(double* x, double* y) const noexcept {
+  // Forward() on two right-hand sides at once: each row of L loaded once, eight accumulations.
+  const int k = size_;
+  int i = 0;
+  for (; i + 4 <= k; i += 4) {
+    const double* r0 = Row(i);
+    const double* r1 = Row(i + 1);
+    const double* r2 = Row(i + 2);
+    const double* r3 = Row(i + 3);
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, t0 = 0.0, t1 = 0.0, t2 = 0.0, t3 = 0.0;
+#pragma omp simd reduction(+ : s0, s1, s2, s3, t0, t1, t2, t3)
+    for (int p = 0; p < i; ++p) {
+      s0 += r0[p] * x[p];
+      s1 += r1[p] * x[p];
+      s2 += r2[p] * x[p];
+      s3 += r3[p] * x[p];
+      t0 += r0[p] * y[p];
+      t1 += r1[p] * y[p];
+      t2 += r2[p] * y[p];
+      t3 += r3[p] * y[p];
+    }
+    const auto u = static_cast<std::size_t>(i);
+    const double x0 = (x[i] - s0) * inv_[u];
+    const double y0 = (y[i] - t0) * inv_[u];
+    const double x1 = (x[i + 1] - s1 - r1[i] * x0) * inv_[u + 1];
+    const double y1 = (y[i + 1] - t1 - r1[i] * y0) * inv_[u + 1];
+    const double x2 = (x[i + 2] - s2 - r2[i] * x0 - r2[i + 1] * x1) * inv_[u + 2];
+    const double y2 = (y[i + 2] - t2 - r2[i] * y0 - r2[i + 1] * y1) * inv_[u + 2];
+    const double x3 = (x[i + 3] - s3 - r3[i] * x0 - r3[i + 1] * x1 - r3[i + 2] * x2) * inv_[u + 3];
+    const double y3 = (y[i + 3] - t3 - r3[i] * y0 - r3[i + 1] * y1 - r3[i + 2] * y2) * inv_[u + 3];
+    x[i] = x0;
+    x[i + 1] = x1;
+    x[i + 2] = x2;
+    x[i + 3] = x3;
+    y[i] = y0;
+    y[i + 1] = y1;
+    y[i + 2] = y2;
+    y[i + 3] = y3;
+  }
+  for (; i < k; ++i) {
+    const double* r = Row(i);
+    x[i] = (x[i] - Dot(r, x, i)) * inv_[static_cast<std::size_t>(i)];
+    y[i] = (y[i] - Dot(r, y, i)) * inv_[static_cast<std::size_t>(i)];
+  }
+}
+
 void UpdatableCholesky::Backward(double* x) const noexcept {
   // L' x = y by columns of L' = rows of L, four at a time from the bottom: the 4 x 4 triangle of
   // rows j-4..j-1, then y(0:j-4) -= their rows times their x in one pass (one row at a time made
@@ -127,7 +173,10 @@ int UpdatableCholesky::AppendBlock(const double* C, double* S, int b, double dep
     double* xj = X + static_cast<std::size_t>(j) * K;
     for (int i = 0; i < k; ++i) xj[i] = C[static_cast<std::size_t>(i) * B + static_cast<std::size_t>(j)];
   }
-  for (int j = 0; j < b; ++j) Forward(X + static_cast<std::size_t>(j) * K);
+  int j0 = 0;
+  for (; j0 + 2 <= b; j0 += 2)
+    ForwardPair(X + static_cast<std::size_t>(j0) * K, X + static_cast<std::size_t>(j0 + 1) * K);
+  if (j0 < b) Forward(X + static_cast<std::size_t>(j0) * K);
   // S := S - X'X (lower triangle, row j over columns 0..j).
   for (int j = 0; j < b; ++j) diag_[static_cast<std::size_t>(j)] = S[static_cast<std::size_t>(j) * B + static_cast<std::size_t>(j)];
   for (int j = 0; j < b; ++j) {

@@ -56,6 +56,7 @@ class UpdatableCholesky {
 
  private:
   void Forward(double* x) const noexcept;
+  void ForwardPair(double* x, double* y) const noexcept;  // Forward(x), Forward(y) in one pass
   void Backward(double* x) const noexcept;
   double* RowPtr(int i) noexcept { return a_.data() + static_cast<std::size_t>(i) * stride_; }
 
