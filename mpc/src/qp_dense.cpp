@@ -37,7 +37,7 @@ double IterationUs(int n, int m, int w, int nnz) noexcept {
   return kMargin * (kIterationUs0 + kIterationUsPerVar * n + kIterationUsPerNW * n * static_cast<double>(w) +
                     kUsPerRow * m + kUsPerNnz * nnz);
 }
-// WarmSign() of a constraint the warm set does not hold.
+// want_[c] of a constraint the warm set does not hold.
 constexpr std::int8_t kNotWanted = 2;
 
 // The free-variable form (qp_dense.hpp) above this fraction of n active bounds; a solve whose
@@ -136,6 +136,7 @@ void DenseQpSolver::Setup(const QpData& qp) {
   column_.setZero(n_);
   row_.setZero(n_);
   warm_.assign(static_cast<std::size_t>(n_ + m_), ActiveSide::kInactive);
+  want_.assign(static_cast<std::size_t>(n_ + m_), 0);
   warm_requested_ = false;
   out_index_.assign(static_cast<std::size_t>(n_), -1);
   out_count_ = 0;
@@ -524,7 +525,7 @@ bool DenseQpSolver::MoveToWarmSetFree() noexcept {
   double update_cost = 0.0;
   if (free_form_) {
     for (int c = 0; c < n_; ++c) {
-      const bool want = WarmSign(c) != kNotWanted;
+      const bool want = want_[c] != kNotWanted;
       if (want && position_[c] < 0) {
         const double tail = static_cast<double>(f_size_ - f_position_[c]);
         update_cost += 2.0 * tail * tail;
@@ -539,11 +540,11 @@ bool DenseQpSolver::MoveToWarmSetFree() noexcept {
     if (!rebuild) {
       // Deletes first (the factor shrinks), then the appends.
       for (int c = 0; c < n_; ++c)
-        if (WarmSign(c) != kNotWanted && position_[c] < 0) RemoveFromFree(c);
+        if (want_[c] != kNotWanted && position_[c] < 0) RemoveFromFree(c);
       for (int p = 0; p < w_size_; ++p) position_[w_index_[p]] = -1;
       w_size_ = 0;
       for (int c = 0; c < n_; ++c) {
-        const std::int8_t s = WarmSign(c);
+        const std::int8_t s = want_[c];
         if (s != kNotWanted) {
           AppendToWorkingSetList(c, s);
         } else if (f_position_[c] < 0 && !AddToFree(c)) {
@@ -559,7 +560,7 @@ bool DenseQpSolver::MoveToWarmSetFree() noexcept {
   for (int p = 0; p < w_size_; ++p) position_[w_index_[p]] = -1;
   w_size_ = 0;
   for (int c = 0; c < n_; ++c) {
-    const std::int8_t s = WarmSign(c);
+    const std::int8_t s = want_[c];
     if (s != kNotWanted) AppendToWorkingSetList(c, s);
   }
   stats_.warm_appends = w_size_;
@@ -596,19 +597,27 @@ void DenseQpSolver::FreeSubproblem() noexcept {
   }
 }
 
-std::int8_t DenseQpSolver::WarmSign(int c) const noexcept {
-  if (warm_[c] == ActiveSide::kInactive) return kNotWanted;
-  const bool upper = warm_[c] == ActiveSide::kUpper;
-  if (std::isinf(upper ? hi_(c) : lo_(c))) return kNotWanted;
-  if (lo_(c) == hi_(c)) return 0;
-  return upper ? 1 : -1;
+int DenseQpSolver::FillWarmSigns() noexcept {
+  // want_[c]: the working-set sign the warm set asks for (kNotWanted: not in it, or its side has
+  // no bound), for every constraint at once and branch-free; returns how many bounds it holds.
+  const int total = n_ + m_;
+  int bounds = 0;
+  for (int c = 0; c < total; ++c) {
+    const ActiveSide side = warm_[c];
+    const bool upper = side == ActiveSide::kUpper;
+    const double bound = upper ? hi_(c) : lo_(c);
+    const bool wanted = side != ActiveSide::kInactive && std::abs(bound) < std::numeric_limits<double>::infinity();
+    const std::int8_t sign = lo_(c) == hi_(c) ? 0 : upper ? 1 : -1;
+    want_[c] = wanted ? sign : kNotWanted;
+    bounds += wanted && c < n_ ? 1 : 0;
+  }
+  return bounds;
 }
 
 void DenseQpSolver::MoveToWarmSet() noexcept {
+  const int seed = FillWarmSigns();
   // Box QPs whose warm set holds most bounds: the free form (hysteresis on the form kept).
   if (m_ == 0 && form_ != DenseForm::kDual) {
-    int seed = 0;
-    for (int c = 0; c < n_; ++c) seed += WarmSign(c) != kNotWanted ? 1 : 0;
     const bool free = form_ == DenseForm::kFree || (free_form_ ? seed >= free_leave_ : seed > free_enter_);
     if (free) {
       if (MoveToWarmSetFree()) {
@@ -627,7 +636,7 @@ void DenseQpSolver::MoveToWarmSet() noexcept {
   int kept = 0;
   double delete_cost = 0.0;
   for (int p = 0; p < w_size_; ++p) {
-    if (WarmSign(w_index_[p]) != kNotWanted) {
+    if (want_[w_index_[p]] != kNotWanted) {
       ++kept;
     } else {
       const double tail = static_cast<double>(w_size_ - p);
@@ -640,7 +649,7 @@ void DenseQpSolver::MoveToWarmSet() noexcept {
     ++stats_.rebuilds;
   }
   for (int p = w_size_ - 1; p >= 0; --p) {
-    const std::int8_t s = WarmSign(w_index_[p]);
+    const std::int8_t s = want_[w_index_[p]];
     if (s == kNotWanted) {
       RemoveFromWorkingSet(p);
       ++stats_.warm_removals;
@@ -655,7 +664,7 @@ void DenseQpSolver::MoveToWarmSet() noexcept {
   int count = 0;
   for (int c = 0; c < n_ + m_ && count < n_; ++c) {
     if (position_[c] >= 0) continue;
-    const std::int8_t s = WarmSign(c);
+    const std::int8_t s = want_[c];
     if (s == kNotWanted) continue;
     list_[count] = c;
     list_sign_[count] = s;

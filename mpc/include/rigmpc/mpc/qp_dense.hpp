@@ -156,7 +156,7 @@ class DenseQpSolver final : public QpSolver {
   // The most violated constraint (-1 if none beyond the tolerance); sets max_violation_.
   int MostViolated(bool skip_working_set, double* violation, std::int8_t* sign) noexcept;
   void ClearWorkingSet() noexcept;
-  std::int8_t WarmSign(int c) const noexcept;  // working-set sign the warm set asks for
+  int FillWarmSigns() noexcept;  // want_ from the warm set; returns how many bounds it holds
   void MoveToWarmSet() noexcept;
   bool TryAppend(int k, std::int8_t sign) noexcept;  // false when the row depends on W
   double SubproblemRhs(int c, std::int8_t sign) const noexcept;  // c' z_unc - b_c
@@ -207,6 +207,7 @@ class DenseQpSolver final : public QpSolver {
   Eigen::VectorXd block_r_;
 
   std::vector<ActiveSide> warm_;
+  std::vector<std::int8_t> want_;  // FillWarmSigns: the sign the warm set asks for, or kNotWanted
   bool warm_requested_{false};
   std::vector<int> out_index_;  // constraints with a nonzero entry in the outputs
   int out_count_{0};
