@@ -238,20 +238,6 @@ const QpSequence& ClosedLoopSequence(int horizon) {
   return cache.emplace(horizon, RecordQpSequence(setup, mpc, scenarios)).first->second;
 }
 
-// The MPC's warm start (CondensedMpc::BuildWarmStart): the last solution's active set shifted by
-// one stage, the last stage repeated, into whichever region's solver runs next.
-void ShiftInto(const QpSolver& from, QpSolver& to, int stage_vars, int stage_rows,
-               std::vector<ActiveSide>& warm) {
-  const std::span<const ActiveSide> old = from.active_set();
-  const int n = from.dims().n, m = from.dims().m_general;
-  const int stage_n = n - n % stage_vars;
-  for (int k = 0; k < n; ++k)
-    warm[k] = k < stage_n ? old[std::min(k + stage_vars, stage_n - stage_vars + k % stage_vars)] : old[k];
-  for (int k = 0; k < m; ++k)
-    warm[n + k] = old[n + std::min(k + stage_rows, m - stage_rows + k % std::max(stage_rows, 1))];
-  to.SetWarmStart(warm);
-}
-
 void BM_DenseClosedLoop(benchmark::State& state) {
   const int horizon = static_cast<int>(state.range(0));
   const QpSequence& seq = ClosedLoopSequence(horizon);
@@ -280,7 +266,7 @@ void BM_DenseClosedLoop(benchmark::State& state) {
         const QpSequenceTick& t = seq.ticks[k];
         DenseQpSolver& s = *solvers[static_cast<std::size_t>(t.qp)];
         s.UpdateVectors(t.g, t.lb, t.ub, t.lbA, t.ubA);
-        if (last >= 0) ShiftInto(*solvers[static_cast<std::size_t>(last)], s, seq.stage_vars, seq.stage_rows, warm);
+        if (last >= 0) ShiftActiveSetInto(*solvers[static_cast<std::size_t>(last)], s, seq.stage_vars, seq.stage_rows, warm);
         last = t.qp;
         const auto t0 = std::chrono::steady_clock::now();
         const QpResult r = s.Solve();
@@ -385,7 +371,7 @@ void BM_DenseHardTicks(benchmark::State& state) {
       const QpSequenceTick& t = seq.ticks[k];
       DenseQpSolver& s = solvers[static_cast<std::size_t>(t.qp)];
       s.UpdateVectors(t.g, t.lb, t.ub, t.lbA, t.ubA);
-      if (last >= 0) ShiftInto(solvers[static_cast<std::size_t>(last)], s, seq.stage_vars, seq.stage_rows, warm);
+      if (last >= 0) ShiftActiveSetInto(solvers[static_cast<std::size_t>(last)], s, seq.stage_vars, seq.stage_rows, warm);
       last = t.qp;
       DenseQpSolver before = s;
       const QpResult r = s.Solve();

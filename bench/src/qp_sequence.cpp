@@ -103,6 +103,18 @@ Eigen::MatrixXd MatrixFrom(const nlohmann::json& j, const std::string& where, Ei
 
 }  // namespace
 
+void ShiftActiveSetInto(const QpSolver& from, QpSolver& to, int stage_vars, int stage_rows,
+                        std::vector<ActiveSide>& warm) {
+  const std::span<const ActiveSide> old = from.active_set();
+  const int n = from.dims().n, m = from.dims().m_general;
+  const int stage_n = n - n % stage_vars;
+  for (int k = 0; k < n; ++k)
+    warm[k] = k < stage_n ? old[std::min(k + stage_vars, stage_n - stage_vars + k % stage_vars)] : old[k];
+  for (int k = 0; k < m; ++k)
+    warm[n + k] = old[n + std::min(k + stage_rows, m - stage_rows + k % std::max(stage_rows, 1))];
+  to.SetWarmStart(warm);
+}
+
 QpSequence RecordQpSequence(const SimulationSetup& setup, MpcConfig mpc, const std::vector<Scenario>& scenarios) {
   QpSequence seq;
   if (mpc.backend == "sparse") mpc.backend = "dense";  // the condensed QPs are what is recorded
@@ -225,6 +237,7 @@ SolveTiming TimeSparseMpc(const QpSequence& seq, int passes) {
   SparseMpc mpc(seq.plant, cfg);
   std::vector<double> best(seq.ticks.size(), std::numeric_limits<double>::infinity());
   std::vector<double> iterations(seq.ticks.size(), 0.0);
+  std::vector<ActiveSide> warm(seq.problems.empty() ? 0 : static_cast<std::size_t>(seq.problems[0].dims().constraints()));
   Eigen::VectorXd v(2 * seq.horizon), w;
   const int sv = seq.stage_vars;
   for (int pass = 0; pass < passes; ++pass) {
@@ -290,6 +303,7 @@ SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int p
   }
   std::vector<double> best(seq.ticks.size(), std::numeric_limits<double>::infinity());
   std::vector<double> iterations(seq.ticks.size(), 0.0);
+  std::vector<ActiveSide> warm(seq.problems.empty() ? 0 : static_cast<std::size_t>(seq.problems[0].dims().constraints()));
   Eigen::VectorXd work(seq.problems.empty() ? 0 : seq.problems[0].H.rows());
   double sink = 0.0;
   for (int pass = 0; pass < passes; ++pass) {
@@ -299,7 +313,13 @@ SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int p
       const QpSequenceTick& t = seq.ticks[k];
       QpSolver& s = *solvers[static_cast<std::size_t>(t.qp)];
       s.UpdateVectors(t.g, t.lb, t.ub, t.lbA, t.ubA);
-      if (t.qp == last_qp) s.ShiftWarmStart(seq.stage_vars, seq.stage_rows);
+      // As the MPC: the last tick's active set shifted, into the other region's solver too (a
+      // backend without SetWarmStart() starts that one cold).
+      if (t.qp == last_qp) {
+        s.ShiftWarmStart(seq.stage_vars, seq.stage_rows);
+      } else if (last_qp >= 0) {
+        ShiftActiveSetInto(*solvers[static_cast<std::size_t>(last_qp)], s, seq.stage_vars, seq.stage_rows, warm);
+      }
       last_qp = t.qp;
       const auto t0 = Clock::now();
       if (floor_matvec) {

@@ -44,8 +44,8 @@ constexpr std::int8_t kNotWanted = 2;
 // warm set has fewer than kFreeLeaveFraction n rows starts in the dual form (hysteresis, so that
 // a factor kept from the last tick is not thrown away for a one-row difference). Measured on the
 // N = 20 closed-loop sequence (bench/qp_bench.cpp DenseClosedLoop).
-constexpr double kFreeEnterFraction = 0.65;
-constexpr double kFreeLeaveFraction = 0.45;
+constexpr double kFreeEnterFraction = 0.6;
+constexpr double kFreeLeaveFraction = 0.35;
 
 }  // namespace
 

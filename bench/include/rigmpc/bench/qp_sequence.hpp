@@ -70,6 +70,12 @@ struct SolveTiming {
   std::vector<ByIterations> by_iterations;
 };
 
+/// The MPC's warm start (CondensedMpc::BuildWarmStart): `from`'s last active set shifted by one
+/// stage, the last stage repeated, as the warm start of `to` (the solver of whichever region runs
+/// next, `from` itself within a region). `warm` is scratch of size n + m.
+void ShiftActiveSetInto(const QpSolver& from, QpSolver& to, int stage_vars, int stage_rows,
+                        std::vector<ActiveSide>& warm);
+
 /// Times `backend` on every tick of the sequence (`passes` times; per-tick minimum over passes),
 /// warm-started from the previous tick's active set as the MPC does. "matvec" and "unconstrained"
 /// time the floors: one Hessian-vector product and the unconstrained solve.
