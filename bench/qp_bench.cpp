@@ -335,15 +335,15 @@ void BM_DenseClosedLoop(benchmark::State& state) {
   if (const char* log = std::getenv("RIGMPC_QP_LOG")) {
     if (FILE* f = std::fopen(log, "w")) {
       std::fprintf(f, "tick,region,min_us,median_us,first_us,max_us,iterations,status,warm_kept,warm_appends,"
-                      "warm_removals,appends,removals,rebuilds,dependent,working_set,objective_gap,seeded,subproblems,batch_rounds,charged_us\n");
+                      "warm_removals,appends,removals,rebuilds,dependent,working_set,objective_gap,seeded,subproblems,batch_rounds,charged_us,free_form,form_switches,saturated\n");
       for (std::size_t k = 0; k < ticks; ++k) {
         const DenseSolveStats& x = stats[k];
         const double worst = *std::max_element(us.begin() + static_cast<std::ptrdiff_t>(k * kPasses),
                                                us.begin() + static_cast<std::ptrdiff_t>((k + 1) * kPasses));
-        std::fprintf(f, "%zu,%d,%.3f,%.3f,%.3f,%.3f,%d,%s,%d,%d,%d,%d,%d,%d,%d,%d,%.3g,%d,%d,%d,%.3f\n", k, seq.ticks[k].qp,
+        std::fprintf(f, "%zu,%d,%.3f,%.3f,%.3f,%.3f,%d,%s,%d,%d,%d,%d,%d,%d,%d,%d,%.3g,%d,%d,%d,%.3f,%d,%d,%d\n", k, seq.ticks[k].qp,
                      best[k], median[k], raw[k], worst, iterations[k], ToString(status[k]), x.warm_kept,
                      x.warm_appends, x.warm_removals, x.appends, x.removals, x.rebuilds, x.dependent,
-                     x.working_set, gap[k], x.seeded, x.subproblems, x.batch_rounds, charged[k]);
+                     x.working_set, gap[k], x.seeded, x.subproblems, x.batch_rounds, charged[k], x.free_form, x.form_switches, x.saturated);
       }
       std::fclose(f);
     }
