@@ -42,11 +42,14 @@
 // has fewer than 0.45 n rows. Same iterates, same termination, same results (tests compare the
 // forms); with general rows only the dual form.
 //
-// Saturation test (box QPs with QpData::stage_vars): a cold start (no warm set) at which z_unc
-// violates a bound at stage 0 in every input channel (a large step from rest: every move at its
-// limit is the likely answer) first tries z = that bound in every stage: one product H z, and when
-// every multiplier -(g + H z)_i has its side's sign, z is the KKT point (W = all bounds, an empty
-// free set) and the solve ends there. Otherwise it costs that product and the method runs as usual.
+// Saturation test (box QPs with QpData::stage_vars): a solve whose working set is empty after the
+// warm start (cold, or the last tick was unconstrained) and whose z_unc leaves the box at stage 0
+// in every input channel (a large step from rest: every move at its limit is the likely answer)
+// first tries z = that bound in every stage: one product H z, and when every multiplier
+// -(g + H z)_i has its side's sign, z is the KKT point (W = all bounds, an empty free set) and the
+// solve ends there. Otherwise it costs that product and the method runs as usual. (On the N = 20
+// closed-loop sequence it answers the first tick of the -6 -> 6 V scenario, 35 appends and 8
+// subproblems otherwise.)
 //
 // Subproblem: u = L^-1 r_W is kept through every append (one entry) and removal (the deletion's
 // Givens rotations), so each step is one back substitution for y* plus the primal update
