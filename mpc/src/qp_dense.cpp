@@ -40,6 +40,12 @@ double IterationUs(int n, int m, int w, int nnz) noexcept {
 // want_[c] of a constraint the warm set does not hold.
 constexpr std::int8_t kNotWanted = 2;
 
+// Keep-or-rebuild decisions compare multiply-adds, a rebuild's at twice its count: its
+// factorization is a chain of dependent pivots (a square root and a division each), measured at
+// about 2.5 cycles per multiply-add against 1.4 for the rotations of a delete (20 rows). Measured
+// on the N = 20 closed-loop sequence: p99 2.99 -> 2.94 us against weight 1.
+constexpr double kRebuildWeight = 2.0;
+
 // The free-variable form (qp_dense.hpp) above this fraction of n active bounds; a solve whose
 // warm set has fewer than kFreeLeaveFraction n rows starts in the dual form (hysteresis, so that
 // a factor kept from the last tick is not thrown away for a one-row difference). Measured on the
@@ -509,7 +515,7 @@ int DenseQpSolver::AppendListFree(int count) noexcept {
     delete_cost += 2.0 * tail * tail;
   }
   const double f_new = static_cast<double>(f_size_ - count);
-  const bool rebuild = delete_cost > f_new * f_new * f_new / 6.0 + f_new * f_new;
+  const bool rebuild = delete_cost > kRebuildWeight * (f_new * f_new * f_new / 6.0 + f_new * f_new);
   for (int j = 0; j < count; ++j) {
     AppendToWorkingSetList(list_[j], list_sign_[j]);
     if (!rebuild) RemoveFromFree(list_[j]);
@@ -536,7 +542,7 @@ bool DenseQpSolver::MoveToWarmSetFree() noexcept {
     }
     const double f = static_cast<double>(f_size_ - deletes + appends);
     update_cost += appends * f * f;
-    const bool rebuild = update_cost > f * f * f / 6.0 + f * f;
+    const bool rebuild = update_cost > kRebuildWeight * (f * f * f / 6.0 + f * f);
     if (!rebuild) {
       // Deletes first (the factor shrinks), then the appends.
       for (int c = 0; c < n_; ++c)
@@ -644,7 +650,7 @@ void DenseQpSolver::MoveToWarmSet() noexcept {
     }
   }
   const double rebuild_cost = static_cast<double>(kept) * kept * kept / 6.0 + static_cast<double>(kept) * kept;
-  if (kept < w_size_ && delete_cost > rebuild_cost) {
+  if (kept < w_size_ && delete_cost > kRebuildWeight * rebuild_cost) {
     ClearWorkingSet();
     ++stats_.rebuilds;
   }
