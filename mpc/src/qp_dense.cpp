@@ -25,8 +25,9 @@ constexpr double kUsPerRow = 0.02, kUsPerNnz = 0.0006;
 
 // Safety factor on the fits: with it, measured time / charged bound stays below 1 on the
 // closed-loop QPs whose bound is >= 100 us (qp_bench DenseClosedLoop, time_over_bound_max_100us;
-// it reached 1.13 at N = 200 with 1.25); solves charged less can exceed their (small) bound.
-constexpr double kMargin = 1.45;
+// it reached 1.13 at N = 200 with 1.25, 1.02 at N = 100 with 1.45 once deletes replaced more
+// rebuilds; 0.93 with 1.6); solves charged less can exceed their (small) bound.
+constexpr double kMargin = 1.6;
 // Factor updates: at least 2 multiply-adds per ns (measured 3 on block appends at n = 400).
 constexpr double kNsPerFma = 0.5;
 

@@ -59,14 +59,14 @@
 // (Klee-Minty-like sequences exist), so the cap comes from a time budget: 1 ms of the 5 ms tick
 // for the QP. The default cap charges each working-set change an upper bound on its cost at the
 // working-set size w it reaches, and stops when the next change would not fit in what is left:
-//   fixed part        t0(n)      = 1.45 (0.3 + 0.0002 n^2 + 0.02 m + 0.0006 nnz(A)) us
-//   one change        t(n, w)    = 1.45 (0.3 + 0.012 n + 0.00025 n w + 0.02 m + 0.0006 nnz(A)) us
+//   fixed part        t0(n)      = 1.6 (0.3 + 0.0002 n^2 + 0.02 m + 0.0006 nnz(A)) us
+//   one change        t(n, w)    = 1.6 (0.3 + 0.012 n + 0.00025 n w + 0.02 m + 0.0006 nnz(A)) us
 //   warm-start factor (w^3 - kept^3) / 6 + (w - kept)(w + n) + 2 w^2 per deletion multiply-adds at
-//                     0.5 ns (x 1.45), plus two changes (first subproblem, forward substitution)
+//                     0.5 ns (x 1.6), plus two changes (first subproblem, forward substitution)
 // (fits to the measured cost, bench/qp_bench.cpp BM_DenseHardTicks and DenseClosedLoop's
-// time_over_bound_max_100us, with a 1.45 margin; never fewer than 8 changes). iteration_cap() and
+// time_over_bound_max_100us, with a 1.6 margin; never fewer than 8 changes). iteration_cap() and
 // DefaultIterationCap() give the worst case in changes, every one at w = n:
-// (1 ms - t0) / t(n, n), e.g. 583 at n = 40 (box), 14 at n = 400 (box); the budget allows more
+// (1 ms - t0) / t(n, n), e.g. 529 at n = 40 (box), 13 at n = 400 (box); the budget allows more
 // changes when W is smaller. QpSettings::max_iterations > 0 overrides it with a plain count.
 //
 // When the cap is hit: status kMaxIterations, the solution is the current dual iterate's primal
