@@ -47,6 +47,11 @@ constexpr std::int8_t kNotWanted = 2;
 // on the N = 20 closed-loop sequence: p99 2.99 -> 2.94 us against weight 1.
 constexpr double kRebuildWeight = 2.0;
 
+// Fewer rows than this are appended one at a time: a block append's gathers and its small
+// factorization cost more than it saves on a short chain (N = 20 closed loop: p99 2.93 -> 2.85 us,
+// max 8.3 -> 7.5 us with 6 instead of 2; N = 50..200 the same within noise).
+constexpr int kMinBlockAppend = 6;
+
 // The free-variable form (qp_dense.hpp) above this fraction of n active bounds; a solve whose
 // warm set has fewer than kFreeLeaveFraction n rows starts in the dual form (hysteresis, so that
 // a factor kept from the last tick is not thrown away for a one-row difference). Measured on the
@@ -364,7 +369,8 @@ int DenseQpSolver::CollectViolated(const Eigen::VectorXd& z, int limit) noexcept
 }
 
 int DenseQpSolver::AppendList(int count) noexcept {
-  // list_[0..count): constraints to append (not in W). Two or more go in one block append.
+  // list_[0..count): constraints to append (not in W). kMinBlockAppend or more go in one block
+  // append, fewer one at a time.
   if (count <= 0) return 0;
   if (!free_form_ && WantsFree(w_size_ + count)) {
     // Straight into the free form: W grows first, then one factor of the remaining H_FF.
@@ -374,7 +380,7 @@ int DenseQpSolver::AppendList(int count) noexcept {
   }
   if (free_form_) return AppendListFree(count);
   int added = 0, next = 0;
-  if (count >= 2 && w_size_ + count <= n_) {
+  if (count >= kMinBlockAppend && w_size_ + count <= n_) {
     const int w = w_size_;
     const auto b = static_cast<std::size_t>(count);
     for (int p = 0; p < w; ++p) {

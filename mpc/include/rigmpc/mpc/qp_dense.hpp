@@ -30,7 +30,7 @@
 // for any W. Box QPs (m = 0, the MPC's default) also take batches: with an empty seed every bound
 // that z_unc violates joins W at once, and after each full step every violated bound joins at
 // once (at most kDefaultBatchRounds rounds, then one at a time, so the usual termination argument
-// applies). Several rows are appended in one blocked factor update (UpdatableCholesky::
+// applies). Six or more rows are appended in one blocked factor update (UpdatableCholesky::
 // AppendBlock). With general rows batches were measured to add changes, and are off.
 //
 // Two forms of the same iteration (box QPs): the Schur factor above costs O(|W|^2) a change and
