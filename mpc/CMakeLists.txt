@@ -13,3 +13,7 @@ rigmpc_library(mpc DEPS rigmpc_model Eigen3::Eigen PkgConfig::IPOPT rigmpc_suite
 # `#pragma omp simd` in the dense solver's kernels (reductions over a few short rows, vectorized
 # without -ffast-math); only the pragma, no OpenMP runtime.
 target_compile_options(rigmpc_mpc PRIVATE -fopenmp-simd)
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # Instrumented (sanitizer, fuzzer) builds may leave those loops scalar, which clang reports.
+  target_compile_options(rigmpc_mpc PRIVATE -Wno-pass-failed)
+endif()
