@@ -7,7 +7,11 @@
 
 #include "rigmpc/bench/qp_sequence.hpp"
 #include "rigmpc/model/rig_config.hpp"
+#include "rigmpc/mpc/qp_dense.hpp"
 #include "rigmpc/mpc/qp_kkt.hpp"
+
+#include <cstdio>
+#include <filesystem>
 
 namespace rigmpc {
 namespace {
@@ -21,6 +25,8 @@ TEST(ClosedLoopQpSequence, DenseAgreesWithIpoptAndMeetsKkt) {
                                            LoadScenario(kDir + "/config/scenarios/brake_steps.yaml")};
   const QpSequence seq = RecordQpSequence(setup, mpc, scenarios);
   ASSERT_GT(seq.ticks.size(), 1000u);
+  // The condensed MPC gives its QPs the stage layout, which the dense solver's saturation test needs.
+  for (const QpData& qp : seq.problems) EXPECT_EQ(qp.stage_vars, seq.stage_vars);
 
   QpSettings uncapped;
   uncapped.max_iterations = 20000;
@@ -31,7 +37,7 @@ TEST(ClosedLoopQpSequence, DenseAgreesWithIpoptAndMeetsKkt) {
     ipopt.push_back(MakeQpSolver("ipopt"));
     ipopt.back()->Setup(qp);
   }
-  int active_ticks = 0, compared = 0;
+  int active_ticks = 0, compared = 0, saturated = 0;
   for (std::size_t k = 0; k < seq.ticks.size(); ++k) {
     const QpSequenceTick& t = seq.ticks[k];
     QpData qp = seq.problems[static_cast<std::size_t>(t.qp)];
@@ -44,6 +50,7 @@ TEST(ClosedLoopQpSequence, DenseAgreesWithIpoptAndMeetsKkt) {
     d.UpdateVectors(t.g, t.lb, t.ub, t.lbA, t.ubA);
     const QpResult rd = d.Solve();
     ASSERT_EQ(rd.status, QpStatus::kSolved) << "tick " << k;
+    saturated += static_cast<DenseQpSolver&>(d).last_stats().saturated;
     const QpKkt kkt = CheckKkt(qp, d.solution(), d.multipliers());
     ASSERT_LE(kkt.max(), 1e-8) << "tick " << k;
     // The closed loop's own solution (warm-started, capped) is the same optimum.
@@ -61,8 +68,26 @@ TEST(ClosedLoopQpSequence, DenseAgreesWithIpoptAndMeetsKkt) {
     ++compared;
   }
   EXPECT_GT(active_ticks, 20) << "the sequence must exercise the constraints";
+  // Solved cold tick by tick: from rest toward -6 V every move of the horizon is at its limit, which
+  // the saturation test answers (and Ipopt and the KKT check above agree with).
+  EXPECT_GT(saturated, 0);
   std::printf("closed-loop QPs: %zu ticks, %d with active constraints, %d compared with Ipopt\n", seq.ticks.size(),
               active_ticks, compared);
+}
+
+TEST(ClosedLoopQpSequence, TheFileKeepsTheStageLayout) {
+  // --export-qp / --qp-file: the layout is in the file once and reaches every problem read back.
+  const SimulationSetup setup = LoadSimulationSetup(kDir + "/config/rig.yaml", kDir + "/config/emulator.yaml");
+  MpcConfig mpc = ParseMpcConfig(LoadRigConfig(kDir + "/config/rig.yaml").root["mpc"]);
+  QpSequence seq = RecordQpSequence(setup, mpc, {LoadScenario(kDir + "/config/scenarios/step_m6_to_6.yaml")});
+  seq.ticks.resize(20);
+  const std::string path = (std::filesystem::temp_directory_path() / "rigmpc_layout_test.json").string();
+  WriteQpSequence(seq, path);
+  const QpSequence back = ReadQpSequence(path);
+  std::remove(path.c_str());
+  ASSERT_EQ(back.problems.size(), seq.problems.size());
+  EXPECT_EQ(back.stage_vars, 2);
+  for (const QpData& qp : back.problems) EXPECT_EQ(qp.stage_vars, back.stage_vars);
 }
 
 }  // namespace
