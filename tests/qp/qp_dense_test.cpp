@@ -363,7 +363,11 @@ TEST(DenseQpSolver, SaturationTestSolvesAColdStepIntoEveryLimit) {
   const QpData qp = ColdMpcQp(o, 0.0, Eigen::VectorXd::Constant(o.horizon, 6.0));
   DenseQpSolver s;
   s.Setup(qp);
+  testing::AllocationCounter counter;
   const QpResult r = s.Solve();
+  if (testing::AllocationCountingSupported()) {
+    EXPECT_EQ(counter.count(), 0u);  // the test's path is the real-time path too
+  }
   EXPECT_EQ(s.last_stats().saturated, 1);
   EXPECT_EQ(r.iterations, 0);
   EXPECT_EQ(r.active_constraints, qp.dims().n);
