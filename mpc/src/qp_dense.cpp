@@ -253,8 +253,8 @@ void DenseQpSolver::ComputePrimal() noexcept {
 int DenseQpSolver::MostViolated(bool skip_working_set, double* violation,
                                 std::int8_t* sign) noexcept {
   // The bounds in one branch-free pass (vectorized), then the first index of the largest
-  // violation: a compare-and-branch per entry mispredicted on the working set's pattern.
-  // A NaN never wins (every comparison with it is false).
+  // violation (a compare-and-branch per entry, as before, mispredicted on the working set's
+  // pattern). A NaN never wins: every comparison with it is false.
   const int n = n_;
   const double* z = z_.data();
   const double* lo = lo_.data();
