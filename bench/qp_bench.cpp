@@ -295,18 +295,10 @@ void BM_DenseClosedLoop(benchmark::State& state) {
     median[k] = r[kPasses / 2];
     its[k] = iterations[k];
   }
-  state.counters["median_us"] = Percentile(best, 0.5, 0.0);
-  state.counters["p99_us"] = Percentile(best, 0.99, 0.0);
-  state.counters["max_us"] = Percentile(best, 1.0, 0.0);
-  state.counters["med_median_us"] = Percentile(median, 0.5, 0.0);
-  state.counters["med_p99_us"] = Percentile(median, 0.99, 0.0);
-  state.counters["med_max_us"] = Percentile(median, 1.0, 0.0);
-  state.counters["raw_median_us"] = Percentile(raw, 0.5, 0.0);
-  state.counters["raw_p99_us"] = Percentile(raw, 0.99, 0.0);
-  state.counters["raw_max_us"] = Percentile(raw, 1.0, 0.0);
-  state.counters["iterations_median"] = Percentile(its, 0.5, 0.0);
-  state.counters["iterations_p99"] = Percentile(its, 0.99, 0.0);
-  state.counters["iterations_max"] = Percentile(its, 1.0, 0.0);
+  PutMedianP99Max(state.counters, "", best, "_us");
+  PutMedianP99Max(state.counters, "med_", median, "_us");
+  PutMedianP99Max(state.counters, "raw_", raw, "_us");
+  PutMedianP99Max(state.counters, "iterations_", its, "");
   int capped = 0, failed = 0, active = 0;
   double worst_gap = 0.0;
   for (std::size_t k = 0; k < ticks; ++k) {

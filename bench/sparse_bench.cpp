@@ -108,9 +108,7 @@ void RunSequence(benchmark::State& state, Mpc& mpc, int N) {
       failures += s.qp.status == QpStatus::kSolved ? 0 : 1;
     }
   }
-  state.counters["median_us"] = Percentile(us, 0.5, 0.0);
-  state.counters["p99_us"] = Percentile(us, 0.99, 0.0);
-  state.counters["max_us"] = *std::max_element(us.begin(), us.end());
+  PutMedianP99Max(state.counters, "", us, "_us");
   state.counters["iterations_median"] = Percentile(iters, 0.5, 0.0);
   state.counters["failures"] = failures;
   state.counters["horizon"] = N;

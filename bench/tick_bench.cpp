@@ -54,12 +54,8 @@ void BM_WholeTick(benchmark::State& state) {
       }
     }
   }
-  state.counters["median_us"] = Percentile(best, 0.5, 0.0);
-  state.counters["p99_us"] = Percentile(best, 0.99, 0.0);
-  state.counters["max_us"] = Percentile(best, 1.0, 0.0);
-  state.counters["raw_median_us"] = Percentile(raw, 0.5, 0.0);
-  state.counters["raw_p99_us"] = Percentile(raw, 0.99, 0.0);
-  state.counters["raw_max_us"] = Percentile(raw, 1.0, 0.0);
+  PutMedianP99Max(state.counters, "", best, "_us");
+  PutMedianP99Max(state.counters, "raw_", raw, "_us");
   state.counters["ticks"] = static_cast<double>(best.size());
 }
 

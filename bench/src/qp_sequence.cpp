@@ -105,13 +105,7 @@ Eigen::MatrixXd MatrixFrom(const nlohmann::json& j, const std::string& where, Ei
 
 void ShiftActiveSetInto(const QpSolver& from, QpSolver& to, int stage_vars, int stage_rows,
                         std::vector<ActiveSide>& warm) {
-  const std::span<const ActiveSide> old = from.active_set();
-  const int n = from.dims().n, m = from.dims().m_general;
-  const int stage_n = n - n % stage_vars;
-  for (int k = 0; k < n; ++k)
-    warm[k] = k < stage_n ? old[std::min(k + stage_vars, stage_n - stage_vars + k % stage_vars)] : old[k];
-  for (int k = 0; k < m; ++k)
-    warm[n + k] = old[n + std::min(k + stage_rows, m - stage_rows + k % std::max(stage_rows, 1))];
+  ShiftActiveSet(from.active_set(), from.dims().n, stage_vars, stage_rows, warm);
   to.SetWarmStart(warm);
 }
 
@@ -237,7 +231,6 @@ SolveTiming TimeSparseMpc(const QpSequence& seq, int passes) {
   SparseMpc mpc(seq.plant, cfg);
   std::vector<double> best(seq.ticks.size(), std::numeric_limits<double>::infinity());
   std::vector<double> iterations(seq.ticks.size(), 0.0);
-  std::vector<ActiveSide> warm(seq.problems.empty() ? 0 : static_cast<std::size_t>(seq.problems[0].dims().constraints()));
   Eigen::VectorXd v(2 * seq.horizon), w;
   const int sv = seq.stage_vars;
   for (int pass = 0; pass < passes; ++pass) {

@@ -199,16 +199,7 @@ void CondensedMpc::BuildWarmStart(const RegionQp& from, Region to) noexcept {
   // The previous active set shifted by one stage; the last stage repeats, the slack keeps its own.
   const std::span<const ActiveSide> old = from.solver->active_set();
   if (static_cast<int>(old.size()) != n_ + m_) return;
-  const int stage_n = N_ * stage_vars_;
-  for (int k = 0; k < stage_n; ++k) {
-    const int src = std::min(k + stage_vars_, stage_n - stage_vars_ + k % stage_vars_);
-    warm_[static_cast<std::size_t>(k)] = old[static_cast<std::size_t>(src)];
-  }
-  if (has_slack_) warm_[static_cast<std::size_t>(n_ - 1)] = old[static_cast<std::size_t>(n_ - 1)];
-  for (int k = 0; k < m_; ++k) {
-    const int src = std::min(k + stage_rows_, m_ - stage_rows_ + k % stage_rows_);
-    warm_[static_cast<std::size_t>(n_ + k)] = old[static_cast<std::size_t>(n_ + src)];
-  }
+  ShiftActiveSet(old, n_, stage_vars_, stage_rows_, warm_);
   regions_[Index(to)].solver->SetWarmStart(warm_);
 }
 

@@ -196,14 +196,7 @@ void DenseQpSolver::SetWarmStart(std::span<const ActiveSide> active_set) noexcep
 void DenseQpSolver::ShiftWarmStart(int stage_vars, int stage_rows) noexcept {
   warm_requested_ = false;
   if (!set_up_ || stage_vars < 0 || stage_vars > n_ || stage_rows < 0 || stage_rows > m_) return;
-  auto shift = [&](int offset, int count, int stage) {
-    for (int i = 0; i < count; ++i) {
-      const int source = i + stage < count ? i + stage : i;
-      warm_[offset + i] = active_set_[offset + source];
-    }
-  };
-  shift(0, n_, stage_vars);
-  shift(n_, m_, stage_rows);
+  ShiftActiveSet(active_set_, n_, stage_vars, stage_rows, warm_);
   warm_requested_ = true;
 }
 

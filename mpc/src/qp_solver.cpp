@@ -1,5 +1,6 @@
 #include "rigmpc/mpc/qp_solver.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "rigmpc/mpc/qp_dense.hpp"
@@ -7,6 +8,21 @@
 #include "rigmpc/mpc/qp_sparse.hpp"
 
 namespace rigmpc {
+
+void ShiftActiveSet(std::span<const ActiveSide> old, int n, int stage_vars, int stage_rows,
+                    std::span<ActiveSide> out) noexcept {
+  const int m = static_cast<int>(old.size()) - n;
+  // One stage of `count` entries of size `stage` from `offset`: the last whole stage repeats.
+  auto shift = [&](int offset, int count, int stage) {
+    const int staged = stage > 0 ? count - count % stage : 0;
+    for (int k = 0; k < count; ++k) {
+      const int source = k < staged ? std::min(k + stage, staged - stage + k % stage) : k;
+      out[static_cast<std::size_t>(offset + k)] = old[static_cast<std::size_t>(offset + source)];
+    }
+  };
+  shift(0, n, stage_vars);
+  shift(n, m, stage_rows);
+}
 
 void QpSolver::ResizeOutputs(const QpDims& dims) {
   dims_ = dims;

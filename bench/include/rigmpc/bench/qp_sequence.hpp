@@ -71,8 +71,8 @@ struct SolveTiming {
 };
 
 /// The MPC's warm start (CondensedMpc::BuildWarmStart): `from`'s last active set shifted by one
-/// stage, the last stage repeated, as the warm start of `to` (the solver of whichever region runs
-/// next, `from` itself within a region). `warm` is scratch of size n + m.
+/// stage (ShiftActiveSet) as the warm start of `to` (the solver of whichever region runs next,
+/// `from` itself within a region). `warm` is scratch of size n + m.
 void ShiftActiveSetInto(const QpSolver& from, QpSolver& to, int stage_vars, int stage_rows,
                         std::vector<ActiveSide>& warm);
 

@@ -57,8 +57,7 @@ class QpSolver {
   /// numbering). Ignored by backends that cannot use it; a wrong size clears the warm start.
   virtual void SetWarmStart(std::span<const ActiveSide> active_set) noexcept { (void)active_set; }
   /// Warm start for the next Solve() from the last solution's active set, shifted by one stage of
-  /// a stage-major layout: entry k takes the old entry k + stage_vars (bounds) or k + stage_rows
-  /// (rows); the last stage repeats the old last stage. ShiftWarmStart(0, 0) reuses it unshifted.
+  /// a stage-major layout (ShiftActiveSet). ShiftWarmStart(0, 0) reuses it unshifted.
   /// For another layout, build the set from active_set() and call SetWarmStart().
   virtual void ShiftWarmStart(int stage_vars, int stage_rows) noexcept {
     (void)stage_vars;
@@ -91,6 +90,13 @@ class QpSolver {
   Eigen::VectorXd multipliers_;
   std::vector<ActiveSide> active_set_;
 };
+
+/// The warm start of a stage-major MPC from the last active set `old` (n bounds, then rows): entry
+/// k takes old entry k + stage_vars (rows: k + stage_rows), the last stage repeats the old last
+/// stage, bounds past the last whole stage (a slack) keep their own; a stage size of 0 copies.
+/// `out` has old's size.
+void ShiftActiveSet(std::span<const ActiveSide> old, int n, int stage_vars, int stage_rows,
+                    std::span<ActiveSide> out) noexcept;
 
 /// The backend names this build knows ("dense", "ipopt", ...), available or not.
 std::vector<std::string> QpBackendNames();
