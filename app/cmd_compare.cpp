@@ -1,8 +1,6 @@
 // rigmpc compare: every controller on every scenario, measured with DESIGN.md's metrics
 // (control/metrics.hpp): a table on the terminal, DIR/report.json, one PNG per scenario overlaying
 // the controllers and DIR/summary.png.
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,6 +15,7 @@
 #include "metrics_json.hpp"
 #include "plant_factory.hpp"
 #include "plotting.hpp"
+#include "progress.hpp"
 #include "rigmpc/bench/scenario_files.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
@@ -60,31 +59,6 @@ std::vector<std::string> SplitList(const std::string& s) {
     if (!item.empty()) out.push_back(item);
   return out;
 }
-
-// ---- Progress on stderr ------------------------------------------------------------------------
-
-class Progress {
- public:
-  explicit Progress(long total) : total_(std::max(total, 1L)), tty_(isatty(STDERR_FILENO) != 0) {}
-  void Update(long done, const std::string& what) {
-    if (!tty_) return;
-    constexpr int kWidth = 32;
-    const int filled = static_cast<int>(kWidth * done / total_);
-    std::fprintf(stderr, "\r[%s%s] %3ld%% %-40s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                 std::string(static_cast<std::size_t>(kWidth - filled), '.').c_str(), 100 * done / total_,
-                 what.substr(0, 40).c_str());
-    std::fflush(stderr);
-  }
-  void Done(double seconds, long ticks) {
-    if (tty_) std::fprintf(stderr, "\r%-90s\r", "");
-    std::fprintf(stderr, "compare: %ld ticks in %.2f s (%.0f ticks/s)\n", ticks, seconds,
-                 static_cast<double>(ticks) / std::max(seconds, 1e-9));
-  }
-
- private:
-  long total_;
-  bool tty_;
-};
 
 // ---- One run ----------------------------------------------------------------------------------
 
@@ -324,7 +298,7 @@ int Run(const CompareOptions& opt) {
   mo.step_bound = MakeTimeOptimalBound(setup.emulator, setup.plant);
   long total = 0, done = 0;
   for (const ScenarioResult& sr : results) total += sr.scenario.Ticks(setup.plant.ts) * static_cast<long>(controllers.size());
-  Progress progress(total);
+  Progress progress(total, "compare");
   const auto t0 = std::chrono::steady_clock::now();
   for (ScenarioResult& sr : results) {
     for (const std::string& name : controllers) {

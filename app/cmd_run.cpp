@@ -20,6 +20,7 @@
 #include "rigmpc/control/time_optimal.hpp"
 #include "rigmpc/io/fault_plant.hpp"
 #include "rigmpc/io/run_log.hpp"
+#include "rigmpc/model/plant_family.hpp"
 #include "rigmpc/model/rig_config.hpp"
 
 namespace rigmpc::app {
@@ -32,6 +33,8 @@ struct RunOptions {
   std::string config = "config/rig.yaml";
   std::vector<std::string> sets;   // --set KEY=VALUE overrides of the config
   std::string emulator_config = "config/emulator.yaml";
+  std::string family = "config/plants/family.yaml";  // with family_plant: run on that plant instead
+  std::string family_plant;
   std::string controller = "mpc";
   std::string plant = "emulator";
   std::string clock = "realtime";
@@ -120,7 +123,9 @@ int Run(const RunOptions& opt) {
   std::vector<ConfigOverride> overrides;
   for (const std::string& s : opt.sets) overrides.push_back(ParseConfigOverride(s));
   const RigConfigFile rig = LoadRigConfig(opt.config, overrides);
-  const SimulationSetup setup = LoadSimulationSetup(rig, opt.emulator_config);
+  const SimulationSetup setup = opt.family_plant.empty()
+                                    ? LoadSimulationSetup(rig, opt.emulator_config)
+                                    : LoadSimulationSetup(rig, FamilyPlantEmulator(opt.family, opt.family_plant));
   const Scenario scenario = LoadScenario(opt.scenario);
   const ClockMode clock = ParseClockMode(opt.clock);
   std::unique_ptr<Controller> controller = MakeController(opt.controller, rig);
@@ -211,6 +216,10 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
   sub.add_option("--set", opt->sets, "KEY=VALUE: override one config value, e.g. --set mpc.horizon=50 (repeatable)");
   sub.add_option("--emulator-config", opt->emulator_config, "emulator parameters")->capture_default_str();
+  sub.add_option("--family", opt->family, "plant family file for --family-plant")->capture_default_str();
+  sub.add_option("--family-plant", opt->family_plant,
+                 "run the emulator as this plant of the family (e.g. corner:weak_slow_delayed, sample:6; "
+                 "`rigmpc robustness` lists the ones that fail)");
   sub.add_option("--controller", opt->controller, "mpc, pi, pi_report, lqr or lqi")->capture_default_str();
   sub.add_option("--plant", opt->plant, kPlantHelp)->capture_default_str();
   sub.add_option("--clock", opt->clock,

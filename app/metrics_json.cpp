@@ -39,6 +39,7 @@ nlohmann::json MetricsJson(const RunMetrics& m) {
           {"brakes", brakes},
           {"sines", sines},
           {"motor2_share_steady", Num(m.motor2_share_steady)},
+          {"motor2_share_headroom", Num(m.motor2_share_headroom)},
           {"motor2_share_overall", Num(m.motor2_share_overall)},
           {"u_tv_per_s", Num(m.u_tv_per_s)},
           {"u_tv_per_s_overall", Num(m.u_tv_per_s_overall)},

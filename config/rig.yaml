@@ -4,6 +4,7 @@
 plant:
   ts: 0.005                 # sample time [s]
   speed_limit: 6.5          # feasible |speed| [V] (report, figure 1.1)
+  command_delay_ticks: 0    # known transport delay of the commands [ticks]; the estimator and MPC predict through it
   motors:
     # The report's identified models G(s) = A0 / (tau s + 1) around operating points (section 1).
     - command_limits: [-2.5, 2.5]

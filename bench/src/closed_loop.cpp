@@ -11,11 +11,15 @@ SimulationSetup LoadSimulationSetup(const std::string& rig_yaml, const std::stri
 }
 
 SimulationSetup LoadSimulationSetup(const RigConfigFile& rig, const std::string& emulator_yaml) {
+  return LoadSimulationSetup(rig, LoadEmulatorConfig(emulator_yaml));
+}
+
+SimulationSetup LoadSimulationSetup(const RigConfigFile& rig, const EmulatorConfig& emulator) {
   SimulationSetup s;
   s.plant = rig.plant;
   s.estimator = ParseEstimatorConfig(rig.root["estimator"]);
   s.supervisor = ParseSupervisorConfig(rig.root["supervisor"]);
-  s.emulator = LoadEmulatorConfig(emulator_yaml);
+  s.emulator = emulator;
   return s;
 }
 

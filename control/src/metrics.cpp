@@ -244,7 +244,7 @@ RunMetrics ComputeMetrics(std::span<const TickRecord> records, const Scenario& s
                 t[i] >= std::max(rs.t, bs.t) + o.steady_after_s - kEps &&
                 t[i] < next_reference_change(t[i]) - o.preview_s - kEps;
   }
-  double se2 = 0.0, tv = 0.0, tv_all = 0.0, a1 = 0.0, a2 = 0.0, a1_all = 0.0, a2_all = 0.0;
+  double se2 = 0.0, tv = 0.0, tv_all = 0.0, a1 = 0.0, a2 = 0.0, a1_all = 0.0, a2_all = 0.0, h1 = 0.0, h2 = 0.0;
   long n_err = 0, n_steady = 0, n_pairs = 0;
   for (std::size_t i = 0; i < t.size(); ++i) {
     a1_all += std::abs(u1[i]);
@@ -254,6 +254,10 @@ RunMetrics ComputeMetrics(std::span<const TickRecord> records, const Scenario& s
     ++n_steady;
     a1 += std::abs(u1[i]);
     a2 += std::abs(u2[i]);
+    if (std::abs(u1[i]) < o.motor1_headroom) {
+      h1 += std::abs(u1[i]);
+      h2 += std::abs(u2[i]);
+    }
     if (std::isfinite(y[i])) {
       se2 += (y[i] - r[i]) * (y[i] - r[i]);
       ++n_err;
@@ -268,6 +272,7 @@ RunMetrics ComputeMetrics(std::span<const TickRecord> records, const Scenario& s
   m.u_tv_per_s = n_pairs > 0 ? tv / (static_cast<double>(n_pairs) * o.ts) : kNaN;
   m.u_tv_per_s_overall = t.size() > 1 ? tv_all / (static_cast<double>(t.size() - 1) * o.ts) : kNaN;
   m.motor2_share_steady = n_steady > 0 ? (a1 + a2 > 0 ? a2 / (a1 + a2) : 0.0) : kNaN;
+  m.motor2_share_headroom = n_steady > 0 ? (h1 + h2 > 0 ? h2 / (h1 + h2) : 0.0) : kNaN;
   m.motor2_share_overall = a1_all + a2_all > 0 ? a2_all / (a1_all + a2_all) : 0.0;
   return m;
 }

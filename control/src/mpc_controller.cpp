@@ -28,6 +28,9 @@ const MpcConfig& MpcForm::config() const noexcept {
 
 MpcController::MpcController(const PlantConfig& plant, const MpcConfig& config)
     : mpc_(plant, config), friction_(plant, config.friction_smoothing) {
+  delay_ = std::clamp(plant.command_delay_ticks, 0, kMaxCommandDelayTicks);
+  for (Region r : {Region::kPositive, Region::kNegative})
+    models_[static_cast<std::size_t>(r)] = Discretize(CombinedModel(plant, r), plant.ts);
   for (int i = 0; i < 2; ++i) {
     limits_.u_min[i] = plant.motors[static_cast<std::size_t>(i)].command_min;
     limits_.u_max[i] = plant.motors[static_cast<std::size_t>(i)].command_max;
@@ -37,10 +40,28 @@ MpcController::MpcController(const PlantConfig& plant, const MpcConfig& config)
 void MpcController::Reset(double y0) noexcept {
   mpc_.Reset(y0);
   last_v_[0] = last_v_[1] = 0.0;
+  for (auto& v : in_flight_) v = {0.0, 0.0};
+  in_flight_head_ = 0;
+}
+
+double MpcController::PredictThroughDelay(double y_hat, double d) const noexcept {
+  double x = y_hat;
+  for (int j = 0; j < delay_; ++j) {
+    const auto& v = in_flight_[static_cast<std::size_t>((in_flight_head_ + j) % delay_)];
+    const DiscreteScalarModel& m = models_[static_cast<std::size_t>(RegionOf(x))];
+    x = m.Ad * x + m.Bd(0) * (v[0] + d) + m.Bd(1) * v[1];
+  }
+  return x;
 }
 
 ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
-  const MpcStep& step = mpc_.Solve(in.y_hat, in.d_hat, in.preview, last_v_);
+  // With the friction on the shaft the QP works in commands and the friction joins the disturbance.
+  const double d = in.d_hat - (mpc_.config().friction_feedforward ? friction_.MotionFriction(in.y_hat) : 0.0);
+  const double x0 = delay_ > 0 ? PredictThroughDelay(in.y_hat, d) : in.y_hat;
+  const std::span<const double> preview =
+      in.preview.size() > static_cast<std::size_t>(delay_) ? in.preview.subspan(static_cast<std::size_t>(delay_))
+                                                          : in.preview;
+  const MpcStep& step = mpc_.Solve(x0, d, preview, last_v_);
   last_step_ = &step;
   // How much of the dead-zone inverse to apply: all of it unless the target is a standstill.
   double engage = 1.0;
@@ -53,10 +74,14 @@ ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
   for (int i = 0; i < 2; ++i) {
     const double v = step.v[i];
     last_v_[i] = v;
-    double u = mpc_.config().friction_feedforward ? v + engage * (friction_.Compensate(i, v, step.region) - v) : v;
+    // Motor 1's inverse is taken at the total push v1 + d (model/friction.hpp), motor 2's at v2.
+    const double push = i == 0 ? v + in.d_hat : v;
+    double u = mpc_.config().friction_feedforward ? v + engage * (friction_.Compensate(i, v, push, step.region) - v) : v;
     if (i == 1 && std::abs(v) < mpc_.config().motor2_threshold) u = 0.0;
     out.u[i] = std::clamp(u, limits_.u_min[i], limits_.u_max[i]);
+    if (delay_ > 0) in_flight_[static_cast<std::size_t>(in_flight_head_)][static_cast<std::size_t>(i)] = u == 0.0 ? 0.0 : v;
   }
+  if (delay_ > 0) in_flight_head_ = (in_flight_head_ + 1) % delay_;
   out.qp_status = static_cast<std::uint8_t>(step.qp.status);
   out.qp_iterations = step.qp.iterations;
   out.status = step.fallback ? ControlStatus::kFallback

@@ -29,6 +29,8 @@ void Validate(const EstimatorConfig& c) {
   Require(c.initial_disturbance_std > 0 && std::isfinite(c.initial_disturbance_std),
           "initial_disturbance_std must be > 0");
   Require(c.region_blend >= 0 && c.region_blend <= 1.0, "region_blend must be in [0, 1]");
+  Require(c.input_uncertainty_std >= 0 && c.input_uncertainty_std <= 5.0, "input_uncertainty_std must be in [0, 5]");
+  Require(c.rest_band >= 0 && c.rest_band <= 1.0, "rest_band must be in [0, 1]");
   const PositionFusionConfig& p = c.position;
   Require(p.counts_per_volt_second > 0 && std::isfinite(p.counts_per_volt_second),
           "position.counts_per_volt_second must be > 0");
@@ -71,37 +73,67 @@ KalmanDesign DesignKalman(const PlantConfig& plant, const EstimatorConfig& confi
   return k;
 }
 
+SpeedEstimator::RegionData SpeedEstimator::MakeRegion(const PlantConfig& plant, const EstimatorConfig& config,
+                                                      Region r, int n) {
+  const int off = n == 3 ? 0 : 1;  // design state i is state i + off here
+  RegionData rd;
+  rd.model = Discretize(CombinedModel(plant, r), plant.ts);
+  const KalmanDesign k = DesignKalman(plant, config, r);
+  rd.A = Mat3::Zero();
+  rd.A.bottomRightCorner(n, n) = k.A;
+  rd.Bu.bottomRows(n) = k.Bu;
+  rd.L.setZero();
+  rd.L.block(off, 0, n, k.L.cols()) = k.L;
+  const Eigen::MatrixXd P_post = (Eigen::MatrixXd::Identity(n, n) - k.L * k.C) * k.P;
+  rd.P_post.setZero();
+  rd.P_post.bottomRightCorner(n, n) = 0.5 * (P_post + P_post.transpose());
+  rd.tach_gain << rd.L(kW, 0), rd.L(kD, 0);
+  rd.tach_innovation_std = k.innovation_std(0);
+  return rd;
+}
+
 SpeedEstimator::SpeedEstimator(const PlantConfig& plant, const EstimatorConfig& config)
     : cfg_(config), friction_(plant, config.friction_smoothing) {
   Validate(cfg_);
-  const bool fused = cfg_.position.enabled;
-  n_ = fused ? 3 : 2;
-  const int off = fused ? 0 : 1;  // design state i is state i + off here
+  n_ = cfg_.position.enabled ? 3 : 2;
+  delay_ = std::clamp(plant.command_delay_ticks, 0, kMaxCommandDelayTicks);
+  double uncertain_var = 0.0;
   for (Region r : {Region::kPositive, Region::kNegative}) {
-    RegionData& rd = regions_[Index(r)];
-    rd.model = Discretize(CombinedModel(plant, r), plant.ts);
-    const KalmanDesign k = DesignKalman(plant, cfg_, r);
-    rd.A = Mat3::Zero();
-    rd.A.bottomRightCorner(n_, n_) = k.A;
-    rd.Bu.bottomRows(n_) = k.Bu;
-    rd.L.setZero();
-    rd.L.block(off, 0, n_, k.L.cols()) = k.L;
-    const Eigen::MatrixXd P_post =
-        (Eigen::MatrixXd::Identity(n_, n_) - k.L * k.C) * k.P;
-    rd.P_post.setZero();
-    rd.P_post.bottomRightCorner(n_, n_) = 0.5 * (P_post + P_post.transpose());
-    rd.tach_gain << rd.L(kW, 0), rd.L(kD, 0);
-    rd.tach_innovation_std = k.innovation_std(0);
+    regions_[Index(r)] = MakeRegion(plant, cfg_, r, n_);
+    // The uncertain input: its effective command off by input_uncertainty_std, through motor 1's Bd.
+    EstimatorConfig uc = cfg_;
+    uc.speed_process_std = std::hypot(cfg_.speed_process_std, regions_[Index(r)].model.Bd(0) * cfg_.input_uncertainty_std);
+    uncertain_[Index(r)] = MakeRegion(plant, uc, r, n_);
+    uncertain_var = std::max(uncertain_var, uc.speed_process_std * uc.speed_process_std);
+  }
+  for (std::size_t i = 0; i < 2; ++i) {
+    u_lo_[i] = plant.motors[i].command_min;
+    u_hi_[i] = plant.motors[i].command_max;
   }
   W_.setZero();
   W_(kW, kW) = cfg_.speed_process_std * cfg_.speed_process_std;
   W_(kD, kD) = cfg_.disturbance_process_std * cfg_.disturbance_process_std;
+  W_uncertain_ = W_;
+  W_uncertain_(kW, kW) = uncertain_var;
   const double rp = cfg_.position.noise_counts / cfg_.position.counts_per_volt_second;
   r2_ << cfg_.measurement_std * cfg_.measurement_std, rp * rp, rp * rp;
   P0_.setZero();
   P0_(kW, kW) = cfg_.initial_speed_std * cfg_.initial_speed_std;
   P0_(kD, kD) = cfg_.initial_disturbance_std * cfg_.initial_disturbance_std;
   Reset(0.0, 0.0);
+}
+
+bool SpeedEstimator::InputUncertain(double y, bool have_y, double u1, double u2, double v1, double v2) const noexcept {
+  constexpr double kAtLimit = 1e-3;  // [V]
+  const bool at_limit = u1 <= u_lo_[0] + kAtLimit || u1 >= u_hi_[0] - kAtLimit || u2 <= u_lo_[1] + kAtLimit ||
+                        u2 >= u_hi_[1] - kAtLimit;
+  const bool two_drives = cfg_.friction_model && v1 != 0.0 && v2 != 0.0;
+  const bool at_rest = have_y && std::abs(y) < cfg_.rest_band && std::abs(x_(kW)) < cfg_.rest_band;
+  // Moving, motor 1 not pushing along the motion past its friction (coasting or braking): there a
+  // dead band per drive and a friction on the shaft disagree by up to twice the friction.
+  const double motion = x_(kW) >= 0 ? 1.0 : -1.0;
+  const bool not_pushing = std::abs(x_(kW)) >= cfg_.rest_band && u1 * motion < friction_.motor1_friction(motion);
+  return at_limit || two_drives || at_rest || not_pushing;
 }
 
 double SpeedEstimator::BlendWeight(double w) const noexcept {
@@ -118,6 +150,11 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
     P_ = s * regions_[0].P_post + (1.0 - s) * regions_[1].P_post;
   }
   last_t_ = std::numeric_limits<double>::quiet_NaN();
+  last_y_ = std::numeric_limits<double>::quiet_NaN();
+  last_y_w_ = speed;
+  uncertain_now_ = false;
+  for (auto& u : in_flight_) u = {0.0, 0.0};
+  in_flight_head_ = 0;
   have_position_ = false;
   last_raw_ = {};
   unwrapped_ = {};
@@ -145,20 +182,29 @@ EstimatorEvent SpeedEstimator::Update(const EstimatorSample& sample, double u1_p
   return Step(sample, u1_prev, u2_prev);
 }
 
-EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1, double u2) noexcept {
+EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_written, double u2_written) noexcept {
+  // 0. The command the drives applied over the last tick: the one written delay_ ticks before.
+  const int ring = delay_ + 1;
+  in_flight_[static_cast<std::size_t>(in_flight_head_)] = {u1_written, u2_written};
+  in_flight_head_ = (in_flight_head_ + 1) % ring;
+  const double u1 = in_flight_[static_cast<std::size_t>(in_flight_head_)][0];
+  const double u2 = in_flight_[static_cast<std::size_t>(in_flight_head_)][1];
   // 1. Time update with the blended model of the current speed.
   const double s = BlendWeight(x_(kW));
-  const RegionData& pos = regions_[0];
-  const RegionData& neg = regions_[1];
-  const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
   double v1 = u1, v2 = u2;
   if (cfg_.friction_model) {
     // The same blend as the model: a braking command acts with the rotation's gain.
     v1 = s * friction_.Effective(0, u1, Region::kPositive) + (1.0 - s) * friction_.Effective(0, u1, Region::kNegative);
     v2 = s * friction_.Effective(1, u2, Region::kPositive) + (1.0 - s) * friction_.Effective(1, u2, Region::kNegative);
+    v1 -= friction_.MotionFriction(x_(kW));
   }
+  uncertain_now_ = InputUncertain(sample.speed, sample.speed_valid && std::isfinite(sample.speed), u1, u2, v1, v2);
+  const auto& gains = uncertain_now_ ? uncertain_ : regions_;
+  const RegionData& pos = gains[0];
+  const RegionData& neg = gains[1];
+  const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
   const Vec3 x_pred = A * x_ + (s * pos.Bu + (1.0 - s) * neg.Bu) * Eigen::Vector2d(v1, v2);
-  const Mat3 P_pred = A * P_ * A.transpose() + W_;
+  const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);
   x_ = x_pred;
   P_ = P_pred;
 
@@ -208,6 +254,12 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1, do
     const double nu = z(j) - x_pred(rows[j]);
     const double S = P_pred(rows[j], rows[j]) + r2_(j);
     use[ju] = std::abs(nu) <= cfg_.outlier_sigmas * std::sqrt(S);
+    if (j == 0 && !use[0] && std::isfinite(last_y_)) {
+      // Far from the prediction: a spike only if it also jumps from the last accepted sample by more
+      // than the predicted change since then (the jump carries that sample's noise as well).
+      const double jump = (z(0) - last_y_) - (x_pred(kW) - last_y_w_);
+      use[0] = std::abs(jump) <= cfg_.outlier_sigmas * std::sqrt(S + r2_(0));
+    }
     if (!use[ju]) {
       all = false;
       if (j > 0) ++position_rejected_;
@@ -226,6 +278,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1, do
     if (cfg_.reacquire_after > 0 && reject_run_ >= cfg_.reacquire_after) {
       // Not a spike: the shaft really is there. Take the measurement and go on.
       x_(kW) = z(0);
+      last_y_ = last_y_w_ = z(0);
       reject_run_ = 0;
       consecutive_bad_ = 0;
       ++reacquired_;
@@ -246,6 +299,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1, do
     for (int j = 0; j < channels; ++j) nu(j) = z(j) - x_pred(rows[j]);
     x_ = x_pred + (s * pos.L + (1.0 - s) * neg.L) * nu;
     P_ = s * pos.P_post + (1.0 - s) * neg.P_post;
+    last_y_ = z(0);
+    last_y_w_ = x_(kW);
     return event;
   }
   for (int j = 0; j < channels; ++j) {
@@ -257,13 +312,17 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1, do
     P_ -= K * PC.transpose();
   }
   P_ = 0.5 * (P_ + P_.transpose()).eval();
+  if (use[0]) {
+    last_y_ = z(0);
+    last_y_w_ = x_(kW);
+  }
   return event;
 }
 
 EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
-               "initial_disturbance_std", "region_blend", "position"});
+               "initial_disturbance_std", "region_blend", "input_uncertainty_std", "rest_band", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
   if (n.Has("speed_process_std")) c.speed_process_std = ReadNonNegative(n, "speed_process_std");
@@ -289,6 +348,8 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   if (n.Has("initial_speed_std")) c.initial_speed_std = ReadPositive(n, "initial_speed_std");
   if (n.Has("initial_disturbance_std")) c.initial_disturbance_std = ReadPositive(n, "initial_disturbance_std");
   c.region_blend = ReadInRange(n, "region_blend", 0.0, 1.0, c.region_blend);
+  c.input_uncertainty_std = ReadInRange(n, "input_uncertainty_std", 0.0, 5.0, c.input_uncertainty_std);
+  c.rest_band = ReadInRange(n, "rest_band", 0.0, 1.0, c.rest_band);
   if (const auto p = n.Optional("position")) {
     p->CheckKeys({"enabled", "counts_per_volt_second", "signs", "noise_counts"});
     if (const auto e = p->Optional("enabled")) c.position.enabled = e->AsBool();

@@ -77,7 +77,9 @@ double RigEmulator::DriveEffort(int i, double u, double w) const noexcept {
 
 double RigEmulator::BrakeEffort(double b, double w) const noexcept {
   const DriveParams& d = cfg_.drives[0];
-  return std::abs(b) * (w >= 0 ? d.gain_positive : d.gain_negative);
+  const double coulomb = cfg_.brake_scale * std::abs(b) * (w >= 0 ? d.gain_positive : d.gain_negative);
+  if (cfg_.brake_law == BrakeLaw::kViscous) return coulomb * std::abs(w) / cfg_.brake_reference_speed;
+  return coulomb;
 }
 
 double RigEmulator::Derivative(double w, double effort, double brake_effort) const noexcept {

@@ -31,7 +31,7 @@ EmulatorConfig DefaultEmulatorConfig() {
 
 EmulatorConfig ParseEmulatorConfig(const YamlNode& e) {
   e.CheckKeys({"seed", "substeps", "shaft", "saturation", "drives", "tachometer", "position",
-               "command_delay_ticks", "heartbeat_timeout"});
+               "command_delay_ticks", "heartbeat_timeout", "brake"});
   EmulatorConfig c;
   const long seed = e["seed"].AsInt();
   if (seed < 0) e["seed"].Fail("must be >= 0");
@@ -85,6 +85,17 @@ EmulatorConfig ParseEmulatorConfig(const YamlNode& e) {
   c.counts_per_volt_second = ReadPositive(pos, "counts_per_volt_second");
   c.position_noise_counts = ReadNonNegative(pos, "noise_counts");
 
+  if (const auto brake = e.Optional("brake")) {  // optional: the Coulomb law at motor 1's gain
+    brake->CheckKeys({"law", "scale", "reference_speed"});
+    if (const auto law = brake->Optional("law")) {
+      const std::string v = law->AsString();
+      if (v == "coulomb") c.brake_law = BrakeLaw::kCoulomb;
+      else if (v == "viscous") c.brake_law = BrakeLaw::kViscous;
+      else law->Fail("expected coulomb or viscous, got '" + v + "'");
+    }
+    c.brake_scale = ReadInRange(*brake, "scale", 0.1, 10.0, c.brake_scale);
+    c.brake_reference_speed = ReadInRange(*brake, "reference_speed", 0.1, 20.0, c.brake_reference_speed);
+  }
   c.command_delay_ticks = ReadIntInRange(e, "command_delay_ticks", 0, 64);
   c.heartbeat_timeout = ReadPositive(e, "heartbeat_timeout");
   return c;

@@ -60,10 +60,21 @@ FirstOrderModel ParseModel(const YamlNode& node, const std::string& name, double
 }  // namespace
 
 PlantConfig ParsePlantConfig(const YamlNode& plant) {
-  plant.CheckKeys({"ts", "speed_limit", "motors"});
+  plant.CheckKeys({"ts", "speed_limit", "command_delay_ticks", "friction", "motors"});
   PlantConfig cfg;
   cfg.ts = ReadInRange(plant, "ts", 1e-4, 1.0);
   cfg.speed_limit = ReadPositive(plant, "speed_limit");
+  if (const auto delay = plant.Optional("command_delay_ticks")) {
+    const long v = delay->AsInt();
+    if (v < 0 || v > kMaxCommandDelayTicks)
+      delay->Fail("must be an integer in [0, " + std::to_string(kMaxCommandDelayTicks) + "], got " + std::to_string(v));
+    cfg.command_delay_ticks = static_cast<int>(v);
+  }
+  if (const auto friction = plant.Optional("friction")) {
+    const std::string v = friction->AsString();
+    if (v != "per_drive" && v != "shaft") friction->Fail("expected per_drive or shaft, got '" + v + "'");
+    cfg.friction_on_shaft = v == "shaft";
+  }
   const auto motors = plant["motors"].Items();
   if (motors.size() != 2) plant["motors"].Fail("expected 2 motors, got " + std::to_string(motors.size()));
   for (std::size_t i = 0; i < 2; ++i) {

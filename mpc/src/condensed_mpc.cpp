@@ -30,7 +30,7 @@ CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config) : 
   ts_ = plant.ts;
   speed_limit_ = plant.speed_limit;
   for (std::size_t i = 0; i < 2; ++i) {
-    std::tie(v_lo_[i], v_hi_[i]) = EffectiveCommandRange(plant.motors[i], cfg_.friction_feedforward);
+    std::tie(v_lo_[i], v_hi_[i]) = EffectiveCommandRange(plant.motors[i], cfg_.friction_feedforward && !plant.friction_on_shaft);
     if (!(v_lo_[i] < 0 && v_hi_[i] > 0))
       throw std::invalid_argument("mpc: the dead zone of motor " + std::to_string(i + 1) +
                                   " leaves no command range inside the limits");

@@ -27,6 +27,8 @@ struct SimulationSetup {
 SimulationSetup LoadSimulationSetup(const std::string& rig_yaml, const std::string& emulator_yaml);
 /// The same from a loaded (possibly overridden) rig config.
 SimulationSetup LoadSimulationSetup(const RigConfigFile& rig, const std::string& emulator_yaml);
+/// ... with an emulator config at hand (a plant of a family).
+SimulationSetup LoadSimulationSetup(const RigConfigFile& rig, const EmulatorConfig& emulator);
 
 struct SimulationRun {
   std::vector<TickRecord> records;

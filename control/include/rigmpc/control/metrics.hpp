@@ -19,7 +19,9 @@
 //   smoothness: RMS of y - r and total variation of u (|du1| + |du2| summed) per second, over the
 //     steady windows: reference and brake both holding, at least `steady_after_s` after the last
 //     change of either.
-//   motor-2 share: sum |u2| / sum (|u1| + |u2|), in the steady windows and over the whole run.
+//   motor-2 share: sum |u2| / sum (|u1| + |u2|), in the steady windows and over the whole run; for
+//     R5 ("only when needed") also over the steady samples where motor 1 has headroom
+//     (|u1| < motor1_headroom).
 //   time-optimal bound: the shortest settling the command limits allow (MetricsOptions::step_bound,
 //     see time_optimal.hpp); each step's settling time is also given as a ratio to it.
 // A metric that does not exist (a step that does not settle, no steady window) is NaN.
@@ -65,6 +67,7 @@ struct MetricsOptions {
   // end this long before the next reference change so that anticipation does not count as error.
   // Brake changes are not previewed. Set it to the longest preview of the controllers compared.
   double preview_s{0.1};
+  double motor1_headroom{2.3};   // [V]: below this |u1| motor 1 could give more, motor 2 is not needed
   StepBoundFn step_bound;        // optional
 };
 
@@ -95,6 +98,7 @@ struct RunMetrics {
   double u_tv_per_s{};           // steady windows
   double u_tv_per_s_overall{};
   double motor2_share_steady{};
+  double motor2_share_headroom{};  // steady samples with |u1| < motor1_headroom (R5)
   double motor2_share_overall{};
   double steady_s{};             // total length of the steady windows [s]
 };

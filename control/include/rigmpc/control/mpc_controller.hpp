@@ -7,7 +7,13 @@
 // QP outcomes: solved -> its first move; iteration cap -> the solver's best box-feasible iterate
 // (status kIterationCap); infeasible or numerical failure -> the previous plan shifted by one
 // stage (status kFallback). A non-finite command is never produced.
+//
+// A stated command delay (plant.command_delay_ticks = D) is predicted through, as MATLAB's MPC does
+// by augmenting the model with the delay: the QP starts from the speed the estimate reaches once the
+// D commands already written have been applied (the model of the speed's sign at each step, with
+// the disturbance estimate), and reads the preview D ticks further on.
 
+#include <array>
 #include <memory>
 #include <span>
 #include <variant>
@@ -49,7 +55,7 @@ class MpcController final : public Controller {
   MpcController(const PlantConfig& plant, const MpcConfig& config);
 
   std::string_view name() const noexcept override { return "mpc"; }
-  int preview_length() const noexcept override { return mpc_.horizon(); }
+  int preview_length() const noexcept override { return mpc_.horizon() + delay_; }
   bool uses_friction_model() const noexcept override { return mpc_.config().friction_feedforward; }
   void Reset(double y0) noexcept override;
   ControlOutput Compute(const ControlInput& in) noexcept override;
@@ -59,6 +65,8 @@ class MpcController final : public Controller {
   const MpcStep& last_step() const noexcept { return *last_step_; }
   /// The effective commands of the last tick (the next Solve's v_prev; zero after Reset).
   const double* v_prev() const noexcept { return last_v_; }
+  /// The speed the estimate y_hat reaches after the commands in flight, with disturbance d.
+  double PredictThroughDelay(double y_hat, double d) const noexcept;
 
  private:
   MpcForm mpc_;
@@ -66,6 +74,10 @@ class MpcController final : public Controller {
   ControlLimits limits_;
   double last_v_[2]{};
   const MpcStep* last_step_{nullptr};
+  int delay_{0};
+  std::array<DiscreteScalarModel, 2> models_{};   // per region, for the prediction through the delay
+  std::array<std::array<double, 2>, kMaxCommandDelayTicks> in_flight_{};  // effective commands, ring
+  int in_flight_head_{0};                          // the oldest
 };
 
 }  // namespace rigmpc

@@ -17,6 +17,23 @@
 // enabled, else u_i itself; then d also carries the dead zones (about -1 V * sign(u)), the gain error
 // and every other offset of the linear model: a static inverse u1 = u1_model(r) - d is offset-free.
 //
+// Uncertain input: while a drive is at its command limit, while both drives push (with the friction
+// model) or while the shaft is at rest, the effective command that reaches the shaft is known only
+// roughly: at full command the drives run into their back-EMF headroom, two drives may lose two dead
+// zones or one friction on the shaft, and a shaft at rest is held by stiction beyond the dead zone.
+// Then the filter uses a second gain, designed with the speed's process noise raised by
+// B1 * input_uncertainty_std per tick: it follows the tachometer closely and d learns little, so that
+// d does not wind up on a model error that holds only in that regime (the disturbance state is the
+// controller's integrator; this is its anti-windup).
+//
+// Outliers: a sample is rejected only when it is far from the prediction (outlier_sigmas innovation
+// std) and also jumps from the last accepted sample by more than the predicted change allows: a
+// spike jumps, a shaft that the model mispredicts drifts. A drift far from the prediction is used.
+//
+// Command delay: with plant.command_delay_ticks = D the command passed to Update() is the one
+// written last tick, and the drives apply the one written D ticks before it; the filter keeps the
+// commands in flight and predicts with the applied one.
+//
 // Region switching: the two regions' models and steady-state gains are blended linearly over
 // |w^| < region_blend, so the filter is a continuous function of its state and the estimate never
 // jumps when the speed changes sign (region_blend = 0 switches hard; the state is carried over).
@@ -67,6 +84,8 @@ struct EstimatorConfig {
   double initial_speed_std{0.0100};        // time-varying start: std of the speed at Reset [V]
   double initial_disturbance_std{1.0};     // time-varying start: std of d at Reset [command V]
   double region_blend{0.05};               // |speed| band where the regions are blended [V]
+  double input_uncertainty_std{0.5};       // the effective command's uncertainty in the uncertain regime [V]
+  double rest_band{0.05};                  // |y| and |w^| below this: the shaft is at rest [V]
   PositionFusionConfig position{};
 };
 
@@ -136,8 +155,12 @@ class SpeedEstimator {
   long stale() const noexcept { return stale_; }
   long position_rejected() const noexcept { return position_rejected_; }
   bool fusing_position() const noexcept { return cfg_.position.enabled; }
-  /// The steady-state tachometer gain [L_w, L_d] of a region (fusion: the tachometer column).
+  /// The steady-state tachometer gain [L_w, L_d] of a region (fusion: the tachometer column), and
+  /// the one used while the input is uncertain.
   const Eigen::Vector2d& gain(Region r) const noexcept { return regions_[Index(r)].tach_gain; }
+  const Eigen::Vector2d& uncertain_gain(Region r) const noexcept { return uncertain_[Index(r)].tach_gain; }
+  /// Whether the last Update ran in the uncertain-input regime.
+  bool input_uncertain() const noexcept { return uncertain_now_; }
   /// The innovation standard deviation sqrt(C P C' + V) of the tachometer, per region.
   double innovation_std(Region r) const noexcept { return regions_[Index(r)].tach_innovation_std; }
   const DiscreteScalarModel& model(Region r) const noexcept { return regions_[Index(r)].model; }
@@ -161,11 +184,22 @@ class SpeedEstimator {
   };
 
   EstimatorEvent Step(const EstimatorSample& sample, double u1, double u2) noexcept;
+  bool InputUncertain(double y, bool have_y, double u1, double u2, double v1, double v2) const noexcept;
+  static RegionData MakeRegion(const PlantConfig& plant, const EstimatorConfig& config, Region r, int n);
   double BlendWeight(double w) const noexcept;  // 1: positive region, 0: negative
 
   EstimatorConfig cfg_;
   FrictionModel friction_;
   std::array<RegionData, 2> regions_;
+  std::array<RegionData, 2> uncertain_;  // the same designed for the uncertain input
+  std::array<double, 2> u_lo_{}, u_hi_{};  // command limits per motor
+  Mat3 W_uncertain_{Mat3::Zero()};
+  bool uncertain_now_{false};
+  int delay_{0};                                   // plant.command_delay_ticks
+  std::array<std::array<double, 2>, kMaxCommandDelayTicks + 1> in_flight_{};  // written commands, ring
+  int in_flight_head_{0};
+  double last_y_{std::numeric_limits<double>::quiet_NaN()};  // the last accepted tachometer sample
+  double last_y_w_{};   // the speed estimate after that sample
   int n_{2};                        // states in use: 2 ([w, d]) or 3
   Mat3 W_{Mat3::Zero()};            // process noise (theta row/column zero without fusion)
   Vec3 r2_{Vec3::Zero()};           // measurement variances: tachometer, p1, p2

@@ -16,7 +16,8 @@
 // their differences. At rest the shaft sticks until the net effort exceeds the breakaway effort
 // (motor 1's effort at +-1.5 V of command, per direction) plus the brake's holding effort; a zero crossing ends in
 // that stuck state, which is how it avoids chattering. The brake opposes motion with
-// gain_1 * |b| (motor 1's gain at its reference speed; it holds the shaft up to that at rest).
+// gain_1 * |b| (motor 1's gain at its reference speed; it holds the shaft up to that at rest), or
+// with that times |w| / reference speed under the viscous law (emulator_config.hpp, BrakeLaw).
 // Sensors: tachometer with Gaussian noise and mV quantization; two position sensors that integrate
 // the speed into wrapping int16 counts. Seeded, so runs are reproducible.
 //

@@ -39,6 +39,11 @@ struct DriveParams {
   double boost_sharpness{4.0};
 };
 
+/// How the brake command b turns into an opposing effort (motor-1 gain G at its reference speed):
+/// kCoulomb: G |b| whatever the speed (a friction brake: it holds the shaft at rest up to that);
+/// kViscous: G |b| |w| / brake_reference_speed (an eddy-current brake: nothing at rest).
+enum class BrakeLaw { kCoulomb, kViscous };
+
 struct EmulatorConfig {
   std::uint64_t seed{1};
   int substeps{10};                     // integration steps per tick
@@ -61,6 +66,9 @@ struct EmulatorConfig {
   double tach_quantum{0.001};           // [V] (the CAN frame carries mV)
   double counts_per_volt_second{200.0}; // position sensors: raw counts per (speed V * s)
   double position_noise_counts{0.5};
+  BrakeLaw brake_law{BrakeLaw::kCoulomb};
+  double brake_scale{1.0};              // the brake's effort per V of command, relative to motor 1's gain
+  double brake_reference_speed{3.0};    // kViscous: the speed at which it equals the Coulomb law [V]
   int command_delay_ticks{0};           // transport delay of the commands
   double heartbeat_timeout{0.3};        // the rig zeroes the motors after this long without commands [s]
 };

@@ -60,6 +60,29 @@ class FrictionModel {
   double Compensate(int i, double v, Region region) const noexcept {
     return Compensate(i, Opposes(v, region) ? v / brake_ratio(i, region) : v);
   }
+  /// ... with the side and size of the inverse taken at `push` instead of v: for motor 1 the MPC
+  /// passes v + d, the total the model asks of the drive with the disturbance estimate. Where the
+  /// plant's friction is smaller than the map's, d carries the difference, v + d keeps the sign of
+  /// the motion while v itself may cross zero, and an inverse taken at v would jump across its dead
+  /// zone there (a limit cycle); at push = v it is Compensate(i, v, region).
+  double Compensate(int i, double v, double push, Region region) const noexcept {
+    const double ratio = Opposes(push, region) ? brake_ratio(i, region) : 1.0;
+    const double p = push / ratio;
+    return v / ratio + map(i, p).Offset(std::abs(p)) * std::tanh(p / smoothing_);
+  }
+  /// With the friction on the shaft (plant.friction: shaft) the drives' maps are the identity and the
+  /// friction is this input in motor-1 command volts, against the speed w, its sign smoothed over
+  /// kMotionSignBand (a speed inside the tachometer's noise has no known sign); 0 per drive.
+  static constexpr double kMotionSignBand = 0.05;  // [V]
+  double MotionFriction(double w) const noexcept {
+    return motion_friction_ == 0.0 ? 0.0 : motion_friction_ * std::tanh(w / kMotionSignBand);
+  }
+  bool on_shaft() const noexcept { return motion_friction_ != 0.0; }
+  /// The friction motor 1 must overcome to push the shaft along its motion in direction `sign`
+  /// (+1 / -1) [V]: the shaft's or motor 1's dead zone that way.
+  double motor1_friction(double sign) const noexcept {
+    return on_shaft() ? motion_friction_ : dead_zone(0, sign);
+  }
   /// The dead zone in the direction of u (the plain dead zone, or where the map reaches zero) [V].
   double dead_zone(int i, double u = 1.0) const noexcept { return map(i, u).dead_zone(); }
   double smoothing() const noexcept { return smoothing_; }
@@ -79,6 +102,7 @@ class FrictionModel {
 
   std::array<std::array<StaticInputMap, 2>, 2> maps_{};  // [motor][positive, negative]
   double smoothing_{0.05};
+  double motion_friction_{0.0};  // [motor-1 command V]
 };
 
 }  // namespace rigmpc

@@ -59,8 +59,17 @@ inline constexpr std::size_t kMaxCharacteristicPoints = 32;
 struct PlantConfig {
   double ts{0.005};           // sample time [s]
   double speed_limit{6.5};    // feasible |speed| [V]
+  // Ticks between writing a command and the drives applying it (bus and drive latency), when known:
+  // the estimator and the MPC predict through it. 0 when not stated.
+  int command_delay_ticks{0};
+  // Where the friction acts (plant.friction): per_drive, a dead band of each drive's command (the
+  // report's dead zones, each motor identified alone), or shaft, a Coulomb friction that opposes the
+  // motion once whatever drives it, of motor 1's dead zone (model/friction.hpp).
+  bool friction_on_shaft{false};
   std::array<MotorConfig, 2> motors;
 };
+/// The largest command delay a controller predicts through [ticks].
+inline constexpr int kMaxCommandDelayTicks = 8;
 
 /// Reads the `plant` section; every error names file, line, column and key path.
 PlantConfig ParsePlantConfig(const YamlNode& plant);
