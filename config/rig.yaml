@@ -5,6 +5,7 @@ plant:
   ts: 0.005                 # sample time [s]
   speed_limit: 6.5          # feasible |speed| [V] (report, figure 1.1)
   command_delay_ticks: 0    # known transport delay of the commands [ticks]; the estimator and MPC predict through it
+  friction: per_drive       # per_drive (a dead band per drive's command) or shaft (one Coulomb friction against the motion)
   motors:
     # The report's identified models G(s) = A0 / (tau s + 1) around operating points (section 1).
     - command_limits: [-2.5, 2.5]
@@ -40,6 +41,7 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
   initial_speed_std: 0.0100 # time-varying start [V]
   initial_disturbance_std: 1.0    # time-varying start [command V]
   region_blend: 0.05        # |speed| band [V] over which the +/- models and gains are blended (no jump)
+  input_uncertainty_std: 0.5  # [V] of effective command while a drive is at its limit or both push: d learns little then
   position:                 # fusion of the two position sensors (raw int16 counts, unwrapped)
     enabled: false          # measured: no gain in speed noise or d speed on the emulator (docs/estimator.md)
     counts_per_volt_second: 200.0
@@ -69,6 +71,7 @@ mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
   terminal_cost: true       # Riccati terminal weight at stage N
   friction_feedforward: true  # the drives' static input map inverted outside the QP (plant.motors[i]: dead zone or static_characteristic)
   friction_smoothing: 0.05  # [V] of effective command over which the inverse is smoothed
+  friction_uncertainty: 0.0 # > 0: motor 1's inverse keeps its side until v1 is this fraction of the dead zone past zero
   friction_standstill_band: 0.05 # [V]: the inverse fades out while max |r| of the preview and |y_hat| are inside it
   motor2_threshold: 0.1     # motor 2's effective commands below this are not sent (R5) [V]
   region_hysteresis: 0.05   # speed band [V] around 0 before the +/- models switch

@@ -40,6 +40,7 @@ MpcController::MpcController(const PlantConfig& plant, const MpcConfig& config)
 void MpcController::Reset(double y0) noexcept {
   mpc_.Reset(y0);
   last_v_[0] = last_v_[1] = 0.0;
+  friction_side_ = y0 < 0 ? -1.0 : 1.0;
   for (auto& v : in_flight_) v = {0.0, 0.0};
   in_flight_head_ = 0;
 }
@@ -70,12 +71,20 @@ ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
     for (double r : in.preview) reach = std::max(reach, std::abs(r));
     engage = std::min(reach / band, 1.0);
   }
+  // Motor 1's side: it changes once the push is past the band and the smoothing the other way, where
+  // both sides' inverses are at the full dead zone.
+  const MpcConfig& cfg = mpc_.config();
+  const double push1 = step.v[0];
+  const double band = cfg.friction_uncertainty * friction_.dead_zone(0, friction_side_);
+  const double turn = band + 3.0 * cfg.friction_smoothing;
+  if (friction_side_ > 0 && push1 < -turn) friction_side_ = -1.0;
+  if (friction_side_ < 0 && push1 > turn) friction_side_ = 1.0;
   ControlOutput out;
   for (int i = 0; i < 2; ++i) {
     const double v = step.v[i];
     last_v_[i] = v;
-    // Motor 1's inverse is taken at the total push v1 + d (model/friction.hpp), motor 2's at v2.
-    const double push = i == 0 ? v + in.d_hat : v;
+    // Motor 1's inverse is taken on its side (with the hysteresis band), motor 2's at v2.
+    const double push = i == 0 ? push1 + friction_side_ * band : v;
     double u = mpc_.config().friction_feedforward ? v + engage * (friction_.Compensate(i, v, push, step.region) - v) : v;
     if (i == 1 && std::abs(v) < mpc_.config().motor2_threshold) u = 0.0;
     out.u[i] = std::clamp(u, limits_.u_min[i], limits_.u_max[i]);

@@ -30,7 +30,6 @@ void Validate(const EstimatorConfig& c) {
           "initial_disturbance_std must be > 0");
   Require(c.region_blend >= 0 && c.region_blend <= 1.0, "region_blend must be in [0, 1]");
   Require(c.input_uncertainty_std >= 0 && c.input_uncertainty_std <= 5.0, "input_uncertainty_std must be in [0, 5]");
-  Require(c.rest_band >= 0 && c.rest_band <= 1.0, "rest_band must be in [0, 1]");
   const PositionFusionConfig& p = c.position;
   Require(p.counts_per_volt_second > 0 && std::isfinite(p.counts_per_volt_second),
           "position.counts_per_volt_second must be > 0");
@@ -123,17 +122,12 @@ SpeedEstimator::SpeedEstimator(const PlantConfig& plant, const EstimatorConfig& 
   Reset(0.0, 0.0);
 }
 
-bool SpeedEstimator::InputUncertain(double y, bool have_y, double u1, double u2, double v1, double v2) const noexcept {
+bool SpeedEstimator::InputUncertain(double u1, double u2, double v1, double v2) const noexcept {
   constexpr double kAtLimit = 1e-3;  // [V]
   const bool at_limit = u1 <= u_lo_[0] + kAtLimit || u1 >= u_hi_[0] - kAtLimit || u2 <= u_lo_[1] + kAtLimit ||
                         u2 >= u_hi_[1] - kAtLimit;
   const bool two_drives = cfg_.friction_model && v1 != 0.0 && v2 != 0.0;
-  const bool at_rest = have_y && std::abs(y) < cfg_.rest_band && std::abs(x_(kW)) < cfg_.rest_band;
-  // Moving, motor 1 not pushing along the motion past its friction (coasting or braking): there a
-  // dead band per drive and a friction on the shaft disagree by up to twice the friction.
-  const double motion = x_(kW) >= 0 ? 1.0 : -1.0;
-  const bool not_pushing = std::abs(x_(kW)) >= cfg_.rest_band && u1 * motion < friction_.motor1_friction(motion);
-  return at_limit || two_drives || at_rest || not_pushing;
+  return at_limit || two_drives;
 }
 
 double SpeedEstimator::BlendWeight(double w) const noexcept {
@@ -198,7 +192,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     v2 = s * friction_.Effective(1, u2, Region::kPositive) + (1.0 - s) * friction_.Effective(1, u2, Region::kNegative);
     v1 -= friction_.MotionFriction(x_(kW));
   }
-  uncertain_now_ = InputUncertain(sample.speed, sample.speed_valid && std::isfinite(sample.speed), u1, u2, v1, v2);
+  uncertain_now_ = InputUncertain(u1, u2, v1, v2);
   const auto& gains = uncertain_now_ ? uncertain_ : regions_;
   const RegionData& pos = gains[0];
   const RegionData& neg = gains[1];
@@ -322,7 +316,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
 EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
-               "initial_disturbance_std", "region_blend", "input_uncertainty_std", "rest_band", "position"});
+               "initial_disturbance_std", "region_blend", "input_uncertainty_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
   if (n.Has("speed_process_std")) c.speed_process_std = ReadNonNegative(n, "speed_process_std");
@@ -349,7 +343,6 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   if (n.Has("initial_disturbance_std")) c.initial_disturbance_std = ReadPositive(n, "initial_disturbance_std");
   c.region_blend = ReadInRange(n, "region_blend", 0.0, 1.0, c.region_blend);
   c.input_uncertainty_std = ReadInRange(n, "input_uncertainty_std", 0.0, 5.0, c.input_uncertainty_std);
-  c.rest_band = ReadInRange(n, "rest_band", 0.0, 1.0, c.rest_band);
   if (const auto p = n.Optional("position")) {
     p->CheckKeys({"enabled", "counts_per_volt_second", "signs", "noise_counts"});
     if (const auto e = p->Optional("enabled")) c.position.enabled = e->AsBool();

@@ -16,7 +16,7 @@ std::array<double, 2> ReadPair(const YamlNode& map, const std::string& key) {
 MpcConfig ParseMpcConfig(const YamlNode& n) {
   n.CheckKeys({"horizon", "backend", "tracking_weight", "input_weights", "move_weights", "motor2_penalty",
                "l1_weight", "rate_limit", "soft_speed_limit", "soft_limit_penalty", "terminal_cost",
-               "friction_feedforward", "friction_smoothing", "friction_standstill_band", "motor2_threshold", "region_hysteresis", "max_iterations"});
+               "friction_feedforward", "friction_smoothing", "friction_uncertainty", "friction_standstill_band", "motor2_threshold", "region_hysteresis", "max_iterations"});
   MpcConfig c;
   c.horizon = static_cast<int>(n["horizon"].AsInt());
   if (c.horizon < 1 || c.horizon > 2000) n["horizon"].Fail("must be in [1, 2000], got " + std::to_string(c.horizon));
@@ -37,6 +37,7 @@ MpcConfig ParseMpcConfig(const YamlNode& n) {
   c.terminal_cost = n["terminal_cost"].AsBool();
   c.friction_feedforward = n["friction_feedforward"].AsBool();
   c.friction_smoothing = ReadPositive(n, "friction_smoothing");
+  c.friction_uncertainty = ReadInRange(n, "friction_uncertainty", 0.0, 1.0, c.friction_uncertainty);
   c.friction_standstill_band = ReadInRange(n, "friction_standstill_band", 0.0, 7.0, c.friction_standstill_band);
   c.motor2_threshold = ReadNonNegative(n, "motor2_threshold");
   c.region_hysteresis = ReadNonNegative(n, "region_hysteresis");

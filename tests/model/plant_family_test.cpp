@@ -93,13 +93,13 @@ TEST(PlantFamily, ViscousBrakeHoldsNothingAtRest) {
 TEST(PlantFamily, TheShippedFileIsSeededAndInRange) {
   const PlantFamily a = LoadPlantFamily(kFamily);
   const PlantFamily b = LoadPlantFamily(kFamily);
-  ASSERT_EQ(a.plants.size(), 55u);  // 5 corners, 50 samples
-  EXPECT_EQ(a.plants[0].name, "corner:shaft_friction_strong");
-  EXPECT_EQ(a.plants[5].name, "sample:0");
+  ASSERT_EQ(a.plants.size(), 56u);  // 6 corners, 50 samples
+  EXPECT_EQ(a.plants[0].name, "corner:calibrated");
+  EXPECT_EQ(a.plants[6].name, "sample:0");
   int delayed = 0, shaft = 0;
   for (std::size_t i = 0; i < a.plants.size(); ++i) {
     EXPECT_EQ(a.plants[i].knobs, b.plants[i].knobs);
-    if (i < 5) continue;
+    if (i < 6) continue;
     const PlantKnobs& k = a.plants[i].knobs;
     for (const char* g : {"gain_1p", "gain_1n", "gain_2p", "gain_2n", "tau_p", "tau_n"}) {
       EXPECT_GE(k.at(g), 0.8);
@@ -116,8 +116,8 @@ TEST(PlantFamily, TheShippedFileIsSeededAndInRange) {
   EXPECT_GT(shaft, 5);
   // Sample k does not depend on how many are drawn.
   const PlantFamily few = LoadPlantFamily(kFamily, 3);
-  ASSERT_EQ(few.plants.size(), 8u);
-  EXPECT_EQ(few.plants[7].knobs, a.plants[7].knobs);
+  ASSERT_EQ(few.plants.size(), 9u);
+  EXPECT_EQ(few.plants[8].knobs, a.plants[8].knobs);
 }
 
 TEST(PlantFamily, BadFilesNameTheKey) {

@@ -12,6 +12,11 @@
 // by augmenting the model with the delay: the QP starts from the speed the estimate reaches once the
 // D commands already written have been applied (the model of the speed's sign at each step, with
 // the disturbance estimate), and reads the preview D ticks further on.
+//
+// Motor 1's dead-zone inverse keeps its side until v1 passes mpc.friction_uncertainty of the dead
+// zone the other way (model/friction.hpp, mpc_config.hpp):
+// the two sides' smoothed inverses, each shifted by that band, meet where the side changes, so the
+// command is continuous and the jump of twice the dead zone never happens near a steady state.
 
 #include <array>
 #include <memory>
@@ -75,6 +80,7 @@ class MpcController final : public Controller {
   double last_v_[2]{};
   const MpcStep* last_step_{nullptr};
   int delay_{0};
+  double friction_side_{1.0};   // the side of motor 1's inverse (+1 / -1), with hysteresis
   std::array<DiscreteScalarModel, 2> models_{};   // per region, for the prediction through the delay
   std::array<std::array<double, 2>, kMaxCommandDelayTicks> in_flight_{};  // effective commands, ring
   int in_flight_head_{0};                          // the oldest

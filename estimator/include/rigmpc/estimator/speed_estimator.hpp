@@ -17,11 +17,10 @@
 // enabled, else u_i itself; then d also carries the dead zones (about -1 V * sign(u)), the gain error
 // and every other offset of the linear model: a static inverse u1 = u1_model(r) - d is offset-free.
 //
-// Uncertain input: while a drive is at its command limit, while both drives push (with the friction
-// model) or while the shaft is at rest, the effective command that reaches the shaft is known only
-// roughly: at full command the drives run into their back-EMF headroom, two drives may lose two dead
-// zones or one friction on the shaft, and a shaft at rest is held by stiction beyond the dead zone.
-// Then the filter uses a second gain, designed with the speed's process noise raised by
+// Uncertain input: while a drive is at its command limit or both drives push (with the friction
+// model), the effective command that reaches the shaft is known only roughly: at full command the
+// drives run into their back-EMF headroom, and two drives may lose two dead zones or one friction on
+// the shaft. Then the filter uses a second gain, designed with the speed's process noise raised by
 // B1 * input_uncertainty_std per tick: it follows the tachometer closely and d learns little, so that
 // d does not wind up on a model error that holds only in that regime (the disturbance state is the
 // controller's integrator; this is its anti-windup).
@@ -85,7 +84,6 @@ struct EstimatorConfig {
   double initial_disturbance_std{1.0};     // time-varying start: std of d at Reset [command V]
   double region_blend{0.05};               // |speed| band where the regions are blended [V]
   double input_uncertainty_std{0.5};       // the effective command's uncertainty in the uncertain regime [V]
-  double rest_band{0.05};                  // |y| and |w^| below this: the shaft is at rest [V]
   PositionFusionConfig position{};
 };
 
@@ -184,7 +182,7 @@ class SpeedEstimator {
   };
 
   EstimatorEvent Step(const EstimatorSample& sample, double u1, double u2) noexcept;
-  bool InputUncertain(double y, bool have_y, double u1, double u2, double v1, double v2) const noexcept;
+  bool InputUncertain(double u1, double u2, double v1, double v2) const noexcept;
   static RegionData MakeRegion(const PlantConfig& plant, const EstimatorConfig& config, Region r, int n);
   double BlendWeight(double w) const noexcept;  // 1: positive region, 0: negative
 

@@ -60,11 +60,10 @@ class FrictionModel {
   double Compensate(int i, double v, Region region) const noexcept {
     return Compensate(i, Opposes(v, region) ? v / brake_ratio(i, region) : v);
   }
-  /// ... with the side and size of the inverse taken at `push` instead of v: for motor 1 the MPC
-  /// passes v + d, the total the model asks of the drive with the disturbance estimate. Where the
-  /// plant's friction is smaller than the map's, d carries the difference, v + d keeps the sign of
-  /// the motion while v itself may cross zero, and an inverse taken at v would jump across its dead
-  /// zone there (a limit cycle); at push = v it is Compensate(i, v, region).
+  /// ... with the side and size of the inverse taken at `push` instead of v: the MPC passes motor
+  /// 1's v shifted by a hysteresis band toward the side it keeps (control/mpc_controller.hpp), so
+  /// that the inverse does not jump by twice the dead zone each time v crosses zero near a steady
+  /// state. At push = v it is Compensate(i, v, region).
   double Compensate(int i, double v, double push, Region region) const noexcept {
     const double ratio = Opposes(push, region) ? brake_ratio(i, region) : 1.0;
     const double p = push / ratio;

@@ -24,6 +24,12 @@ struct MpcConfig {
   bool terminal_cost{true};                       // P from the Riccati equation at stage N
   bool friction_feedforward{true};                // compensate the dead zones outside the QP
   double friction_smoothing{0.05};                // [V] of effective command
+  // The relative uncertainty of the friction (a rig's dead zones differ from the identified ones,
+  // and per drive or on the shaft): motor 1's inverse changes side only once the push v1 + d passes
+  // this fraction of its dead zone the other way. Inside that band the sign of the push is not
+  // known, and an inverse that follows it jumps by twice the dead zone: a relay that limit-cycles
+  // wherever the plant's friction is smaller than the model's. 0: the side follows the push.
+  double friction_uncertainty{0.0};
   // At a standstill target (the preview's largest |r| and |y_hat| both inside this band [V]) the
   // dead-zone inverse fades out in proportion: there it would only turn estimator noise into
   // +-1 V of command chatter on a shaft that stiction holds anyway. 0 = always compensate.

@@ -1,0 +1,136 @@
+// The estimator's uncertain-input regime, its jump-based spike test and its command delay line
+// (estimator/speed_estimator.hpp).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "estimator_test_util.hpp"
+#include "rigmpc/model/plant_family.hpp"
+
+namespace rigmpc {
+namespace {
+
+// Converged at 3 V with motor 1 holding it.
+struct Holding {
+  PlantConfig plant = test::ShippedPlant();
+  EmulatorConfig emulator = test::ShippedEmulator();
+  double u1{};
+  SpeedEstimator Make(const EstimatorConfig& c) {
+    RigEmulator emu(emulator, plant.ts);
+    u1 = test::HoldingCommand(emu, 3.0);
+    SpeedEstimator est(plant, c);
+    est.Reset(3.0);
+    for (int k = 0; k < 2000; ++k) est.Update(3.0, true, u1, 0.0);
+    return est;
+  }
+};
+
+TEST(EstimatorRegime, ADriftFarFromThePredictionIsUsedNotRejected) {
+  // The shaft slows by 0.1 V a tick (a brake of about 1.5 V the estimate does not know yet): every
+  // sample is more than the gate from the prediction after a few ticks, but none jumps.
+  Holding h;
+  for (const bool jump_test : {true, false}) {
+    EstimatorConfig c = test::ShippedEstimator();
+    c.reacquire_after = 0;
+    SpeedEstimator est = h.Make(c);
+    double worst = 0.0;
+    for (int k = 1; k <= 15; ++k) {
+      const double y = 3.0 - 0.1 * k;
+      // Without the jump test (the gate alone) this is what a sample far off the prediction got.
+      const bool far = std::abs(y - est.speed()) > 0.32;
+      if (!jump_test && far) est.Update(NAN, false, h.u1, 0.0);
+      else est.Update(y, true, h.u1, 0.0);
+      worst = std::max(worst, std::abs(est.speed() - y));
+    }
+    if (jump_test) {
+      EXPECT_EQ(est.rejected(), 0);
+      EXPECT_LT(worst, 0.45);
+      EXPECT_LT(est.disturbance(), -0.5);  // the drift is learned as a disturbance
+    } else {
+      EXPECT_GT(worst, 0.7);  // the gate alone loses the shaft
+    }
+  }
+}
+
+TEST(EstimatorRegime, ASpikeAfterADriftIsStillRejected) {
+  Holding h;
+  EstimatorConfig c = test::ShippedEstimator();
+  SpeedEstimator est = h.Make(c);
+  for (int k = 1; k <= 10; ++k) est.Update(3.0 - 0.05 * k, true, h.u1, 0.0);
+  EXPECT_EQ(est.Update(2.5 + 2.0, true, h.u1, 0.0), EstimatorEvent::kRejected);
+  EXPECT_EQ(est.Update(2.45, true, h.u1, 0.0), EstimatorEvent::kUpdated);
+}
+
+// Both drives at full command from rest for 0.3 s on a plant whose friction acts once on the shaft
+// (the model takes two dead zones off two drives): d's change over the start.
+double DisturbanceAfterSaturatedStart(double input_uncertainty_std) {
+  const PlantFamily family = LoadPlantFamily(RIGMPC_SOURCE_DIR "/config/plants/family.yaml", 0);
+  const EmulatorConfig* shaft = nullptr;
+  for (const FamilyPlant& p : family.plants)
+    if (p.name == "corner:shaft_friction_strong") shaft = &p.emulator;
+  EXPECT_NE(shaft, nullptr);
+  const PlantConfig plant = test::ShippedPlant();
+  EstimatorConfig c = test::ShippedEstimator();
+  c.friction_model = true;
+  c.input_uncertainty_std = input_uncertainty_std;
+  SpeedEstimator est(plant, c);
+  RigEmulator emu(*shaft, plant.ts);
+  est.Reset(0.0);
+  for (int k = 0; k < 60; ++k) {
+    emu.Step({2.5, 2.5, 0.0, true});
+    est.Update(emu.Measure().speed, true, 2.5, 2.5);
+    EXPECT_EQ(est.input_uncertain(), true);
+  }
+  return est.disturbance();
+}
+
+TEST(EstimatorRegime, TheDisturbanceDoesNotWindUpWhileBothDrivesSaturate) {
+  const double with = DisturbanceAfterSaturatedStart(0.5);
+  const double without = DisturbanceAfterSaturatedStart(0.0);
+  std::printf("d after a saturated start: %.3f with the uncertain-input gain, %.3f without\n", with, without);
+  EXPECT_LT(std::abs(with), 0.4);
+  EXPECT_GT(std::abs(without), 3 * std::abs(with));
+}
+
+TEST(EstimatorRegime, TheUncertainGainFollowsTheTachometerMoreAndDLess) {
+  EstimatorConfig c = test::ShippedEstimator();
+  const SpeedEstimator est(test::ShippedPlant(), c);
+  for (Region r : {Region::kPositive, Region::kNegative}) {
+    EXPECT_GT(est.uncertain_gain(r)(0), 2 * est.gain(r)(0));
+    EXPECT_LT(est.uncertain_gain(r)(1), est.gain(r)(1));
+  }
+}
+
+TEST(EstimatorRegime, AStatedDelayPredictsWithTheCommandApplied) {
+  // Emulator with 2 ticks of command delay, a command step at 3 V: the estimate that knows the delay
+  // stays closer to the true speed.
+  PlantConfig delayed = test::ShippedPlant();
+  delayed.command_delay_ticks = 2;
+  EmulatorConfig ec = test::ShippedEmulator();
+  ec.command_delay_ticks = 2;
+  ec.tach_noise_std = 0.0;
+  EstimatorConfig c = test::ShippedEstimator();
+  c.friction_model = true;
+  double err[2] = {0, 0};
+  int i = 0;
+  for (const PlantConfig& plant : {delayed, test::ShippedPlant()}) {
+    RigEmulator emu(ec, plant.ts);
+    emu.SetSpeed(3.0);
+    const double hold = test::HoldingCommand(emu, 3.0);
+    SpeedEstimator est(plant, c);
+    est.Reset(3.0);
+    for (int k = 0; k < 400; ++k) {
+      const double u1 = k < 300 ? hold : hold + 0.2;
+      emu.Step({u1, 0.0, 0.0, true});
+      est.Update(emu.Measure().speed, true, u1, 0.0);
+      if (k >= 300) err[i] = std::max(err[i], std::abs(est.speed() - emu.speed()));
+    }
+    ++i;
+  }
+  std::printf("worst |w^ - w| after a command step through 2 ticks of delay: %.4f V stated, %.4f V not\n", err[0],
+              err[1]);
+  EXPECT_LT(err[0], 0.5 * err[1]);
+}
+
+}  // namespace
+}  // namespace rigmpc

@@ -1,0 +1,125 @@
+// A command delay that the config states is predicted through; the margins that `rigmpc design`
+// reports are the ones the loop has (control/loop_margins.hpp, control/mpc_controller.hpp).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <deque>
+
+#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/control/loop_margins.hpp"
+#include "rigmpc/control/metrics.hpp"
+#include "rigmpc/control/mpc_controller.hpp"
+#include "rigmpc/model/linear_model.hpp"
+#include "rigmpc/model/rig_config.hpp"
+
+namespace rigmpc {
+namespace {
+
+const std::string kDir = RIGMPC_SOURCE_DIR;
+
+RunMetrics RunOnDelayedEmulator(int plant_delay, int stated_delay, const std::string& scenario) {
+  const RigConfigFile rig =
+      LoadRigConfig(kDir + "/config/rig.yaml", {{"plant.command_delay_ticks", std::to_string(stated_delay)}});
+  SimulationSetup setup = LoadSimulationSetup(rig, kDir + "/config/emulator.yaml");
+  setup.emulator.command_delay_ticks = plant_delay;
+  MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
+  EXPECT_EQ(mpc.preview_length(), 20 + stated_delay);
+  const Scenario s = LoadScenario(kDir + "/config/scenarios/" + scenario);
+  const SimulationRun run = Simulate(mpc, setup, s);
+  EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd) << run.loop.message;
+  MetricsOptions mo;
+  mo.ts = setup.plant.ts;
+  return ComputeMetrics(run.records, s, mo);
+}
+
+double WorstSettling(const RunMetrics& m) {
+  double worst = 0.0;
+  for (const StepMetric& s : m.steps) worst = std::max(worst, std::isfinite(s.settling_s) ? s.settling_s : 99.0);
+  return worst;
+}
+
+TEST(StatedDelay, TwoTicksPredictedThroughMeetTheSettlingAndNoiseBounds) {
+  const RunMetrics stated = RunOnDelayedEmulator(2, 2, "steps_small.yaml");
+  const RunMetrics unstated = RunOnDelayedEmulator(2, 0, "steps_small.yaml");
+  std::printf("2 ticks of delay on steps_small: settling %.3f s, rms %.4f V stated; %.3f s, %.4f V unstated\n",
+              WorstSettling(stated), stated.rms_error_steady, WorstSettling(unstated), unstated.rms_error_steady);
+  EXPECT_LT(WorstSettling(stated), 0.5);
+  EXPECT_LT(stated.rms_error_steady, 1.5 * 0.01);
+  EXPECT_LT(stated.rms_error_steady, unstated.rms_error_steady);
+}
+
+TEST(StatedDelay, NoDelayStatedIsTheUndelayedController) {
+  const RunMetrics a = RunOnDelayedEmulator(0, 0, "sine_4hz_pos3.yaml");
+  ASSERT_EQ(a.sines.size(), 1u);
+  EXPECT_LT(std::abs(a.sines[0].gain_db), 1.0);
+  EXPECT_LT(std::abs(a.sines[0].phase_deg), 10.0);
+}
+
+TEST(LoopMargins, TheShippedTuningMeetsTheClassicalTargets) {
+  const RigConfigFile rig = LoadRigConfig(kDir + "/config/rig.yaml");
+  EstimatorConfig est = ParseEstimatorConfig(rig.root["estimator"]);
+  est.friction_model = true;
+  const MpcConfig mpc = ParseMpcConfig(rig.root["mpc"]);
+  for (double r0 : {3.0, -3.0}) {
+    const LoopMargins m = MpcLoopMargins(rig.plant, est, mpc, r0);
+    std::printf("at %+.0f V: gain margin %.1f dB, phase margin %.1f deg at %.2f Hz, delay margin %.2f ticks\n", r0,
+                m.gain_margin_db, m.phase_margin_deg, m.crossover_hz, m.delay_margin_ticks);
+    EXPECT_GE(m.gain_margin_db, 6.0);
+    EXPECT_GE(m.phase_margin_deg, 35.0);
+    EXPECT_GE(m.delay_margin_ticks, 1.5);
+  }
+}
+
+// The loop of the MPC and its estimator on the linear model itself with `extra` ticks of delay the
+// controller does not know: the largest |y - r| over the last 0.5 s after a 0.05 V offset at 3 V.
+double ResidualOscillation(int extra) {
+  const RigConfigFile rig = LoadRigConfig(kDir + "/config/rig.yaml");
+  EstimatorConfig ec = ParseEstimatorConfig(rig.root["estimator"]);
+  ec.friction_model = true;
+  MpcController mpc(rig.plant, ParseMpcConfig(rig.root["mpc"]));
+  SpeedEstimator est(rig.plant, ec);
+  FrictionModel friction(rig.plant, ec.friction_smoothing);
+  const DiscreteScalarModel m = Discretize(CombinedModel(rig.plant, Region::kPositive), rig.plant.ts);
+  double w = 3.05;
+  est.Reset(3.0);
+  mpc.Reset(3.0);
+  std::deque<std::array<double, 2>> line(static_cast<std::size_t>(extra), {0.0, 0.0});
+  std::vector<double> preview(static_cast<std::size_t>(mpc.preview_length()), 3.0);
+  double u[2]{0.0, 0.0}, worst = 0.0;
+  // The plant's effective commands through the friction map the controller inverts: only the delay differs.
+  for (int k = 0; k < 600; ++k) {
+    est.Update(w, true, u[0], u[1]);
+    ControlInput in;
+    in.y = w;
+    in.y_hat = est.speed();
+    in.d_hat = est.disturbance();
+    in.r = 3.0;
+    in.preview = preview;
+    const ControlOutput out = mpc.Compute(in);
+    u[0] = out.u[0];
+    u[1] = out.u[1];
+    line.push_back({friction.Effective(0, u[0]), friction.Effective(1, u[1])});
+    const auto v = line.front();
+    line.pop_front();
+    w = m.Ad * w + m.Bd(0) * v[0] + m.Bd(1) * v[1];
+    if (k >= 500) worst = std::max(worst, std::abs(w - 3.0));
+  }
+  return worst;
+}
+
+TEST(LoopMargins, TheDelayMarginIsWhereTheLinearLoopStopsSettling) {
+  const RigConfigFile rig = LoadRigConfig(kDir + "/config/rig.yaml");
+  EstimatorConfig est = ParseEstimatorConfig(rig.root["estimator"]);
+  est.friction_model = true;
+  const double margin = MpcLoopMargins(rig.plant, est, ParseMpcConfig(rig.root["mpc"]), 3.0).delay_margin_ticks;
+  const int inside = static_cast<int>(std::floor(margin)) - 1, outside = static_cast<int>(std::ceil(margin)) + 1;
+  const double settled = ResidualOscillation(inside), oscillating = ResidualOscillation(outside);
+  std::printf("delay margin %.2f ticks: residual %.4f V with %d extra ticks, %.4f V with %d\n", margin, settled, inside,
+              oscillating, outside);
+  EXPECT_LT(settled, 0.005);
+  EXPECT_GT(oscillating, 0.02);
+}
+
+}  // namespace
+}  // namespace rigmpc
