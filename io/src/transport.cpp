@@ -154,17 +154,29 @@ ReceiveStatus UdpTransport::Receive(CanFrame& f, std::int64_t deadline_ns, std::
   for (;;) {
     std::uint8_t buf[64];
     alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timeval))];
+    sockaddr_in from{};
     iovec iov{buf, sizeof(buf)};
     msghdr msg{};
+    msg.msg_name = &from;
+    msg.msg_namelen = sizeof(from);
     msg.msg_iov = &iov;
     msg.msg_iovlen = 1;
     msg.msg_control = control;
     msg.msg_controllen = sizeof(control);
     const ssize_t n = recvmsg(fd_, &msg, MSG_DONTWAIT);
     if (n >= 0) {
+      // The sender first: nothing from elsewhere is even parsed.
+      if (!FromPeer(from, msg.msg_namelen)) {
+        ++stats_.foreign;
+        continue;
+      }
       if ((msg.msg_flags & MSG_TRUNC) ||
           !UnpackUdpFrame(std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)), f)) {
         ++stats_.malformed;
+        continue;
+      }
+      if (f.id & kCanErrFlag) {  // a UDP link has no bus whose controller could report errors
+        ++stats_.error_frames;
         continue;
       }
       rx_ns = ReceiveTimeNs(msg);
@@ -180,6 +192,11 @@ ReceiveStatus UdpTransport::Receive(CanFrame& f, std::int64_t deadline_ns, std::
     }
     if (!WaitReadable(fd_, deadline_ns)) return ReceiveStatus::kTimeout;
   }
+}
+
+bool UdpTransport::FromPeer(const sockaddr_in& from, socklen_t len) const noexcept {
+  return len >= sizeof(sockaddr_in) && from.sin_family == AF_INET &&
+         from.sin_addr.s_addr == remote_addr_.sin_addr.s_addr && from.sin_port == remote_addr_.sin_port;
 }
 
 void UdpTransport::Close() noexcept {

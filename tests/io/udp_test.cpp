@@ -57,7 +57,8 @@ TEST(UdpTransportTest, FramesCrossLoopbackAndJunkIsCounted) {
   f.len = 8;
   f.data = {1, 2, 3, 4, 5, 6, 7, 8};
   ASSERT_TRUE(a.Send(f));
-  // A 15-byte datagram from elsewhere first would be junk: send one to b directly.
+  // A 15-byte datagram from another socket: not from b's peer, so dropped before it is parsed
+  // (tests/security has junk from the peer itself).
   const int raw = socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in to{};
   to.sin_family = AF_INET;
@@ -75,7 +76,8 @@ TEST(UdpTransportTest, FramesCrossLoopbackAndJunkIsCounted) {
   EXPECT_LE(rx, MonotonicNs());
   EXPECT_GT(rx, MonotonicNs() - 1'000'000'000);
   ASSERT_EQ(b.Receive(got, MonotonicNs() + 500'000'000, rx), ReceiveStatus::kFrame);
-  EXPECT_EQ(b.stats().malformed, 1);
+  EXPECT_EQ(b.stats().foreign, 1);
+  EXPECT_EQ(b.stats().malformed, 0);
   EXPECT_EQ(b.Receive(got, MonotonicNs() + 1'000'000, rx), ReceiveStatus::kTimeout);
 }
 

@@ -3,11 +3,16 @@
 // device. SocketCAN carries the frames on a CAN bus; UDP carries the same frames as 16-byte
 // datagrams (can_frame.hpp) for hardware-in-the-loop and tests.
 //
+// Who may send (docs/io.md, "Threat model"): a UDP transport delivers only datagrams whose source
+// is its configured peer (address and port); a CAN bus has no sender, so the protocol above checks
+// the SYNC counters instead. Everything dropped here is counted in TransportStats by reason.
+//
 // Lifecycle: Open() creates and binds the socket and may throw std::runtime_error naming the device;
 // Send() and Receive() are real-time safe (no allocation, no exception, no lock); Close() is
 // idempotent. A transport is used from one thread.
 
 #include <netinet/in.h>
+#include <sys/socket.h>
 
 #include <cstdint>
 #include <memory>
@@ -29,6 +34,8 @@ struct TransportStats {
   long send_errors{};     // the device refused a frame (queue full, interface down)
   long received{};
   long malformed{};       // datagrams that are not a 16-byte frame
+  long foreign{};         // datagrams from another address or port than the peer's: never delivered
+  long error_frames{};    // UDP: error frames, which only a local CAN controller makes: never delivered
   int last_errno{};
 };
 
@@ -61,7 +68,8 @@ struct UdpEndpoint {
 
 class UdpTransport final : public FrameTransport {
  public:
-  /// Binds `local` and sends to `remote`. Port 0 for local binds an ephemeral port (local_port()).
+  /// Binds `local`, sends to `remote` and delivers only what comes from `remote` (address and port).
+  /// Port 0 for local binds an ephemeral port (local_port()).
   UdpTransport(UdpEndpoint local, UdpEndpoint remote);
   ~UdpTransport() override { Close(); }
   void Open(std::span<const std::uint32_t> receive_ids) override;
@@ -72,10 +80,13 @@ class UdpTransport final : public FrameTransport {
   const std::string& name() const noexcept override { return name_; }
   /// The bound port (after Open).
   std::uint16_t local_port() const noexcept { return local_port_; }
-  /// Changes the destination (before or after Open); not real-time safe.
+  /// Changes the peer, the destination and the only accepted source (before or after Open); not
+  /// real-time safe.
   void set_remote(const UdpEndpoint& remote);
 
  private:
+  bool FromPeer(const sockaddr_in& from, socklen_t len) const noexcept;
+
   UdpEndpoint local_;
   UdpEndpoint remote_;
   std::string name_;
