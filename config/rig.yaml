@@ -98,6 +98,7 @@ io:                         # device IO (io/io_config.hpp, docs/io.md): CANopen-
   lockstep_reply_timeout: 0.02  # lockstep/fast clocks [s]
   heartbeat_period: 0.1     # own heartbeat [s]
   heartbeat_timeout: 0.3    # the rig's heartbeat missing this long is a fault [s]
+  rig_state_persistence: 0.2  # the rig's heartbeat saying non-operational this long is a fault [s]; one such frame is counted
   start_timeout: 1.0        # NMT start until the rig's heartbeat says operational [s]
   bus_off_timeout: 0.1      # a bus-off not restarted within this is a fault [s]
   udp: {controller: "127.0.0.1:15701", rig: "127.0.0.1:15710"}   # defaults of --plant udp
@@ -117,8 +118,8 @@ io:                         # device IO (io/io_config.hpp, docs/io.md): CANopen-
       len: 8
       enable_bit: 0         # bit of flags
       fields:
-        u1: {offset: 0, type: int16, scale: 0.001, range: [-10.0, 10.0]}
-        u2: {offset: 2, type: int16, scale: 0.001, range: [-10.0, 10.0]}
+        u1: {offset: 0, type: int16, scale: 0.001, range: [-2.5, 2.5]}     # the drive rating: no map may exceed it
+        u2: {offset: 2, type: int16, scale: 0.001, range: [-2.5, 2.5]}
         brake: {offset: 4, type: int16, scale: 0.001, range: [-10.0, 10.0]}
         flags: {offset: 6, type: uint8}
         sync: {offset: 7, type: uint8, range: [1, 240]}

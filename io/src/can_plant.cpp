@@ -23,6 +23,7 @@ CanProtocolPlant::CanProtocolPlant(std::unique_ptr<FrameTransport> transport, co
       reply_timeout_ns_(SecondsToNs(reply_timeout)),
       hb_period_ns_(SecondsToNs(io.heartbeat_period)),
       hb_timeout_ns_(SecondsToNs(io.heartbeat_timeout)),
+      state_persistence_ns_(SecondsToNs(io.rig_state_persistence)),
       bus_off_timeout_ns_(SecondsToNs(io.bus_off_timeout)) {
   if (!transport_) throw std::invalid_argument("CanProtocolPlant: no transport");
   if (!(ts > 0) || !(reply_timeout > 0)) throw std::invalid_argument("CanProtocolPlant: ts and reply timeout must be > 0");
@@ -52,6 +53,7 @@ void CanProtocolPlant::Start() {
   fault_[0] = '\0';
   bus_off_ = false;
   rig_state_ = NmtState::kBootUp;
+  non_operational_since_ns_ = -1;
 
   // NMT start, then wait for the rig's heartbeat to report operational.
   const std::int64_t t0 = MonotonicNs();
@@ -112,8 +114,14 @@ void CanProtocolPlant::Serve(const DecodedFrame& d, std::int64_t rx_ns) noexcept
       ++stats_.rig_heartbeats;
       last_rig_heartbeat_ns_ = rx_ns;
       rig_state_ = d.state;
-      if (started_ && d.state != NmtState::kOperational)
-        SetFault("rig node 0x%02X left the operational state (now %s)", io_.rig_node, ToString(d.state));
+      // One heartbeat is not a state: a fault needs it to last (Periodic), so that a single
+      // spurious or forged frame is counted and the rig's next heartbeat clears it.
+      if (d.state == NmtState::kOperational) {
+        non_operational_since_ns_ = -1;
+      } else {
+        ++stats_.non_operational_heartbeats;
+        if (non_operational_since_ns_ < 0) non_operational_since_ns_ = rx_ns;
+      }
       break;
     case FrameKind::kEmcy:
       if (d.emcy.code == 0) break;  // "error reset / no error"
@@ -147,6 +155,9 @@ void CanProtocolPlant::Periodic(std::int64_t now) noexcept {
     next_heartbeat_ns_ += hb_period_ns_;
     if (next_heartbeat_ns_ <= now) next_heartbeat_ns_ = now + hb_period_ns_;
   }
+  if (started_ && non_operational_since_ns_ >= 0 && now - non_operational_since_ns_ >= state_persistence_ns_)
+    SetFault("rig node 0x%02X left the operational state (now %s) for %.0f ms", io_.rig_node, ToString(rig_state_),
+             static_cast<double>(now - non_operational_since_ns_) * 1e-6);
   if (now - last_rig_heartbeat_ns_ > hb_timeout_ns_)
     SetFault("no heartbeat from rig node 0x%02X for %.0f ms", io_.rig_node,
              static_cast<double>(now - last_rig_heartbeat_ns_) * 1e-6);
@@ -182,6 +193,12 @@ PlantSample CanProtocolPlant::Read(long k) noexcept {
     if (d.kind == FrameKind::kSensors) {
       if (d.sensors.sync != counter) {
         ++stats_.stale_replies;
+        continue;
+      }
+      // A reply that was already queued when the SYNC went out cannot answer it: frames pre-sent
+      // for every counter would otherwise win the race against the rig's reply.
+      if (rx < t_sync) {
+        ++stats_.early_replies;
         continue;
       }
       s.m.speed = d.sensors.speed;

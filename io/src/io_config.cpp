@@ -1,6 +1,10 @@
 #include "rigmpc/io/io_config.hpp"
 
+#include "rigmpc/model/hard_limits.hpp"
+
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -33,7 +37,15 @@ FieldType ParseFieldType(const YamlNode& node) {
   node.Fail("must be one of uint8, int8, uint16, int16, uint32, int32, got '" + s + "'");
 }
 
-void ParseField(const YamlNode& fields, const std::string& key, FieldSpec& f) {
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// `hard` > 0: the field's range must lie within [-hard, hard] (a hard limit, hard_limits.hpp).
+void ParseField(const YamlNode& fields, const std::string& key, FieldSpec& f, double hard = 0.0,
+                const char* what = "") {
   const auto node = fields.Optional(key);
   if (!node) return;
   node->CheckKeys({"offset", "type", "scale", "range"});
@@ -46,9 +58,18 @@ void ParseField(const YamlNode& fields, const std::string& key, FieldSpec& f) {
   if (const auto r = node->Optional("range")) {
     const auto v = r->AsDoubles();
     if (v.size() != 2 || !(v[0] <= v[1])) r->Fail("expected [min, max] with min <= max");
+    if (hard > 0 && (v[0] < -hard || v[1] > hard))
+      r->Fail(std::string("must lie within ") + what + " [-" + Num(hard) + ", " + Num(hard) + "], got [" + Num(v[0]) +
+              ", " + Num(v[1]) + "]");
     f.min = v[0];
     f.max = v[1];
   }
+}
+
+void CheckHardRange(const std::string& where, const char* field, const FieldSpec& f, double hard) {
+  if (f.min < -hard || f.max > hard)
+    throw ConfigError(where + ": frames.commands." + field + ": the range [" + Num(f.min) + ", " + Num(f.max) +
+                      "] exceeds the hard limit [-" + Num(hard) + ", " + Num(hard) + "]");
 }
 
 struct NamedField {
@@ -104,6 +125,9 @@ void ValidateFrameMap(const FrameMap& m, const std::string& where) {
               {"sync", &m.sensors_sync}});
   CheckFrame(where, "commands", m.commands_len,
              {{"u1", &m.u1}, {"u2", &m.u2}, {"brake", &m.brake}, {"flags", &m.flags}, {"sync", &m.commands_sync}});
+  CheckHardRange(where, "u1", m.u1, kDriveRating);
+  CheckHardRange(where, "u2", m.u2, kDriveRating);
+  CheckHardRange(where, "brake", m.brake, kBrakeRating);
   if (m.enable_bit < 0 || m.enable_bit >= 8 * FieldBytes(m.flags.type))
     throw ConfigError(where + ": frames.commands.enable_bit: outside the flags field");
   const std::vector<std::pair<const char*, std::uint32_t>> ids = {
@@ -118,7 +142,7 @@ void ValidateFrameMap(const FrameMap& m, const std::string& where) {
 
 IoConfig ParseIoConfig(const YamlNode& io) {
   io.CheckKeys({"rig_node", "controller_node", "reply_timeout", "lockstep_reply_timeout", "heartbeat_period",
-                "heartbeat_timeout", "start_timeout", "bus_off_timeout", "udp", "frames"});
+                "heartbeat_timeout", "rig_state_persistence", "start_timeout", "bus_off_timeout", "udp", "frames"});
   IoConfig c;
   c.rig_node = static_cast<std::uint8_t>(ReadIntIn(io, "rig_node", 1, 127, c.rig_node));
   c.controller_node = static_cast<std::uint8_t>(ReadIntIn(io, "controller_node", 1, 127, c.controller_node));
@@ -129,6 +153,8 @@ IoConfig ParseIoConfig(const YamlNode& io) {
   c.heartbeat_timeout = ReadInRange(io, "heartbeat_timeout", 1e-3, 60.0, c.heartbeat_timeout);
   if (c.heartbeat_timeout <= c.heartbeat_period)
     (io.Has("heartbeat_timeout") ? io["heartbeat_timeout"] : io).Fail("heartbeat_timeout must exceed heartbeat_period");
+  c.rig_state_persistence = std::min(c.rig_state_persistence, c.heartbeat_timeout);
+  c.rig_state_persistence = ReadInRange(io, "rig_state_persistence", 0.0, c.heartbeat_timeout, c.rig_state_persistence);
   c.start_timeout = ReadInRange(io, "start_timeout", 1e-3, 60.0, c.start_timeout);
   c.bus_off_timeout = ReadInRange(io, "bus_off_timeout", 0.0, 60.0, c.bus_off_timeout);
   if (const auto udp = io.Optional("udp")) {
@@ -168,9 +194,9 @@ IoConfig ParseIoConfig(const YamlNode& io) {
       m.enable_bit = ReadIntIn(*f, "enable_bit", 0, 31, m.enable_bit);
       if (const auto fl = f->Optional("fields")) {
         fl->CheckKeys({"u1", "u2", "brake", "flags", "sync"});
-        ParseField(*fl, "u1", m.u1);
-        ParseField(*fl, "u2", m.u2);
-        ParseField(*fl, "brake", m.brake);
+        ParseField(*fl, "u1", m.u1, kDriveRating, "the drive rating");
+        ParseField(*fl, "u2", m.u2, kDriveRating, "the drive rating");
+        ParseField(*fl, "brake", m.brake, kBrakeRating, "the brake rating");
         ParseField(*fl, "flags", m.flags);
         ParseField(*fl, "sync", m.commands_sync);
       }

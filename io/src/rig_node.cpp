@@ -89,10 +89,8 @@ void RigNode::Serve(const DecodedFrame& d, std::int64_t now) noexcept {
         ++stats_.ignored;
         break;
       }
-      if (opt_.lockstep) {
-        if (have_sync_) emu_.Step(watchdog_active() ? RigCommand{0.0, 0.0, 0.0, false} : held_);
-        have_sync_ = true;
-      }
+      if (opt_.lockstep && have_sync_) emu_.Step(watchdog_active() ? RigCommand{0.0, 0.0, 0.0, false} : held_);
+      have_sync_ = true;
       last_sync_ = d.sync;
       const RigMeasurement m = emu_.Measure();
       SensorPayload p;
@@ -112,8 +110,13 @@ void RigNode::Serve(const DecodedFrame& d, std::int64_t now) noexcept {
         ++stats_.ignored;
         break;
       }
+      // A CAN bus has no sender: the counter of the SYNC just answered is what ties a command to
+      // the controller that sent that SYNC. Any other counter is a stale, early or forged command.
+      if (!have_sync_ || d.commands.sync != last_sync_) {
+        ++stats_.stale_commands;
+        break;
+      }
       ++stats_.commands;
-      if (d.commands.sync != last_sync_) ++stats_.stale_commands;
       held_ = d.commands.cmd;
       last_cmd_ns_ = now;
       break;

@@ -2,6 +2,8 @@
 // the rejection of malformed frames.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 
 #include "fake_transport.hpp"
@@ -68,11 +70,12 @@ TEST(Codec, CommandsFrameByHand) {
 }
 
 TEST(Codec, CommandsBeyondTheirRangeAreClampedAndCounted) {
+  // The motor commands' range is the drive rating (2.5 V), the brake's the brake rating (10 V).
   FrameCodec c{IoConfig{}};
   const CanFrame f = c.EncodeCommands(RigCommand{40.0, NAN, -11.0, true}, 1);
   const DecodedFrame d = c.Decode(f);
   ASSERT_EQ(d.kind, FrameKind::kCommands);
-  EXPECT_EQ(d.commands.cmd.u1, 10.0);
+  EXPECT_EQ(d.commands.cmd.u1, 2.5);
   EXPECT_EQ(d.commands.cmd.u2, 0.0);
   EXPECT_EQ(d.commands.cmd.brake, -10.0);
   EXPECT_EQ(c.clamped(), 1);
@@ -167,10 +170,12 @@ TEST(Codec, ExactMillivoltsSurviveTheRoundTrip) {
   FrameCodec c{IoConfig{}};
   for (int mv = -10000; mv <= 10000; mv += 7) {
     const double v = mv / 1000.0;
-    const DecodedFrame d = c.Decode(c.EncodeCommands(RigCommand{v, -v, 0.0, true}, 1));
+    const double u = std::clamp(v, -2.5, 2.5);
+    const DecodedFrame d = c.Decode(c.EncodeCommands(RigCommand{u, -u, v, true}, 1));
     ASSERT_EQ(d.kind, FrameKind::kCommands);
-    ASSERT_EQ(d.commands.cmd.u1, v) << mv;
-    ASSERT_EQ(d.commands.cmd.u2, -v) << mv;
+    ASSERT_EQ(d.commands.cmd.u1, u) << mv;
+    ASSERT_EQ(d.commands.cmd.u2, -u) << mv;
+    ASSERT_EQ(d.commands.cmd.brake, v) << mv;
   }
 }
 

@@ -91,11 +91,35 @@ TEST_F(PlantFixture, EmcyIsAFault) {
   EXPECT_NE(plant->fault().find("EMCY 0x3210"), std::string::npos) << plant->fault();
 }
 
-TEST_F(PlantFixture, RigLeavingOperationalIsAFault) {
+TEST_F(PlantFixture, OneNonOperationalHeartbeatIsCountedNotAFault) {
+  // One spurious (or forged) heartbeat followed by the rig's own operational one: no stop.
   plant->Start();
   before_reply.push_back(Frame(0x710, {0x04}));
   plant->Read(0);
-  EXPECT_NE(plant->fault().find("left the operational state (now stopped)"), std::string::npos) << plant->fault();
+  before_reply.push_back(Frame(0x710, {0x05}));
+  plant->Read(1);
+  const std::int64_t until = MonotonicNs() + 300'000'000;   // past io.rig_state_persistence
+  for (long k = 2; MonotonicNs() < until; ++k) {
+    if (k % 20 == 0) before_reply.push_back(Frame(0x710, {0x05}));
+    plant->Read(k);
+  }
+  EXPECT_TRUE(plant->fault().empty()) << plant->fault();
+  EXPECT_EQ(plant->stats().non_operational_heartbeats, 1);
+}
+
+TEST_F(PlantFixture, RigLeavingOperationalForThePersistenceTimeIsAFault) {
+  plant->Start();
+  const std::int64_t left = MonotonicNs();
+  std::int64_t faulted = 0;
+  for (long k = 0; faulted == 0 && MonotonicNs() - left < 1'000'000'000; ++k) {
+    if (k % 20 == 0) before_reply.push_back(Frame(0x710, {0x04}));   // the rig says stopped, again and again
+    plant->Read(k);
+    if (!plant->fault().empty()) faulted = MonotonicNs();
+  }
+  ASSERT_NE(faulted, 0);
+  EXPECT_NE(plant->fault().find("left the operational state (now stopped) for"), std::string::npos) << plant->fault();
+  EXPECT_GE(static_cast<double>(faulted - left) * 1e-9, IoConfig{}.rig_state_persistence);
+  EXPECT_LT(static_cast<double>(faulted - left) * 1e-9, IoConfig{}.rig_state_persistence + 0.1);
 }
 
 TEST_F(PlantFixture, BusOffIsAFaultUnlessRestartedInTime) {

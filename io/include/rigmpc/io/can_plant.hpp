@@ -3,12 +3,16 @@
 // transport (SocketCAN or UDP, transport.hpp):
 //   Start():  open the device, NMT start to the rig node, wait for its heartbeat to say operational.
 //   Read(k):  SYNC with counter k mod 240 + 1, then wait (reply timeout) for the TPDO1 whose echo
-//             matches; heartbeats, EMCY and error frames that arrive meanwhile are served.
+//             matches and that was received after the SYNC went out; heartbeats, EMCY and error
+//             frames that arrive meanwhile are served.
 //   Write(k): RPDO1 with the command and the same counter.
 //   Stop():   a zero, disabled RPDO1 and NMT stop, then close the device.
-// The controller's heartbeat goes out every heartbeat period from Read/Write; a rig heartbeat missing
-// for the heartbeat timeout, a rig EMCY, a bus-off that is not restarted in time and a device error
-// are reported by fault().
+// The controller's heartbeat goes out every heartbeat period from Read/Write. fault() reports what
+// persists, never one frame: a rig heartbeat missing for the heartbeat timeout, the rig's heartbeat
+// saying non-operational for io.rig_state_persistence with no operational one between, a bus-off
+// not restarted within the bus-off timeout, a device error; and an EMCY from the rig (its COB-ID,
+// and over UDP its address: the rig sends one per error, so it is not waited for).
+// Everything else (other nodes' heartbeats, stale or early replies) is counted in CanPlantStats.
 //
 // Real-time safety: Read, Write and fault() (when there is none) allocate nothing and never throw;
 // Start may allocate and throws std::runtime_error naming the device.
@@ -29,6 +33,8 @@ struct CanPlantStats {
   long missing{};
   long invalid{};
   long stale_replies{};     // TPDO1 with another tick's SYNC echo
+  long early_replies{};     // TPDO1 with this tick's echo, received before the SYNC went out
+  long non_operational_heartbeats{};  // rig heartbeats that said pre-operational, stopped or boot-up
   long error_frames{};
   long bus_off_events{};
   long restarts{};
@@ -71,6 +77,7 @@ class CanProtocolPlant final : public Plant {
   std::int64_t reply_timeout_ns_;
   std::int64_t hb_period_ns_;
   std::int64_t hb_timeout_ns_;
+  std::int64_t state_persistence_ns_;
   std::int64_t bus_off_timeout_ns_;
 
   bool started_{false};
@@ -79,6 +86,7 @@ class CanProtocolPlant final : public Plant {
   std::int64_t last_rig_heartbeat_ns_{};
   std::int64_t last_sync_ns_{};
   NmtState rig_state_{NmtState::kBootUp};
+  std::int64_t non_operational_since_ns_{-1};   // the first of an unbroken run of non-operational heartbeats
   bool bus_off_{false};
   std::int64_t bus_off_since_ns_{};
   bool has_fault_{false};

@@ -42,8 +42,9 @@ struct FrameMap {
 
   std::uint32_t commands_id{0x210};
   int commands_len{8};
-  FieldSpec u1{0, FieldType::kInt16, 0.001, -10.0, 10.0};          // [V] on the wire in mV
-  FieldSpec u2{2, FieldType::kInt16, 0.001, -10.0, 10.0};
+  // [V] on the wire in mV; the range is the drive rating (kDriveRating), which no map may exceed.
+  FieldSpec u1{0, FieldType::kInt16, 0.001, -2.5, 2.5};
+  FieldSpec u2{2, FieldType::kInt16, 0.001, -2.5, 2.5};
   FieldSpec brake{4, FieldType::kInt16, 0.001, -10.0, 10.0};
   FieldSpec flags{6, FieldType::kUint8, 1.0, 0, 255};
   int enable_bit{0};
@@ -63,6 +64,9 @@ struct IoConfig {
   double lockstep_reply_timeout{0.02};   // lockstep and fast clocks [s]
   double heartbeat_period{0.1};          // own heartbeat [s]
   double heartbeat_timeout{0.3};         // the peer's heartbeat missing this long is a fault [s]
+  // The rig's heartbeat saying non-operational this long, with no operational one between, is a
+  // fault [s]; one such heartbeat is counted, not a stop. At most heartbeat_timeout.
+  double rig_state_persistence{0.2};
   double start_timeout{1.0};             // NMT start until the rig reports operational [s]
   double bus_off_timeout{0.1};           // bus-off not restarted within this is a fault [s]
   std::string udp_controller{"127.0.0.1:15701"};  // default UDP endpoints (loopback)
@@ -74,7 +78,8 @@ struct IoConfig {
 
 /// Reads the `io` section; every key is optional (the default map), unknown keys are errors, and
 /// every error names file, line, column and key path. Checks that fields fit their frames, do not
-/// overlap and that no two frames share a COB-ID.
+/// overlap, that no two frames share a COB-ID, and that the command ranges keep to the hard limits
+/// (u1, u2 within the drive rating, brake within the brake rating; model/hard_limits.hpp).
 IoConfig ParseIoConfig(const YamlNode& io);
 /// The `io` section of a whole config file (`root`), or the defaults when it has none.
 IoConfig IoConfigOf(const YamlNode& root);

@@ -6,7 +6,8 @@
 //   - SYNC: answered with TPDO1 (speed, positions, status, SYNC echo). Lockstep clock: each SYNC after
 //     the first advances the emulator one Ts with the command held since the previous SYNC (ZOH), so
 //     that the k-th SYNC samples time k Ts. Realtime clock: the emulator advances every Ts on its own.
-//   - RPDO1: the command to hold.
+//   - RPDO1: the command to hold, only if its counter is the last SYNC's (since NMT start); any
+//     other is counted (stale_commands) and never applied, and does not feed the watchdog.
 //   - Heartbeat every heartbeat period, and at once on every NMT state change.
 //   - Watchdog: the controller's heartbeat or its commands missing for the emulator's heartbeat_timeout
 //     (300 ms) zero and disable the held command and set kRigStatusWatchdog in the status byte, until
@@ -31,8 +32,8 @@ struct RigNodeOptions {
 
 struct RigNodeStats {
   long syncs{};
-  long commands{};
-  long stale_commands{};        // RPDO1 whose counter is not the last SYNC's
+  long commands{};              // RPDO1 applied
+  long stale_commands{};        // RPDO1 whose counter is not the last SYNC's: never applied
   long ignored{};               // PDOs outside the operational state
   long watchdog_trips{};
   long nmt_commands{};
