@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "rigmpc/model/hard_limits.hpp"
+
 namespace rigmpc {
 namespace {
 
@@ -49,7 +51,7 @@ FirstOrderModel ParseModel(const YamlNode& node, const std::string& name, double
   m.name = name;
   m.A0 = ReadPositive(node, "A0");
   m.tau = ReadPositive(node, "tau");
-  m.op_command = ReadInRange(node, "op_command", -10.0, 10.0);
+  m.op_command = ReadInRange(node, "op_command", -kDriveRating, kDriveRating);
   m.op_speed = ReadInRange(node, "op_speed", -10.0, 10.0);
   if (m.op_speed * sign <= 0)
     node["op_speed"].Fail(std::string("must be ") + (sign > 0 ? "> 0" : "< 0") +
@@ -63,7 +65,10 @@ PlantConfig ParsePlantConfig(const YamlNode& plant) {
   plant.CheckKeys({"ts", "speed_limit", "command_delay_ticks", "friction", "motors"});
   PlantConfig cfg;
   cfg.ts = ReadInRange(plant, "ts", 1e-4, 1.0);
-  cfg.speed_limit = ReadPositive(plant, "speed_limit");
+  cfg.speed_limit = plant["speed_limit"].AsDouble();
+  if (!(cfg.speed_limit > 0 && cfg.speed_limit <= kSpeedLimit))
+    plant["speed_limit"].Fail("must be in (0, " + Num(kSpeedLimit) + "]: the rig's feasible speed is a hard limit, got " +
+                              Num(cfg.speed_limit));
   if (const auto delay = plant.Optional("command_delay_ticks")) {
     const long v = delay->AsInt();
     if (v < 0 || v > kMaxCommandDelayTicks)
@@ -84,6 +89,9 @@ PlantConfig ParsePlantConfig(const YamlNode& plant) {
     const auto limits = m["command_limits"].AsDoubles();
     if (limits.size() != 2 || !(limits[0] < 0 && limits[1] > 0))
       m["command_limits"].Fail("expected [min, max] with min < 0 < max");
+    if (limits[0] < -kDriveRating || limits[1] > kDriveRating)
+      m["command_limits"].Fail("must lie within the drive rating [-" + Num(kDriveRating) + ", " + Num(kDriveRating) +
+                               "] (a hard limit), got [" + Num(limits[0]) + ", " + Num(limits[1]) + "]");
     out.command_min = limits[0];
     out.command_max = limits[1];
     out.dead_zone = ReadNonNegative(m, "dead_zone");

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <numbers>
+
+#include "rigmpc/model/hard_limits.hpp"
 
 namespace rigmpc {
 namespace {
@@ -24,7 +27,14 @@ double SegmentValue(const Segment& s, double t) noexcept {
   return 0.0;
 }
 
-Profile ParseProfile(const YamlNode& list, double limit) {
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// limit: |value| bound [V]; nyquist: sines must stay below it [Hz].
+Profile ParseProfile(const YamlNode& list, double limit, double nyquist) {
   std::vector<Segment> segments;
   for (const YamlNode& item : list.Items()) {
     item.CheckKeys({"t", "hold", "ramp", "sine"});
@@ -51,8 +61,11 @@ Profile ParseProfile(const YamlNode& list, double limit) {
       s.offset = ReadInRange(r, "offset", -limit, limit);
       s.amplitude = ReadNonNegative(r, "amplitude");
       s.freq_hz = ReadPositive(r, "freq_hz");
+      if (!(s.freq_hz < nyquist))
+        r["freq_hz"].Fail("must be below the Nyquist frequency " + Num(nyquist) + " Hz of the sample time, got " +
+                          Num(s.freq_hz));
       if (std::abs(s.offset) + s.amplitude > limit)
-        r.Fail("offset + amplitude must stay within +-" + std::to_string(limit));
+        r.Fail("offset + amplitude must stay within +-" + Num(limit));
     }
     if (!segments.empty()) s.start_value = SegmentValue(segments.back(), s.t);
     segments.push_back(s);
@@ -80,21 +93,22 @@ void Scenario::Preview(double t0, double ts, std::span<double> out) const noexce
 
 long Scenario::Ticks(double ts) const noexcept { return std::lround(duration / ts); }
 
-Scenario ParseScenario(const YamlNode& root, const std::string& name) {
+Scenario ParseScenario(const YamlNode& root, const std::string& name, const ScenarioLimits& limits) {
   root.CheckKeys({"duration", "description", "reference", "brake", "faults"});
   Scenario s;
   s.name = name;
   s.duration = ReadInRange(root, "duration", 0.01, 3600.0);
   if (auto d = root.Optional("description")) s.description = d->AsString();
-  // Speeds past 10 V and brake commands past 5 V are typos, not experiments.
-  s.reference = ParseProfile(root["reference"], 10.0);
-  s.brake = root.Has("brake") ? ParseProfile(root["brake"], 5.0) : Profile({Segment{}});
+  // A reference past the speed limit is not feasible, a brake command past 5 V a typo.
+  const double nyquist = 0.5 / limits.ts;
+  s.reference = ParseProfile(root["reference"], std::min(limits.speed_limit, kSpeedLimit), nyquist);
+  s.brake = root.Has("brake") ? ParseProfile(root["brake"], 5.0, nyquist) : Profile({Segment{}});
   if (root.Has("faults")) s.faults = ParseFaultSchedule(root["faults"]);
   return s;
 }
 
-Scenario LoadScenario(const std::string& path) {
-  return ParseScenario(YamlNode::LoadFile(path), std::filesystem::path(path).stem().string());
+Scenario LoadScenario(const std::string& path, const ScenarioLimits& limits) {
+  return ParseScenario(YamlNode::LoadFile(path), std::filesystem::path(path).stem().string(), limits);
 }
 
 }  // namespace rigmpc

@@ -1,8 +1,18 @@
 #include "rigmpc/model/yaml_node.hpp"
 
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
+
+#include <sys/stat.h>
+
+#include <cctype>
 #include <cmath>
-#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
 #include <sstream>
+
+#include "rigmpc/model/hard_limits.hpp"
 
 namespace rigmpc {
 namespace {
@@ -13,100 +23,210 @@ std::string FormatNumber(double v) {
   return s.str();
 }
 
-}  // namespace
+std::string TooLarge(const std::string& name, long long bytes) {
+  return name + ": " + std::to_string(bytes) + " bytes, more than the " + std::to_string(kMaxInputFileBytes) +
+         " bytes (1 MiB) a config or scenario file may have";
+}
 
-YamlNode YamlNode::LoadFile(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw ConfigError(path + ": no such file");
-  if (std::filesystem::is_directory(path, ec))
-    throw ConfigError(path + ": is a directory, expected a YAML file");
+// The whole file, refused before it is read when it is not a regular file or too large.
+std::string ReadInputFile(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw ConfigError(path + ": no such file");
+  if (S_ISDIR(st.st_mode)) throw ConfigError(path + ": is a directory, expected a YAML file");
+  if (!S_ISREG(st.st_mode)) throw ConfigError(path + ": not a regular file (a FIFO or a device?), expected a YAML file");
+  if (st.st_size > kMaxInputFileBytes) throw ConfigError(TooLarge(path, st.st_size));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot be read");
+  std::string text(static_cast<std::size_t>(kMaxInputFileBytes) + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > static_cast<std::size_t>(kMaxInputFileBytes)) throw ConfigError(TooLarge(path, st.st_size));  // it grew
+  return text;
+}
+
+// Walks the parser's events (linear in the text: an alias is one event, never expanded) and throws
+// at the second occurrence of a key in one map. yaml-cpp keeps both and its lookups find the first,
+// so a repeated key would otherwise be silently ignored.
+class DuplicateKeyCheck final : public YAML::EventHandler {
+ public:
+  explicit DuplicateKeyCheck(std::string name) : name_(std::move(name)) {}
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { Node(mark, "~"); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { Node(mark, nullptr); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string& value) override {
+    Node(mark, value.c_str());
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    Node(mark, nullptr);
+    levels_.push_back(Level{false});
+  }
+  void OnSequenceEnd() override { levels_.pop_back(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    Node(mark, nullptr);
+    levels_.push_back(Level{true});
+  }
+  void OnMapEnd() override { levels_.pop_back(); }
+
+ private:
+  struct Level {
+    bool map;
+    bool at_key{true};
+    std::map<std::string, YAML::Mark> keys{};
+  };
+  // Every node starts with this; `scalar` is its text when it is a scalar (a possible key).
+  void Node(const YAML::Mark& mark, const char* scalar) {
+    if (levels_.empty() || !levels_.back().map) return;
+    Level& level = levels_.back();
+    if (level.at_key && scalar != nullptr) {
+      const auto [it, inserted] = level.keys.emplace(scalar, mark);
+      if (!inserted)
+        throw ConfigError(name_ + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1) +
+                          ": duplicate key '" + scalar + "' (first at line " + std::to_string(it->second.line + 1) +
+                          "): each key may appear once in a map");
+    }
+    level.at_key = !level.at_key;
+  }
+
+  std::string name_;
+  std::vector<Level> levels_;
+};
+
+YAML::Node Parse(const std::string& text, const std::string& name) {
+  if (text.size() > static_cast<std::size_t>(kMaxInputFileBytes))
+    throw ConfigError(TooLarge(name, static_cast<long long>(text.size())));
   try {
-    return YamlNode(YAML::LoadFile(path), path, "");
+    std::istringstream events(text);
+    YAML::Parser parser(events);
+    DuplicateKeyCheck check(name);
+    parser.HandleNextDocument(check);
+    return YAML::Load(text);
   } catch (const YAML::ParserException& e) {
-    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ":" +
-                      std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path + ": cannot be read");
+    throw ConfigError(name + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
+                      ": YAML syntax error: " + e.msg);
   }
 }
 
-YamlNode YamlNode::LoadString(const std::string& text, const std::string& name) {
-  try {
-    return YamlNode(YAML::Load(text), name, "");
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(name + ":" + std::to_string(e.mark.line + 1) + ":" +
-                      std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+// "a.b[1].c" -> "a", "b", "[1]", "c". Every key is non-empty; an index is digits in brackets.
+std::vector<std::string> SplitKeyPath(const std::string& path, const std::string& what) {
+  constexpr std::size_t kMaxIndexDigits = 6;
+  const auto fail = [&](const std::string& message) { throw ConfigError(what + ": " + message); };
+  std::vector<std::string> parts;
+  std::size_t i = 0;
+  const auto read_key = [&] {
+    const std::size_t start = i;
+    while (i < path.size() && path[i] != '.' && path[i] != '[' && path[i] != ']') ++i;
+    if (i == start)
+      fail(path.empty() ? std::string("empty key path")
+                        : "empty key at character " + std::to_string(start + 1) + " of '" + path + "'");
+    parts.push_back(path.substr(start, i - start));
+  };
+  read_key();
+  while (i < path.size()) {
+    if (path[i] == '.') {
+      ++i;
+      read_key();
+    } else if (path[i] == '[') {
+      const std::size_t close = path.find(']', i);
+      const std::string bracket = path.substr(i, close == std::string::npos ? std::string::npos : close - i + 1);
+      const std::string digits = bracket.size() >= 2 ? bracket.substr(1, bracket.size() - 2) : "";
+      if (close == std::string::npos || digits.empty() ||
+          digits.find_first_not_of("0123456789") != std::string::npos)
+        fail("bad index '" + bracket + "' (expected [N])");
+      if (digits.size() > kMaxIndexDigits) fail("index " + bracket + " is too large");
+      parts.push_back(bracket);
+      i = close + 1;
+    } else {
+      fail("unexpected ']' at character " + std::to_string(i + 1) + " of '" + path + "'");
+    }
   }
+  return parts;
+}
+
+std::string JoinKeyPath(const std::vector<std::string>& parts) {
+  std::string path;
+  for (const std::string& p : parts) path += p.front() == '[' || path.empty() ? p : "." + p;
+  return path;
+}
+
+}  // namespace
+
+YamlNode YamlNode::LoadFile(const std::string& path) {
+  return YamlNode(Parse(ReadInputFile(path), path), path, "", std::make_shared<std::vector<AppliedOverride>>());
+}
+
+YamlNode YamlNode::LoadString(const std::string& text, const std::string& name) {
+  return YamlNode(Parse(text, name), name, "", std::make_shared<std::vector<AppliedOverride>>());
 }
 
 std::string YamlNode::ChildPath(const std::string& key) const {
   return path_.empty() ? key : path_ + "." + key;
 }
 
+const YamlNode::AppliedOverride* YamlNode::OverrideOf() const {
+  if (!overrides_) return nullptr;
+  for (auto it = overrides_->rbegin(); it != overrides_->rend(); ++it) {  // the last one wins
+    const std::string& p = it->path;
+    if (path_ == p || (path_.size() > p.size() && path_.compare(0, p.size(), p) == 0 &&
+                       (path_[p.size()] == '.' || path_[p.size()] == '[')))
+      return &*it;
+  }
+  return nullptr;
+}
+
 void YamlNode::Fail(const std::string& message) const {
   std::ostringstream s;
-  s << file_;
-  // yaml-cpp marks a node it did not find at -1; keep the file name alone then.
-  if (node_.Mark().line >= 0) s << ":" << line() << ":" << column();
+  if (const AppliedOverride* o = OverrideOf()) {
+    s << "--set " << o->text;
+  } else {
+    s << file_;
+    // yaml-cpp marks a node it did not find at -1; keep the file name alone then.
+    if (node_.Mark().line >= 0) s << ":" << line() << ":" << column();
+  }
   s << ": " << (path_.empty() ? std::string("(top level)") : path_) << ": " << message;
   throw ConfigError(s.str());
 }
 
 void YamlNode::Override(const std::string& dotted_path, const std::string& value) {
-  // Split "a.b[1].c" into the keys a, b, [1], c; an index is kept as "[1]".
-  std::vector<std::string> parts;
-  std::string cur;
-  for (char ch : dotted_path) {
-    if (ch == '.' || ch == '[') {
-      if (!cur.empty()) parts.push_back(cur);
-      cur = ch == '[' ? "[" : "";
-    } else if (ch == ']') {
-      parts.push_back(cur + "]");
-      cur.clear();
-    } else {
-      cur += ch;
-    }
-  }
-  if (!cur.empty()) parts.push_back(cur);
-  if (parts.empty()) throw ConfigError(file_ + ": override: empty key path");
-  const auto parse_index = [&](const std::string& part) -> std::size_t {
-    const std::string digits = part.substr(1, part.size() - 2);
-    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos)
-      throw ConfigError("override " + dotted_path + ": bad index '" + part + "'");
-    return std::stoul(digits);
+  const std::string what = "--set " + dotted_path + "=" + value;
+  const std::vector<std::string> parts = SplitKeyPath(dotted_path, what);
+  const auto fail = [&](const YamlNode& at, const std::string& message) {
+    throw ConfigError(what + ": " + message + " (in " + (at.path_.empty() ? std::string("the top level") : at.path_) +
+                      " of " + file_ + ")");
   };
   YAML::Node replacement;
   try {
     replacement = YAML::Load(value);
   } catch (const YAML::ParserException& e) {
-    throw ConfigError("override " + dotted_path + "=" + value + ": YAML syntax error: " + e.msg);
+    throw ConfigError(what + ": YAML syntax error: " + e.msg);
   }
   // YAML::Node's assignment writes through to the tree, so the walk re-seats an optional instead.
   std::optional<YamlNode> at(*this);
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
     const std::string& part = parts[i];
     if (part.front() == '[') {
-      const std::size_t index = parse_index(part);
-      const std::vector<YamlNode> items = at->Items();
-      if (index >= items.size())
-        at->Fail("override " + dotted_path + ": no element " + std::to_string(index) + " (it has " +
-                 std::to_string(items.size()) + ")");
-      at.emplace(items[index]);
+      const std::size_t index = std::stoul(part.substr(1, part.size() - 2));  // at most 6 digits
+      if (!at->node_.IsSequence()) fail(*at, "expected a list before " + part);
+      if (index >= at->node_.size())
+        fail(*at, "no element " + std::to_string(index) + " (it has " + std::to_string(at->node_.size()) + ")");
+      at.emplace(at->Child(at->node_[index], at->path_ + part));
     } else {
+      if (!at->node_.IsMap()) fail(*at, "expected a map with key '" + part + "'");
+      if (!at->Has(part)) fail(*at, "missing key '" + part + "'");
       at.emplace((*at)[part]);
     }
   }
   const std::string& last = parts.back();
   YAML::Node target = at->node_;
   if (last.front() == '[') {
-    const std::size_t index = parse_index(last);
-    if (!target.IsSequence() || index >= target.size())
-      at->Fail("override " + dotted_path + ": no element " + std::to_string(index));
+    const std::size_t index = std::stoul(last.substr(1, last.size() - 2));
+    if (!target.IsSequence() || index >= target.size()) fail(*at, "no element " + std::to_string(index));
     target[index] = replacement;
   } else {
-    if (!target.IsMap()) at->Fail("override " + dotted_path + ": expected a map");
+    if (!target.IsMap()) fail(*at, "expected a map");
     target[last] = replacement;
   }
+  overrides_->push_back({JoinKeyPath(parts), dotted_path + "=" + value});
 }
 
 bool YamlNode::Has(const std::string& key) const {
@@ -120,7 +240,7 @@ YamlNode YamlNode::operator[](const std::string& key) const {
   if (!node_.IsMap()) Fail("expected a map with key '" + key + "'");
   for (const auto& kv : node_)
     if (kv.first.IsScalar() && kv.first.Scalar() == key)
-      return YamlNode(kv.second, file_, ChildPath(key));
+      return Child(kv.second, ChildPath(key));
   Fail("missing key '" + key + "'");
 }
 
@@ -138,7 +258,7 @@ void YamlNode::CheckKeys(std::initializer_list<const char*> allowed) const {
     if (!known) {
       std::string list;
       for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-      YamlNode(kv.first, file_, ChildPath(key)).Fail("unknown key (expected one of: " + list + ")");
+      Child(kv.first, ChildPath(key)).Fail("unknown key (expected one of: " + list + ")");
     }
   }
 }
@@ -147,7 +267,7 @@ std::vector<YamlNode> YamlNode::Items() const {
   if (!node_.IsSequence()) Fail("expected a list");
   std::vector<YamlNode> items;
   for (std::size_t i = 0; i < node_.size(); ++i)
-    items.push_back(YamlNode(node_[i], file_, path_ + "[" + std::to_string(i) + "]"));
+    items.push_back(Child(node_[i], path_ + "[" + std::to_string(i) + "]"));
   return items;
 }
 
@@ -202,6 +322,9 @@ double ReadPositive(const YamlNode& map, const std::string& key) {
   const YamlNode node = map[key];
   const double v = node.AsDouble();
   if (!(v > 0)) node.Fail("must be > 0, got " + FormatNumber(v));
+  if (v < kSmallestPositiveSetting || v > kLargestPositiveSetting)
+    node.Fail("must be in [" + FormatNumber(kSmallestPositiveSetting) + ", " + FormatNumber(kLargestPositiveSetting) +
+              "], got " + FormatNumber(v));
   return v;
 }
 
@@ -209,6 +332,8 @@ double ReadNonNegative(const YamlNode& map, const std::string& key) {
   const YamlNode node = map[key];
   const double v = node.AsDouble();
   if (!(v >= 0)) node.Fail("must be >= 0, got " + FormatNumber(v));
+  if (v > kLargestPositiveSetting)
+    node.Fail("must be in [0, " + FormatNumber(kLargestPositiveSetting) + "], got " + FormatNumber(v));
   return v;
 }
 

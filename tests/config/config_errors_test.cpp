@@ -327,7 +327,7 @@ TEST(ScenarioErrors, WrongType) {
 
 TEST(ScenarioErrors, OutOfRange) {
   const std::string t = Replace(kScenario, "hold: 6.0", "hold: 11.0");
-  EXPECT_EQ(ScenarioError(t), "step.yaml:" + At(t, "11.0") + ": reference[1].hold: must be in [-10, 10], got 11");
+  EXPECT_EQ(ScenarioError(t), "step.yaml:" + At(t, "11.0") + ": reference[1].hold: must be in [-6.5, 6.5], got 11");
   const std::string t2 = Replace(kScenario, "duration: 6.0\n", "duration: 0\n");
   EXPECT_EQ(ScenarioError(t2), "step.yaml:" + At(t2, "duration: 0", 10) + ": duration: must be in [0.01, 3600], got 0");
   const std::string t3 = Replace(kScenario, "rate: 20.0", "rate: -20.0");
@@ -336,7 +336,7 @@ TEST(ScenarioErrors, OutOfRange) {
   EXPECT_EQ(ScenarioError(t4), "step.yaml:" + At(t4, "5.5") + ": brake[1].hold: must be in [-5, 5], got 5.5");
   const std::string t5 = Replace(kScenario, "amplitude: 1.0", "amplitude: 8.0");
   EXPECT_THAT(ScenarioError(t5), StartsWith("step.yaml:" + At(t5, "{offset") +
-                                            ": reference[3].sine: offset + amplitude must stay within +-10"));
+                                            ": reference[3].sine: offset + amplitude must stay within +-6.5"));
   const std::string t6 = Replace(kScenario, "{t: 0.5, hold: 6.0}", "{t: 0.0, hold: 6.0}");
   EXPECT_EQ(ScenarioError(t6), "step.yaml:" + At(t6, "0.0, hold: 6.0", 0) +
                                    ": reference[1].t: must be later than the previous entry's t");

@@ -71,7 +71,9 @@ struct PlantConfig {
 /// The largest command delay a controller predicts through [ticks].
 inline constexpr int kMaxCommandDelayTicks = 8;
 
-/// Reads the `plant` section; every error names file, line, column and key path.
+/// Reads the `plant` section; every error names file, line, column and key path. The command
+/// limits keep within the drive rating and the speed limit within the feasible speed (hard limits,
+/// model/hard_limits.hpp).
 PlantConfig ParsePlantConfig(const YamlNode& plant);
 /// The report's values (DESIGN.md's table), as config/rig.yaml holds them.
 PlantConfig ReportPlantConfig();

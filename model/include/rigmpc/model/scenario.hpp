@@ -52,8 +52,15 @@ struct Scenario {
   long Ticks(double ts) const noexcept;
 };
 
-/// Reads a scenario file; errors name file, line, column and field.
-Scenario LoadScenario(const std::string& path);
-Scenario ParseScenario(const YamlNode& root, const std::string& name);
+/// What a scenario is checked against: the rig's sample time and speed limit (plant config).
+struct ScenarioLimits {
+  double ts{0.005};           // [s]: every sine stays below the Nyquist frequency 1 / (2 ts)
+  double speed_limit{6.5};    // [V]: every reference stays within it (and within kSpeedLimit)
+};
+
+/// Reads a scenario file; errors name file, line, column and field. References keep within the
+/// speed limit, brake commands within 5 V, sines below the Nyquist frequency.
+Scenario LoadScenario(const std::string& path, const ScenarioLimits& limits = {});
+Scenario ParseScenario(const YamlNode& root, const std::string& name, const ScenarioLimits& limits = {});
 
 }  // namespace rigmpc
