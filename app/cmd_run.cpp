@@ -18,6 +18,7 @@
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
 #include "rigmpc/control/time_optimal.hpp"
+#include "rigmpc/io/can_plant.hpp"
 #include "rigmpc/io/fault_plant.hpp"
 #include "rigmpc/io/run_log.hpp"
 #include "rigmpc/model/plant_family.hpp"
@@ -26,8 +27,8 @@
 namespace rigmpc::app {
 namespace {
 
-std::atomic<bool> g_stop{false};
-void OnRunSignal(int) { g_stop.store(true); }
+std::atomic<int> g_signals{0};
+void OnRunSignal(int) { g_signals.fetch_add(1); }
 
 struct RunOptions {
   std::string config = "config/rig.yaml";
@@ -111,6 +112,19 @@ void Plot(const std::string& path, const std::string& title, const std::vector<T
              {{"speed [V]", {r, y, yh}}, {"command [V]", {u1, u2, br}}, {"compute [us]", {solve}}});
 }
 
+// What the CAN protocol counted and never applied (docs/io.md, "Threat model").
+void PrintIoCounters(const Plant& plant, std::ostream& os) {
+  const auto* can = dynamic_cast<const CanProtocolPlant*>(&plant);
+  if (can == nullptr) return;
+  const CanPlantStats& s = can->stats();
+  const TransportStats& t = can->transport().stats();
+  os << "io: " << s.fresh << " of " << s.syncs << " samples fresh; ignored: " << t.foreign
+     << " datagrams from other senders, " << t.malformed << " malformed, " << t.error_frames
+     << " error frames over UDP, " << can->codec_stats().rejected() << " rejected frames, " << s.stale_replies
+     << " stale and " << s.early_replies << " early replies, " << s.non_operational_heartbeats
+     << " non-operational rig heartbeats\n";
+}
+
 // Output files may name a directory that does not exist yet (out/run.png).
 void MakeParentDirectory(const std::string& path) {
   if (path.empty() || path == "-") return;
@@ -126,7 +140,7 @@ int Run(const RunOptions& opt) {
   const SimulationSetup setup = opt.family_plant.empty()
                                     ? LoadSimulationSetup(rig, opt.emulator_config)
                                     : LoadSimulationSetup(rig, FamilyPlantEmulator(opt.family, opt.family_plant));
-  const Scenario scenario = LoadScenario(opt.scenario);
+  const Scenario scenario = LoadScenario(opt.scenario, {setup.plant.ts, setup.plant.speed_limit});
   const ClockMode clock = ParseClockMode(opt.clock);
   std::unique_ptr<Controller> controller = MakeController(opt.controller, rig);
 
@@ -146,7 +160,13 @@ int Run(const RunOptions& opt) {
   const long ticks = scenario.Ticks(setup.plant.ts);
   VectorSink memory(static_cast<std::size_t>(ticks) + 2000);
   std::unique_ptr<RunLogger> logger;
-  if (!opt.log.empty()) logger = std::make_unique<RunLogger>(opt.log, LoggerConfigOf(rig.root));
+  if (!opt.log.empty()) {
+    try {  // before the first tick: an unwritable log is a bad option, not a fault after the run
+      logger = std::make_unique<RunLogger>(opt.log, LoggerConfigOf(rig.root));
+    } catch (const std::runtime_error& e) {
+      throw std::invalid_argument(std::string("--log: ") + e.what());
+    }
+  }
   TeeSink sink(memory, logger.get());
 
   if (clock == ClockMode::kRealtime)
@@ -160,7 +180,7 @@ int Run(const RunOptions& opt) {
   LoopOptions lo;
   lo.clock = clock;
   lo.ts = setup.plant.ts;
-  lo.stop_request = &g_stop;
+  lo.signals = &g_signals;
   lo.status = &status;
   lo.truth = opt.plant == "emulator" ? &emulator : nullptr;
   const LoopResult result = RunLoop(*plant, estimator, *controller, supervisor, scenario, lo, sink);
@@ -185,6 +205,7 @@ int Run(const RunOptions& opt) {
   std::cout << "ticks " << result.ticks << ", deadline misses " << result.deadline_misses << ", compute median "
             << Num(med, 1) << " us, p99 " << Num(p99, 1) << " us, max " << Num(mx, 1) << " us; "
             << "stopped: " << result.message << "\n";
+  PrintIoCounters(*plant, std::cout);
   if (logger)
     std::cout << "log: " << opt.log << " (" << logger->written() << " rows, " << logger->dropped() << " dropped)\n";
 

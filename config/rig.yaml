@@ -48,12 +48,16 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
 
 supervisor:                 # safety supervisor (control/supervisor.hpp)
   bridge_ticks: 5           # missing or invalid samples bridged by the estimator, then a safe stop
-  overspeed: 7.5            # |speed| that stops the run [V]
-  max_sample_speed: 10.0    # samples beyond this are invalid [V]
-  ramp_rate: 50.0           # command ramp to zero in a safe stop [V/s]
+  overspeed: 7.5            # |speed| at or above this stops the run [V]; at most max_sample_speed
+  max_sample_speed: 10.0    # samples beyond this are invalid [V]; at most the tachometer's 10 V
+  ramp_rate: 50.0           # command ramp to zero in a safe stop [V/s]; at least 2.5 V / max_stop_time
+  max_stop_time: 1.0        # a safe stop ends within this [s] (at most 1 s); a signal during a stop ends it at once
   overspeed_ticks: 3        # fresh samples beyond overspeed in a row before the stop (one spike is not an overspeed)
   tracking_error_limit: 3.0 # |r - y_hat| [V] that, held for tracking_error_time, stops the run (stall, dead drive); 0 = off
   tracking_error_time: 1.5  # [s]; a full -6 -> 6 V reversal is off by more than 3 V for about 0.2 s
+  stall_command: 2.25       # either motor at or above this [V] ...
+  stall_speed: 0.2          # ... while |y_hat| is at most this [V] ...
+  stall_time: 1.5           # ... for this long [s] stops the run: a held shaft at any reference; 0 = off
 
 mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
   horizon: 20               # N [ticks] = 0.1 s of preview

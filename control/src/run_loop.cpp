@@ -79,6 +79,7 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
   bool initialized = false;
   const std::int64_t start_ns = NowNs() + period_ns;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  int signals_seen = opt.signals ? opt.signals->load(std::memory_order_relaxed) : 0;
 
   for (long k = 0;; ++k) {
     const bool in_scenario = k < scenario_ticks;
@@ -100,8 +101,11 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
     if (valid) last_valid_y = sample.m.speed;
     rec.y = valid ? sample.m.speed : kNaN;
     rec.sample_status = static_cast<std::uint8_t>(sample.status);
-    if (opt.stop_request && opt.stop_request->load(std::memory_order_relaxed))
-      supervisor.RequestStop(StopReason::kSignal);
+    if (const int n = opt.signals ? opt.signals->load(std::memory_order_relaxed) : 0; n != signals_seen) {
+      signals_seen = n;
+      if (supervisor.stopping()) supervisor.EndStopNow();
+      else supervisor.RequestStop(StopReason::kSignal);
+    }
     if (const std::string f = plant.fault(); !f.empty() && !supervisor.stopping()) {
       supervisor.RequestStop(StopReason::kRigFault);
       result.message = f;
@@ -138,7 +142,10 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
     rec.y_hat = estimator.speed();
     rec.d_hat = estimator.disturbance();
     rec.r = scenario.reference.Value(t);
-    if (initialized && in_scenario) supervisor.CheckTracking(t, rec.r, rec.y_hat);
+    if (initialized && in_scenario) {
+      supervisor.CheckTracking(t, rec.r, rec.y_hat);
+      supervisor.CheckStall(t, command, rec.y_hat);  // the command held over the last tick
+    }
 
     // 4. controller, 5. supervisor limits
     if (!supervisor.stopping() && initialized) {

@@ -5,6 +5,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <stdexcept>
+#include <string>
 
 namespace rigmpc {
 
@@ -19,33 +20,71 @@ const char* ToString(StopReason r) noexcept {
     case StopReason::kSignal: return "signal";
     case StopReason::kRigFault: return "rig fault";
     case StopReason::kTrackingError: return "tracking error";
+    case StopReason::kStall: return "stall";
   }
   return "?";
 }
 
+namespace {
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// A required key in (0, hi]; `why` says what the bound is.
+double ReadPositiveAtMost(const YamlNode& n, const std::string& key, double hi, const std::string& why) {
+  const YamlNode node = n[key];
+  const double v = node.AsDouble();
+  if (!(v > 0 && v <= hi)) node.Fail("must be in (0, " + Num(hi) + "] (" + why + "), got " + Num(v));
+  return v;
+}
+
+}  // namespace
+
 SupervisorConfig ParseSupervisorConfig(const YamlNode& n) {
-  n.CheckKeys({"bridge_ticks", "overspeed", "max_sample_speed", "ramp_rate", "stuck_ticks", "overspeed_ticks",
-               "tracking_error_limit", "tracking_error_time"});
+  n.CheckKeys({"bridge_ticks", "overspeed", "max_sample_speed", "ramp_rate", "max_stop_time", "stuck_ticks",
+               "overspeed_ticks", "tracking_error_limit", "tracking_error_time", "stall_command", "stall_speed",
+               "stall_time"});
   SupervisorConfig c;
   c.bridge_ticks = static_cast<int>(ReadInRange(n, "bridge_ticks", 0, 1000));
-  c.overspeed = ReadPositive(n, "overspeed");
-  c.max_sample_speed = ReadPositive(n, "max_sample_speed");
-  c.ramp_rate = ReadPositive(n, "ramp_rate");
+  c.max_sample_speed = ReadPositiveAtMost(n, "max_sample_speed", kTachometerRange, "the tachometer's range");
+  c.overspeed = ReadPositiveAtMost(n, "overspeed", c.max_sample_speed,
+                                   "max_sample_speed: a faster sample is invalid, not an overspeed");
+  c.max_stop_time = ReadInRange(n, "max_stop_time", 0.001, kMaxStopTime, c.max_stop_time);
+  c.ramp_rate = n["ramp_rate"].AsDouble();
+  if (!(c.ramp_rate * c.max_stop_time >= kDriveRating))
+    n["ramp_rate"].Fail("must be at least " + Num(kDriveRating / c.max_stop_time) + " V/s, so that a safe stop from " +
+                        Num(kDriveRating) + " V ends within max_stop_time " + Num(c.max_stop_time) + " s; got " +
+                        Num(c.ramp_rate));
   c.stuck_ticks = static_cast<int>(ReadInRange(n, "stuck_ticks", 0, 100000, c.stuck_ticks));
   c.overspeed_ticks = static_cast<int>(ReadInRange(n, "overspeed_ticks", 1, 100, c.overspeed_ticks));
   c.tracking_error_limit = ReadInRange(n, "tracking_error_limit", 0.0, 100.0, c.tracking_error_limit);
   c.tracking_error_time = ReadInRange(n, "tracking_error_time", 0.0, 60.0, c.tracking_error_time);
   if (c.tracking_error_limit > 0 && !(c.tracking_error_time > 0))
     n["tracking_error_time"].Fail("must be > 0 while tracking_error_limit is on");
+  if (n.Has("stall_command"))
+    c.stall_command = ReadPositiveAtMost(n, "stall_command", kDriveRating, "the drive rating");
+  c.stall_speed = ReadInRange(n, "stall_speed", 0.0, kSpeedLimit, c.stall_speed);
+  c.stall_time = ReadInRange(n, "stall_time", 0.0, 60.0, c.stall_time);
   return c;
 }
 
 Supervisor::Supervisor(const SupervisorConfig& config, const ControlLimits& limits, double ts)
     : cfg_(config), limits_(limits), ts_(ts) {
   if (!(ts > 0)) throw std::invalid_argument("Supervisor: ts must be > 0");
-  for (int i = 0; i < 2; ++i)
-    if (!(limits.u_min[i] < limits.u_max[i]))
+  for (int i = 0; i < 2; ++i) {
+    limits_.u_min[i] = std::max(limits_.u_min[i], -kDriveRating);
+    limits_.u_max[i] = std::min(limits_.u_max[i], kDriveRating);
+    if (!(limits_.u_min[i] < limits_.u_max[i]))
       throw std::invalid_argument("Supervisor: command limits must satisfy min < max");
+  }
+  const double stop_time = std::clamp(std::isfinite(cfg_.max_stop_time) ? cfg_.max_stop_time : kMaxStopTime, ts,
+                                      kMaxStopTime);
+  const double rate = std::max(std::isfinite(cfg_.ramp_rate) ? cfg_.ramp_rate : 0.0, kDriveRating / stop_time);
+  ramp_step_ = rate * ts;
+  stop_tick_limit_ = std::max(1L, std::lround(std::ceil(stop_time / ts - 1e-9)));
 }
 
 void Supervisor::Reset() noexcept {
@@ -56,6 +95,9 @@ void Supervisor::Reset() noexcept {
   last_speed_ = 0.0;
   overspeed_run_ = 0;
   off_track_since_ = -1;
+  stalled_since_ = -1;
+  stop_ticks_ = 0;
+  end_now_ = false;
   t_ = 0;
   detail_[0] = '\0';
   bad_samples_ = 0;
@@ -69,9 +111,9 @@ bool Supervisor::AcceptSample(const PlantSample& s) noexcept {
   if (ok) {
     consecutive_bad_ = 0;
     if (state_ == SupervisorState::kBridging) state_ = SupervisorState::kRunning;
-    overspeed_run_ = std::abs(s.m.speed) > cfg_.overspeed ? overspeed_run_ + 1 : 0;
+    overspeed_run_ = std::abs(s.m.speed) >= cfg_.overspeed ? overspeed_run_ + 1 : 0;
     if (overspeed_run_ >= cfg_.overspeed_ticks)
-      RequestStop(StopReason::kOverspeed, "|speed| %.3f V > %.3g V for %d samples in a row", std::abs(s.m.speed),
+      RequestStop(StopReason::kOverspeed, "|speed| %.3f V >= %.3g V for %d samples in a row", std::abs(s.m.speed),
                   cfg_.overspeed, overspeed_run_);
     repeats_ = s.m.speed == last_speed_ ? repeats_ + 1 : 0;
     last_speed_ = s.m.speed;
@@ -97,15 +139,29 @@ bool Supervisor::AcceptSample(const PlantSample& s) noexcept {
 void Supervisor::CheckTracking(double t, double r, double y_hat) noexcept {
   if (!(cfg_.tracking_error_limit > 0)) return;
   const double e = std::abs(r - y_hat);
-  if (!(e > cfg_.tracking_error_limit)) {  // NaN never starts the clock: the sensor checks own that
+  if (!(e >= cfg_.tracking_error_limit)) {  // NaN never starts the clock: the sensor checks own that
     off_track_since_ = -1;
     return;
   }
   if (off_track_since_ < 0) off_track_since_ = t;
   if (t - off_track_since_ >= cfg_.tracking_error_time - 1e-9)
     RequestStop(StopReason::kTrackingError,
-                "|r - y_hat| = |%.3f - %.3f| V > %.3g V for %.2f s (stalled or blocked shaft, dead drive?)", r,
+                "|r - y_hat| = |%.3f - %.3f| V >= %.3g V for %.2f s (stalled or blocked shaft, dead drive?)", r,
                 y_hat, cfg_.tracking_error_limit, t - off_track_since_);
+}
+
+void Supervisor::CheckStall(double t, const RigCommand& applied, double y_hat) noexcept {
+  if (!(cfg_.stall_time > 0)) return;
+  const double u = std::max(std::abs(applied.u1), std::abs(applied.u2));
+  const bool stalled = applied.enable && u >= cfg_.stall_command && std::abs(y_hat) <= cfg_.stall_speed;
+  if (!stalled) {  // a NaN estimate never starts the clock either
+    stalled_since_ = -1;
+    return;
+  }
+  if (stalled_since_ < 0) stalled_since_ = t;
+  if (t - stalled_since_ >= cfg_.stall_time - 1e-9)
+    RequestStop(StopReason::kStall, "|u| %.3f V >= %.3g V with |y_hat| %.3f V <= %.3g V for %.2f s (held shaft?)",
+                u, cfg_.stall_command, std::abs(y_hat), cfg_.stall_speed, t - stalled_since_);
 }
 
 void Supervisor::LimitCommand(ControlOutput& out) noexcept {
@@ -116,7 +172,7 @@ void Supervisor::LimitCommand(ControlOutput& out) noexcept {
     return;
   }
   for (int i = 0; i < 2; ++i) {
-    const double c = std::clamp(out.u[i], limits_.u_min[i], limits_.u_max[i]);
+    const double c = std::clamp(out.u[i], limits_.u_min[i], limits_.u_max[i]);  // within the drive rating
     if (c != out.u[i]) ++clamped_;
     out.u[i] = c;
   }
@@ -140,7 +196,8 @@ void Supervisor::RequestStop(StopReason reason, const char* detail_format, ...) 
 }
 
 RigCommand Supervisor::StopCommand(const RigCommand& previous) noexcept {
-  const double step = cfg_.ramp_rate * ts_;
+  ++stop_ticks_;
+  const double step = ramp_step_;
   RigCommand c = previous;
   auto toward_zero = [step](double u) {
     if (!std::isfinite(u)) return 0.0;
@@ -149,11 +206,16 @@ RigCommand Supervisor::StopCommand(const RigCommand& previous) noexcept {
   c.u1 = toward_zero(previous.u1);
   c.u2 = toward_zero(previous.u2);
   c.enable = true;
+  if (end_now_ || stop_ticks_ >= stop_tick_limit_) c.u1 = c.u2 = 0.0;
   if (c.u1 == 0.0 && c.u2 == 0.0) {
     c.enable = false;
     state_ = SupervisorState::kStopped;
   }
   return c;
+}
+
+void Supervisor::EndStopNow() noexcept {
+  if (stopping()) end_now_ = true;
 }
 
 }  // namespace rigmpc

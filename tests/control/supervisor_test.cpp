@@ -47,7 +47,7 @@ TEST(SupervisorOverspeed, ConsecutiveSamplesStopAndTheDetailSaysWhat) {
   ASSERT_TRUE(sup.stopping());
   EXPECT_EQ(sup.reason(), StopReason::kOverspeed);
   EXPECT_THAT(std::string(sup.detail()), HasSubstr("t = 0.510 s"));
-  EXPECT_THAT(std::string(sup.detail()), HasSubstr("|speed| 7.620 V > 7.5 V for 3 samples"));
+  EXPECT_THAT(std::string(sup.detail()), HasSubstr("|speed| 7.620 V >= 7.5 V for 3 samples"));
 }
 
 TEST(SupervisorTracking, AStalledShaftStopsAfterTheConfiguredTime) {
@@ -62,7 +62,7 @@ TEST(SupervisorTracking, AStalledShaftStopsAfterTheConfiguredTime) {
   sup.CheckTracking(static_cast<double>(stall_ticks) * kTs, 5.0, 0.0);
   ASSERT_TRUE(sup.stopping());
   EXPECT_EQ(sup.reason(), StopReason::kTrackingError);
-  EXPECT_THAT(std::string(sup.detail()), HasSubstr("|r - y_hat| = |5.000 - 0.000| V > 3 V for 1.50 s"));
+  EXPECT_THAT(std::string(sup.detail()), HasSubstr("|r - y_hat| = |5.000 - 0.000| V >= 3 V for 1.50 s"));
 }
 
 TEST(SupervisorTracking, TheClockRestartsWheneverTheErrorComesBack) {

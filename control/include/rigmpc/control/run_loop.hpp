@@ -53,7 +53,9 @@ struct LoopOptions {
   double ts{0.005};
   /// Lets the loop ask for mlockall, SCHED_FIFO and a CPU (warnings, never failures).
   bool realtime_setup{true};
-  const std::atomic<bool>* stop_request{nullptr};   // set by a signal handler
+  /// Signals counted by a handler (SIGINT, SIGTERM): one while running starts the safe stop, one
+  /// during a stop (for any reason) ends it at once.
+  const std::atomic<int>* signals{nullptr};
   StatusListener* status{nullptr};
   /// The emulator's true speed for the log (in-process runs only).
   const RigEmulator* truth{nullptr};

@@ -60,6 +60,7 @@ class CanProtocolPlant final : public Plant {
   const CanPlantStats& stats() const noexcept { return stats_; }
   const CodecStats& codec_stats() const noexcept { return codec_.stats(); }
   FrameTransport& transport() noexcept { return *transport_; }
+  const FrameTransport& transport() const noexcept { return *transport_; }
   NmtState rig_state() const noexcept { return rig_state_; }
   bool bus_off() const noexcept { return bus_off_; }
   /// CLOCK_MONOTONIC time the last SYNC went out [ns] (with PlantSample::receive_ns: the round trip).
