@@ -30,8 +30,8 @@ struct EmulateOptions {
 Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<EmulateOptions>();
   sub.add_option("--plant", opt->plant,
-                 "where to serve: udp:LOCAL,REMOTE (this node binds LOCAL and answers REMOTE; defaults "
-                 "127.0.0.1:15710 and 127.0.0.1:15701) or can:IFACE")
+                 "where to serve: udp:LOCAL,REMOTE (this node binds LOCAL, answers REMOTE and accepts "
+                 "datagrams from REMOTE only; defaults 127.0.0.1:15710 and 127.0.0.1:15701) or can:IFACE")
       ->required();
   sub.add_option("--config", opt->config, "emulator configuration")->capture_default_str();
   sub.add_option("--rig-config", opt->rig_config, "rig configuration (sample time, io frame map)")
@@ -48,9 +48,10 @@ Runner SetUp(CLI::App& sub) {
   sub.footer(
       "Example: rigmpc emulate --plant udp:127.0.0.1:15710,127.0.0.1:15701 --clock lockstep &\n"
       "         rigmpc run --plant udp:127.0.0.1:15701,127.0.0.1:15710 --clock lockstep\n"
-      "The node answers SYNC with TPDO1, holds each RPDO1 command, sends its heartbeat every 100 ms,\n"
-      "zeroes the motors when the controller's heartbeat or commands stop for 300 ms, follows NMT\n"
-      "start/stop, and exits cleanly on SIGINT or SIGTERM.");
+      "The node answers SYNC with TPDO1, holds each RPDO1 command whose counter is the last SYNC's,\n"
+      "sends its heartbeat every 100 ms, zeroes the motors when the controller's heartbeat or commands\n"
+      "stop for 300 ms, follows NMT start/stop, and exits cleanly on SIGINT or SIGTERM. Over UDP it\n"
+      "hears only REMOTE; across hosts keep the link private or firewalled (docs/io.md, Threat model).");
   return [opt] {
     const RigConfigFile rig = LoadRigConfig(opt->rig_config);
     const IoConfig io = IoConfigOf(rig.root);
@@ -77,11 +78,13 @@ Runner SetUp(CLI::App& sub) {
     if (!opt->quiet) {
       const RigNodeStats& s = node.stats();
       const CodecStats& c = node.codec_stats();
+      const TransportStats& t = node.transport().stats();
       std::fprintf(stderr,
-                   "rigmpc emulate: %s; %ld SYNC answered, %ld commands (%ld stale, %ld ignored), %ld watchdog "
-                   "trips, %ld frames rejected (%ld unknown id, %ld wrong length, %ld out of range)\n",
+                   "rigmpc emulate: %s; %ld SYNC answered, %ld commands applied (%ld stale, %ld ignored), %ld watchdog "
+                   "trips, %ld frames rejected (%ld unknown id, %ld wrong length, %ld out of range), %ld datagrams "
+                   "from other senders, %ld malformed, %ld error frames dropped\n",
                    ToString(why), s.syncs, s.commands, s.stale_commands, s.ignored, s.watchdog_trips, c.rejected(),
-                   c.unknown_id, c.wrong_length, c.out_of_range);
+                   c.unknown_id, c.wrong_length, c.out_of_range, t.foreign, t.malformed, t.error_frames);
     }
     if (why == RigNodeExit::kTransportError) {
       std::cerr << "rigmpc: runtime fault: " << node.transport().name() << ": device error (errno "
