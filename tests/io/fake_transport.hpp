@@ -1,6 +1,8 @@
 #pragma once
 // An in-memory FrameTransport for tests of the protocol logic: frames queued with Inject() are
-// received in order; frames sent are kept in sent(). A `responder` may answer each sent frame.
+// received in order, with the time of Inject() as their receive time (as a kernel stamps a frame
+// when it arrives, not when it is read); frames sent are kept in sent(). A `responder` may answer
+// each sent frame.
 
 #include <deque>
 #include <functional>
@@ -28,18 +30,22 @@ class FakeTransport final : public FrameTransport {
   }
   ReceiveStatus Receive(CanFrame& f, std::int64_t, std::int64_t& rx_ns) noexcept override {
     if (inbox.empty()) return ReceiveStatus::kTimeout;
-    f = inbox.front();
+    f = inbox.front().frame;
+    rx_ns = inbox.front().rx_ns;
     inbox.pop_front();
-    rx_ns = MonotonicNs();
     ++stats_.received;
     return ReceiveStatus::kFrame;
   }
   void Close() noexcept override { open_ = false; }
   bool is_open() const noexcept override { return open_; }
   const std::string& name() const noexcept override { return name_; }
-  void Inject(const CanFrame& f) { inbox.push_back(f); }
+  void Inject(const CanFrame& f) { inbox.push_back({f, MonotonicNs()}); }
 
-  std::deque<CanFrame> inbox;
+  struct Queued {
+    CanFrame frame;
+    std::int64_t rx_ns;
+  };
+  std::deque<Queued> inbox;
   std::vector<CanFrame> sent;
   std::vector<std::uint32_t> filters;
 

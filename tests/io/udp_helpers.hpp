@@ -3,6 +3,7 @@
 // child process, and a small proportional controller.
 
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <spawn.h>
@@ -77,16 +78,23 @@ class NodeThread {
 
 inline std::string RigmpcBinary() { return std::string(RIGMPC_BINARY_DIR) + "/app/rigmpc"; }
 
-/// `rigmpc emulate` as a child process.
+/// `rigmpc emulate` as a child process; with `stderr_path` its start and exit lines go there
+/// (otherwise --quiet).
 class EmulatorProcess {
  public:
-  explicit EmulatorProcess(const std::vector<std::string>& extra_args) {
-    std::vector<std::string> args = {RigmpcBinary(), "emulate", "--quiet"};
+  explicit EmulatorProcess(const std::vector<std::string>& extra_args, const std::string& stderr_path = "") {
+    std::vector<std::string> args = {RigmpcBinary(), "emulate"};
+    if (stderr_path.empty()) args.push_back("--quiet");
     args.insert(args.end(), extra_args.begin(), extra_args.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
-    if (posix_spawn(&pid_, argv[0], nullptr, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    if (!stderr_path.empty())
+      posix_spawn_file_actions_addopen(&actions, 2, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&actions);
   }
   ~EmulatorProcess() {
     if (pid_ > 0) {
