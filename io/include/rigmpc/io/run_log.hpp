@@ -5,12 +5,13 @@
 //
 // RunLogger is the tick loop's RecordSink: Push() copies the record into a lock-free single-producer
 // single-consumer ring and never blocks (a full ring drops the record and counts it); a writer thread
-// drains the ring to the file every drain period. Close() (and the destructor) stop the thread, write
-// what is left and flush, on every exit path. ReadRunLog() reads such a file back.
+// drains the ring to the file every drain period, in whole rows, with write(2) and no user-space
+// buffer, so that a SIGKILL loses at most the last drain period and cuts at most the last row.
+// Close() (and the destructor) stop the thread and write what is left, on every exit path.
+// ReadRunLog() reads such a file back, a cut last row included.
 
 #include <atomic>
 #include <cstdint>
-#include <cstdio>
 #include <memory>
 #include <string>
 #include <thread>
@@ -72,8 +73,10 @@ std::size_t FormatRunLogRow(const TickRecord& r, char* buf, std::size_t size) no
 
 class RunLogger final : public RecordSink {
  public:
-  /// Creates the file, writes the header and starts the writer thread; throws std::runtime_error
-  /// naming the path when it cannot be created.
+  /// Creates the file, writes the header and starts the writer thread. Throws std::runtime_error
+  /// naming the path, before any tick, when the file cannot be created or the header not written
+  /// (a full disk, /dev/full), and for a FIFO or a socket: a pipe's reader could stall the writer
+  /// or end the process with SIGPIPE. Regular files and character devices (/dev/null) are logs.
   explicit RunLogger(const std::string& path, const LoggerConfig& config = {});
   ~RunLogger() override;
   RunLogger(const RunLogger&) = delete;
@@ -81,22 +84,26 @@ class RunLogger final : public RecordSink {
 
   /// Real-time safe; never blocks.
   void Push(const TickRecord& r) noexcept override;
-  /// Drains, flushes and closes; idempotent. Throws std::runtime_error if a write failed.
+  /// Drains and closes; idempotent. Throws std::runtime_error if a write failed (after the first
+  /// failure nothing more is written).
   void Close();
 
   long pushed() const noexcept { return pushed_.load(std::memory_order_relaxed); }
   long dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
+  /// Rows the kernel has taken.
   long written() const noexcept { return written_.load(std::memory_order_relaxed); }
   const std::string& path() const noexcept { return path_; }
 
  private:
   void Drain() noexcept;
+  bool WriteAll(const char* data, std::size_t size) noexcept;
   void WriterLoop() noexcept;
 
   std::string path_;
   LoggerConfig cfg_;
   SpscRing<TickRecord> ring_;
-  std::FILE* file_{nullptr};
+  std::unique_ptr<char[]> batch_;   // whole rows of one write(2)
+  int fd_{-1};
   std::atomic<bool> stop_{false};
   std::atomic<long> pushed_{0};
   std::atomic<long> dropped_{0};
@@ -109,12 +116,15 @@ class RunLogger final : public RecordSink {
 struct RunLogReadOptions {
   /// Accept NaN in y (ticks whose sample was missing or invalid); otherwise such a row is an error.
   bool allow_missing_samples{false};
+  /// Where the warnings go ("PATH:ROW: ..."); nullptr: to stderr.
+  std::vector<std::string>* warnings{nullptr};
 };
 
 /// Reads a run log. The 12 base columns are required (any order, more columns allowed; missing
 /// extras read as NaN or 0). Throws ConfigError "PATH:ROW: ..." for a missing column, a row with
 /// too few fields, a field that is not a number, a NaN where a number is required and a time that
-/// does not increase.
+/// does not increase. A last row that does not end in a newline and does not read is a row the
+/// writer was killed in: it is left out with a warning.
 std::vector<TickRecord> ReadRunLog(const std::string& path, const RunLogReadOptions& options = {});
 
 }  // namespace rigmpc
