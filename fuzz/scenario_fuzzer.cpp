@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "rigmpc/model/hard_limits.hpp"
 #include "rigmpc/model/scenario.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -23,7 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const double t = static_cast<double>(k) * ts;
       const double r = s.reference.Value(t);
       const double b = s.brake.Value(t);
-      if (!std::isfinite(r) || std::abs(r) > 10.0 + 1e-9) std::abort();
+      if (!std::isfinite(r) || std::abs(r) > kSpeedLimit + 1e-9) std::abort();
       if (!std::isfinite(b) || std::abs(b) > 5.0 + 1e-9) std::abort();
       s.Preview(t, ts, preview);
       for (double p : preview)
