@@ -180,8 +180,9 @@ TEST(Soak, TenMillionTicksOfScenariosAndFaults) {
     if (IsFault(run.loop.reason)) {
       ++safe_stops;
       // The LQI puts too little on motor 2 to break a heavily braked shaft away from rest (docs/
-      // robustness.md); since the supervisor's tracking check, such a stall is a safe stop.
-      const bool lqi_stall = run.loop.reason == StopReason::kTrackingError && std::string(mix.controller) == "lqi";
+      // robustness.md): the supervisor's tracking or stall check makes such a stall a safe stop.
+      const bool lqi_stall = (run.loop.reason == StopReason::kTrackingError || run.loop.reason == StopReason::kStall) &&
+                             std::string(mix.controller) == "lqi";
       if (lqi_stall) ++lqi_stalls;
       if (runs % 10 != 9 && !lqi_stall) {
         ++unexpected_stops;
