@@ -80,6 +80,7 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
   const std::int64_t start_ns = NowNs() + period_ns;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   int signals_seen = opt.signals ? opt.signals->load(std::memory_order_relaxed) : 0;
+  bool stop_request_seen = false;
 
   for (long k = 0;; ++k) {
     const bool in_scenario = k < scenario_ticks;
@@ -101,8 +102,11 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
     if (valid) last_valid_y = sample.m.speed;
     rec.y = valid ? sample.m.speed : kNaN;
     rec.sample_status = static_cast<std::uint8_t>(sample.status);
-    if (const int n = opt.signals ? opt.signals->load(std::memory_order_relaxed) : 0; n != signals_seen) {
-      signals_seen = n;
+    const int signals = opt.signals ? opt.signals->load(std::memory_order_relaxed) : 0;
+    const bool requested = !stop_request_seen && opt.stop_request && opt.stop_request->load(std::memory_order_relaxed);
+    if (signals != signals_seen || requested) {
+      signals_seen = signals;
+      stop_request_seen = stop_request_seen || requested;
       if (supervisor.stopping()) supervisor.EndStopNow();
       else supervisor.RequestStop(StopReason::kSignal);
     }

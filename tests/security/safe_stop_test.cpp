@@ -221,6 +221,50 @@ TEST(SafeStop, ASignalDuringAStopEndsItAtOnce) {
   EXPECT_EQ(last.supervisor_state, static_cast<std::uint8_t>(SupervisorState::kStopped));
 }
 
+// The same through LoopOptions::stop_request, a flag a handler sets once.
+class FlagDuringStop final : public StatusListener {
+ public:
+  explicit FlagDuringStop(std::atomic<bool>& flag) : flag_(flag) {}
+  long set_tick{-1};
+  void OnTick(long k, const TickRecord& r, long) noexcept override {
+    if (set_tick < 0 && r.supervisor_state >= static_cast<std::uint8_t>(SupervisorState::kStopping)) {
+      flag_.store(true);
+      set_tick = k;
+    }
+  }
+
+ private:
+  std::atomic<bool>& flag_;
+};
+
+TEST(SafeStop, AStopRequestDuringAStopEndsItAtOnce) {
+  SimulationSetup setup = LoadSimulationSetup(kRig, kEmulator);
+  setup.supervisor.ramp_rate = 2.5;
+  const Scenario sc = FromText(
+      "duration: 3.0\nreference:\n  - {t: 0.0, hold: 0.0}\n  - {t: 0.2, hold: 5.0}\nfaults:\n  - {t: 1.0, kind: no_reply}\n");
+  std::atomic<bool> flag{false};
+  FlagDuringStop listener(flag);
+  const RigConfigFile rig = LoadRigConfig(kRig);
+  auto controller = MakeController("mpc", rig);
+  RigEmulator emulator(setup.emulator, setup.plant.ts);
+  EmulatorPlant inner(emulator);
+  FaultPlantOptions fo;
+  fo.ts = setup.plant.ts;
+  FaultPlant plant(inner, sc.faults, fo);
+  SpeedEstimator estimator(setup.plant, setup.estimator);
+  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+  LoopOptions opt;
+  opt.ts = setup.plant.ts;
+  opt.realtime_setup = false;
+  opt.status = &listener;
+  opt.stop_request = &flag;
+  VectorSink sink(2000);
+  const LoopResult result = RunLoop(plant, estimator, *controller, supervisor, sc, opt, sink);
+  ASSERT_GE(listener.set_tick, 0);
+  EXPECT_LE(result.ticks, listener.set_tick + 2);
+  EXPECT_EQ(sink.records().back().u1, 0.0);
+}
+
 TEST(SafeStop, ASignalWhileRunningRampsAndASecondEndsItAtOnce) {
   SimulationSetup setup = LoadSimulationSetup(kRig, kEmulator);
   setup.supervisor.ramp_rate = 2.5;   // 1 s from full command

@@ -54,8 +54,11 @@ struct LoopOptions {
   /// Lets the loop ask for mlockall, SCHED_FIFO and a CPU (warnings, never failures).
   bool realtime_setup{true};
   /// Signals counted by a handler (SIGINT, SIGTERM): one while running starts the safe stop, one
-  /// during a stop (for any reason) ends it at once.
+  /// during a stop (for any reason, a signal's included) ends it at once.
   const std::atomic<int>* signals{nullptr};
+  /// A stop request set by a handler: as the first signal (it starts the safe stop, or ends one
+  /// already under way). Use `signals` to let a second signal end the stop it started.
+  const std::atomic<bool>* stop_request{nullptr};
   StatusListener* status{nullptr};
   /// The emulator's true speed for the log (in-process runs only).
   const RigEmulator* truth{nullptr};
