@@ -58,6 +58,10 @@ IdentLog ParseIdentLog(std::istream& in, const std::string& name) {
     index[c] = i;
     needed = std::max(needed, i + 1);
   }
+  std::size_t status_column = 0;
+  while (status_column < header.size() && header[status_column] != "sample_status") ++status_column;
+  const bool has_status = status_column < header.size();
+  if (has_status) needed = std::max(needed, status_column + 1);
 
   IdentLog log;
   long row = 0;
@@ -70,6 +74,8 @@ IdentLog ParseIdentLog(std::istream& in, const std::string& name) {
     if (fields.size() < needed)
       throw ConfigError(where + "expected " + std::to_string(header.size()) + " fields, got " +
                         std::to_string(fields.size()));
+    // A run log's tick without a usable sample: y is NaN there, and the row says nothing.
+    if (has_status && (fields[status_column] != "0" || fields[index[3]] == "nan")) continue;
     std::array<double, 4> v{};
     for (std::size_t c = 0; c < kColumns.size(); ++c) {
       const std::string& f = fields[index[c]];
@@ -89,6 +95,22 @@ IdentLog ParseIdentLog(std::istream& in, const std::string& name) {
   }
   if (log.size() == 0) throw ConfigError(name + ": no data rows after the header");
   return log;
+}
+
+IdentLogSink::IdentLogSink(std::size_t capacity) {
+  log_.t.reserve(capacity);
+  log_.u1.reserve(capacity);
+  log_.u2.reserve(capacity);
+  log_.y.reserve(capacity);
+}
+
+void IdentLogSink::Push(const TickRecord& r) noexcept {
+  if (!std::isfinite(r.y)) return;
+  if (log_.t.size() == log_.t.capacity()) {
+    ++dropped_;
+    return;
+  }
+  log_.Push(r.t, r.u1, r.u2, r.y);
 }
 
 IdentLog LoadIdentLog(const std::string& path) {

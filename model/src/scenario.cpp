@@ -81,13 +81,19 @@ void Scenario::Preview(double t0, double ts, std::span<double> out) const noexce
 long Scenario::Ticks(double ts) const noexcept { return std::lround(duration / ts); }
 
 Scenario ParseScenario(const YamlNode& root, const std::string& name) {
-  root.CheckKeys({"duration", "description", "reference", "brake", "faults"});
+  root.CheckKeys({"duration", "description", "reference", "brake", "faults", "open_loop"});
   Scenario s;
   s.name = name;
   s.duration = ReadInRange(root, "duration", 0.01, 3600.0);
   if (auto d = root.Optional("description")) s.description = d->AsString();
+  if (auto ol = root.Optional("open_loop")) {
+    ol->CheckKeys({"u1", "u2"});
+    s.open_loop = true;
+    s.u1 = ol->Has("u1") ? ParseProfile((*ol)["u1"], 10.0) : Profile({Segment{}});
+    s.u2 = ol->Has("u2") ? ParseProfile((*ol)["u2"], 10.0) : Profile({Segment{}});
+  }
   // Speeds past 10 V and brake commands past 5 V are typos, not experiments.
-  s.reference = ParseProfile(root["reference"], 10.0);
+  s.reference = s.open_loop && !root.Has("reference") ? Profile({Segment{}}) : ParseProfile(root["reference"], 10.0);
   s.brake = root.Has("brake") ? ParseProfile(root["brake"], 5.0) : Profile({Segment{}});
   if (root.Has("faults")) s.faults = ParseFaultSchedule(root["faults"]);
   return s;

@@ -61,13 +61,10 @@ TEST(EmulatorValidation, GainIsAbout30Near1p2Volts) {
 }
 
 TEST(EmulatorStatic, StictionHysteresisAndSaturation) {
-  const EmulatorConfig cfg = RepoEmulatorConfig();
-  RigEmulator emu(cfg, 0.005);
-  EmulatorPlant plant(emu);
   StaticExperiment e;
   e.command_step = 0.05;
   e.command_max = 2.0;
-  const StaticCharacteristic sc = RunStaticExperiment(plant, 0.005, e);
+  const StaticCharacteristic sc = RunStaticOnEmulator(RepoEmulatorConfig(), e);
   // From rest nothing moves below the breakaway at 1.5 V (of motor 1) ...
   EXPECT_NEAR(sc.breakaway_positive, 1.5, 0.051);
   EXPECT_NEAR(sc.breakaway_negative, 1.5, 0.051);

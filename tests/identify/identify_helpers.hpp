@@ -1,8 +1,11 @@
 #pragma once
 // Shared by the identification tests: run the report's experiments on the emulator.
 #include <array>
+#include <stdexcept>
 #include <string>
 
+#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/control/open_loop.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 #include "rigmpc/model/emulator.hpp"
 #include "rigmpc/model/emulator_config.hpp"
@@ -17,11 +20,34 @@ inline std::string SourcePath(const std::string& relative) { return std::string(
 /// the report's four models and the validation's A0 near 30 (docs/identify.md).
 inline EmulatorConfig RepoEmulatorConfig() { return LoadEmulatorConfig(SourcePath("config/emulator.yaml")); }
 
-/// One step experiment on a fresh emulator (from rest).
-inline IdentifiedStep RunOnEmulator(const EmulatorConfig& cfg, const StepExperiment& e, double ts = 0.005) {
+/// An open-loop scenario on a fresh emulator (from rest) through the tick loop, with config/rig.yaml's
+/// estimator and supervisor as `rigmpc identify` runs it; the log of its fresh samples.
+inline IdentLog RunExperiment(const EmulatorConfig& cfg, const Scenario& scenario, double ts = 0.005) {
+  const SimulationSetup s = LoadSimulationSetup(SourcePath("config/rig.yaml"), SourcePath("config/emulator.yaml"));
+  OpenLoopSetup setup{s.plant, s.estimator, s.supervisor};
+  setup.plant.ts = ts;
   RigEmulator emu(cfg, ts);
   EmulatorPlant plant(emu);
-  return IdentifyStep(plant, ts, e);
+  IdentLogSink sink(static_cast<std::size_t>(scenario.Ticks(ts)) + 16);
+  LoopOptions lo;
+  lo.clock = ClockMode::kFast;
+  lo.realtime_setup = false;
+  const LoopResult r = RunOpenLoop(plant, scenario, setup, lo, sink);
+  if (r.reason != StopReason::kScenarioEnd) throw std::runtime_error(scenario.name + ": " + r.message);
+  return sink.log();
+}
+
+/// One step experiment on a fresh emulator (from rest), fitted.
+inline IdentifiedStep RunOnEmulator(const EmulatorConfig& cfg, const StepExperiment& e, double ts = 0.005,
+                                    IdentLog* log_out = nullptr) {
+  const IdentLog log = RunExperiment(cfg, StepExperimentScenario(e), ts);
+  if (log_out) *log_out = log;
+  return FitStepExperiment(log, e, ts);
+}
+
+/// The static sweep on a fresh emulator, read.
+inline StaticCharacteristic RunStaticOnEmulator(const EmulatorConfig& cfg, const StaticExperiment& e) {
+  return ReadStaticCharacteristic(RunExperiment(cfg, StaticExperimentScenario(e)), e);
 }
 
 /// The steady speed of motor `motor` alone held at u from rest for `seconds`.

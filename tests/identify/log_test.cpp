@@ -36,6 +36,16 @@ TEST(IdentLogReader, ReadsColumnsInAnyOrderAndIgnoresOthers) {
   EXPECT_DOUBLE_EQ(log.u2[1], 0.1);
 }
 
+TEST(IdentLogReader, ARunLogsTicksWithoutASampleAreSkipped) {
+  // sample_status 1 (missing) and a fresh sample the supervisor refused (y NaN): no data there.
+  std::istringstream in("t,y,u1,u2,sample_status\n0,0.5,1.2,0,0\n0.005,nan,1.2,0,1\n0.01,nan,1.2,0,0\n"
+                        "0.015,0.6,1.3,0,0\n");
+  const IdentLog log = ParseIdentLog(in, "run.csv");
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_DOUBLE_EQ(log.t[1], 0.015);
+  EXPECT_DOUBLE_EQ(log.u1[1], 1.3);
+}
+
 TEST(IdentLogReader, MissingColumnNamesTheColumn) {
   EXPECT_THAT(ErrorOf("t,u1,y\n0,1,2\n"), StartsWith("log.csv:1: missing column 'u2'"));
   EXPECT_THAT(ErrorOf("\n\ntime,u1,u2,y\n0,1,2,3\n"), StartsWith("log.csv:3: missing column 't'"));
@@ -77,11 +87,8 @@ TEST(IdentLogReader, MissingPathAndDirectoryNameThePath) {
 }
 
 TEST(IdentLogReader, RoundTripOfAnEmulatorExperimentGivesTheSameModel) {
-  const EmulatorConfig cfg = RepoEmulatorConfig();
-  RigEmulator emu(cfg, 0.005);
-  EmulatorPlant plant(emu);
   IdentLog log;
-  const IdentifiedStep direct = IdentifyStep(plant, 0.005, ReportStepExperiments()[0], &log);
+  const IdentifiedStep direct = RunOnEmulator(RepoEmulatorConfig(), ReportStepExperiments()[0], 0.005, &log);
   const std::string path = std::string(RIGMPC_BINARY_DIR) + "/identify_roundtrip_G1p.csv";
   WriteIdentLog(log, path);
   const auto steps = IdentifySteps(LoadIdentLog(path));

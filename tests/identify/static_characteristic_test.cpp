@@ -15,11 +15,9 @@ namespace rigmpc::test {
 namespace {
 
 StaticCharacteristic Sweep(int motor) {
-  RigEmulator emu(RepoEmulatorConfig(), 0.005);
-  EmulatorPlant plant(emu);
   StaticExperiment e;
   e.motor = motor;
-  return RunStaticExperiment(plant, 0.005, e);
+  return RunStaticOnEmulator(RepoEmulatorConfig(), e);
 }
 
 TEST(StaticCharacteristicIdentification, TheShippedMapIsWhatTheSweepSelectsOnTheDefaultEmulator) {

@@ -1,12 +1,12 @@
 #pragma once
-// The report's identification experiments run on a plant (model/plant.hpp: the emulator, and the rig
-// through io/ when it is there):
+// The report's identification experiments as open-loop scenarios (model/scenario.hpp), so that they
+// run on any plant through the tick loop like every other run (control/open_loop.hpp), and the
+// readings and fits of their logs:
 // - the static characteristic (figure 1.1): a sweep of commands on one motor, the steady speed read
 //   once from rest and once from motion, so that the stiction hysteresis shows;
 // - the step experiment (section 1.3, figure 1.2): saturate, lower the command to the operating
 //   point, wait until the speed settles, step by a small amount; the log is then fitted
 //   (identify.hpp).
-// Both drive the plant tick by tick (Read, then Write) and log t, u1, u2, y.
 
 #include <array>
 #include <string>
@@ -14,7 +14,7 @@
 
 #include "rigmpc/model/identify.hpp"
 #include "rigmpc/model/identify_log.hpp"
-#include "rigmpc/model/plant.hpp"
+#include "rigmpc/model/scenario.hpp"
 
 namespace rigmpc {
 
@@ -33,6 +33,8 @@ struct StepExperiment {
   /// The signed command of the operating point and after the step.
   double u0() const { return direction * op_command; }
   double u1() const { return direction * (op_command + step); }
+  double t_step() const { return saturate_time + settle_time; }
+  double duration() const { return saturate_time + settle_time + response_time; }
 };
 
 /// The report's experiments: G1+ as section 1.3 (1.13 V, +0.13 V); G1-, G2+ and G2- from section
@@ -42,24 +44,30 @@ std::array<StepExperiment, 4> ReportStepExperiments();
 /// The validation of section 1.4: from 1.2 V on motor 1 a downward step of 0.05 V.
 StepExperiment ReportValidationExperiment();
 
-/// Runs the experiment from the plant's current state (start from rest); returns the log.
-IdentLog RunStepExperiment(Plant& plant, double ts, const StepExperiment& experiment);
-/// Runs it and fits it: the step of the experiment found in its log (throws std::runtime_error if
-/// the plant did not settle into a usable operating point).
-IdentifiedStep IdentifyStep(Plant& plant, double ts, const StepExperiment& experiment,
-                            IdentLog* log_out = nullptr);
+/// The experiment as an open-loop scenario named after the model ("step_G1p"); the other motor and
+/// the brake at zero. Throws std::invalid_argument for a motor other than 1, 2 or a direction other
+/// than +-1.
+Scenario StepExperimentScenario(const StepExperiment& experiment);
+/// The fit of the experiment's step in its log (the log of StepExperimentScenario on a plant, from
+/// rest); throws std::runtime_error if the plant did not settle into a usable operating point.
+IdentifiedStep FitStepExperiment(const IdentLog& log, const StepExperiment& experiment, double ts);
 
 struct StaticExperiment {
   int motor{1};
   double command_max{2.5};       // the sweep covers [-command_max, command_max] [V]
   double command_step{0.05};     // [V]
+  double rest_time{8.0};         // "from rest": zero command before each point, long enough for the
+                                 // shaft to coast to rest from saturation [s]
   double settle_time{12.0};      // at each command before the speed is read [s]
   double average_time{1.0};      // the speed is the mean over the last average_time [s]
   double kick_command{2.0};      // "from motion": |u| held before each point [V]
   double kick_time{3.0};         // [s]
-  double rest_speed{0.05};       // "from rest": zero command until |y| stays below this ... [V]
-  double rest_hold{0.5};         // ... for this long [s]
-  double rest_timeout{30.0};     // then the point is read anyway [s]
+
+  /// The commands of the sweep, by increasing value.
+  std::vector<double> commands() const;
+  /// One point: rest, from rest, kick, from motion [s].
+  double point_time() const { return rest_time + 2 * settle_time + kick_time; }
+  double duration() const { return point_time() * static_cast<double>(commands().size()); }
 };
 
 struct StaticPoint {
@@ -82,6 +90,11 @@ struct StaticCharacteristic {
   double moving_speed{0.1};          // |speed| above which a point counts as moving [V]
 };
 
-StaticCharacteristic RunStaticExperiment(Plant& plant, double ts, const StaticExperiment& experiment);
+/// The sweep as an open-loop scenario ("static_motor1"); throws std::invalid_argument for a bad
+/// sweep or motor.
+Scenario StaticExperimentScenario(const StaticExperiment& experiment);
+/// The characteristic read from the sweep's log: each reading is the mean speed over the last
+/// average_time of its hold (NaN when the log has no sample there).
+StaticCharacteristic ReadStaticCharacteristic(const IdentLog& log, const StaticExperiment& experiment);
 
 }  // namespace rigmpc

@@ -1,7 +1,9 @@
 #pragma once
 // The input-output log that identification reads: one row per tick with the time, both motor
 // commands and the measured speed. A CSV with a header; the columns t, u1, u2 and y are required,
-// in any order, and any other column (a run log's r, y_hat, ...) is ignored.
+// in any order, and any other column (a run log's r, y_hat, ...) is ignored, except a run log's
+// sample_status: a run log's rows without a usable sample (a status other than 0, or y NaN) are
+// skipped.
 //
 // model/ cannot use io/'s log reader (dependencies point one way), so this is a small reader of its
 // own. Errors are ConfigError and name the path, and for bad data the line and row:
@@ -10,6 +12,8 @@
 #include <iosfwd>
 #include <string>
 #include <vector>
+
+#include "rigmpc/model/record_sink.hpp"
 
 namespace rigmpc {
 
@@ -27,6 +31,20 @@ struct IdentLog {
     u2.push_back(c2);
     y.push_back(speed);
   }
+};
+
+/// The tick loop's records as an identification log: every tick with a fresh sample (y finite), its
+/// commands as written. Push never allocates: what does not fit the capacity is dropped and counted.
+class IdentLogSink final : public RecordSink {
+ public:
+  explicit IdentLogSink(std::size_t capacity);
+  void Push(const TickRecord& r) noexcept override;
+  const IdentLog& log() const noexcept { return log_; }
+  long dropped() const noexcept { return dropped_; }
+
+ private:
+  IdentLog log_;
+  long dropped_{};
 };
 
 /// Reads a CSV log; a missing path, a directory, a missing column, a row that is not a number

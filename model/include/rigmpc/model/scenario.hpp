@@ -1,7 +1,9 @@
 #pragma once
 // Scenario files (DESIGN.md, "Scenario files"): a duration, a piecewise reference and a piecewise
 // brake command. Each entry starts at t and lasts until the next: hold, ramp (from the value at its
-// start, at a rate, to a target, then holds it) or sine.
+// start, at a rate, to a target, then holds it) or sine. An open-loop scenario (key `open_loop`)
+// gives the motor commands u1 and u2 in the same form instead of a reference: an experiment that
+// no controller closes (control/open_loop.hpp).
 
 #include <span>
 #include <string>
@@ -45,6 +47,9 @@ struct Scenario {
   Profile reference;      // speed reference [V]
   Profile brake;          // brake command [V]
   std::vector<Fault> faults;  // injected faults (model/fault_schedule.hpp); empty: none
+  bool open_loop{false};  // u1 and u2 below drive the motors; the reference is 0 unless given
+  Profile u1;             // open-loop motor commands [V]
+  Profile u2;
 
   /// r(t0 + ts), ..., r(t0 + N ts) into out (N = out.size()); no allocation.
   void Preview(double t0, double ts, std::span<double> out) const noexcept;
