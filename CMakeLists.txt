@@ -1,5 +1,8 @@
 cmake_minimum_required(VERSION 3.25)
-project(rigmpc VERSION 0.1.0 LANGUAGES CXX)
+# The version lives in VERSION (one line): `rigmpc --version` and the package both read it.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/VERSION RIGMPC_VERSION LIMIT_COUNT 1)
+project(rigmpc VERSION ${RIGMPC_VERSION} LANGUAGES CXX)
+include(GNUInstallDirs)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -52,6 +55,8 @@ endforeach()
 # bench/ holds the closed-loop harness library (used by app and tests) and the benchmarks.
 add_subdirectory(bench)
 add_subdirectory(app)
+
+include(cmake/RigmpcPackage.cmake)
 
 enable_testing()
 add_subdirectory(tests)

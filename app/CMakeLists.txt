@@ -6,3 +6,5 @@ target_include_directories(rigmpc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rigmpc PRIVATE ${libs} Threads::Threads)
 target_link_libraries(rigmpc PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(rigmpc PRIVATE Boost::iostreams Boost::filesystem)
+target_compile_definitions(rigmpc PRIVATE RIGMPC_VERSION="${PROJECT_VERSION}"
+  RIGMPC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/rigmpc")

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "config_search.hpp"
 #include "json_out.hpp"
 #include "plotting.hpp"
 #include "rigmpc/bench/qp_sequence.hpp"
@@ -20,8 +21,8 @@ namespace rigmpc::app {
 namespace {
 
 struct BenchOptions {
-  std::string config = "config/rig.yaml";
-  std::string emulator_config = "config/emulator.yaml";
+  std::string config;           // found by config_search.hpp when empty
+  std::string emulator_config;
   std::vector<int> horizons{10, 20, 50, 100, 200};
   std::vector<std::string> backends{"dense", "ipopt"};
   std::vector<std::string> scenarios;
@@ -161,11 +162,11 @@ void PrintByIterations(const SolveTiming& t) {
 
 Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<BenchOptions>();
-  sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
-  sub.add_option("--emulator-config", opt->emulator_config, "emulator parameters")->capture_default_str();
+  sub.add_option("--config", opt->config, kConfigHelp);
+  sub.add_option("--emulator-config", opt->emulator_config, "emulator parameters (default: emulator.yaml next to the rig config)");
   sub.add_option("--horizons", opt->horizons, "horizons N to time")->delimiter(',')->capture_default_str();
   sub.add_option("--backends", opt->backends, "QP backends (dense, ipopt, ...)")->delimiter(',')->capture_default_str();
-  sub.add_option("--scenarios", opt->scenarios, "scenario files of the closed-loop runs (default: config/scenarios/*.yaml)");
+  sub.add_option("--scenarios", opt->scenarios, "scenario files of the closed-loop runs (default: the config's scenarios/*.yaml)");
   sub.add_option("--passes", opt->passes, "passes over the sequence; each tick keeps its fastest")->capture_default_str();
   sub.add_option("--json", opt->json, "write the results as JSON to FILE or '-'");
   sub.add_option("--export-qp", opt->export_qp, "write the QP sequence that was timed (first horizon) to FILE");
@@ -189,11 +190,12 @@ Runner SetUp(CLI::App& sub) {
       "(median ~ N^p, least squares on log-log over N >= 100) and the crossover of sparse and dense.\n"
       "Example: rigmpc bench --horizons 10,20,50,100,200,500,1000 --backends dense,sparse,ipopt --plot out/scaling.png");
   return [opt] {
+    const ConfigFiles files = ResolveConfig(opt->config, &opt->emulator_config);
     const RigConfigFile rig = LoadRigConfig(opt->config);
     const SimulationSetup setup = LoadSimulationSetup(opt->config, opt->emulator_config);
     const MpcConfig base = ParseMpcConfig(rig.root["mpc"]);
     std::vector<Scenario> scenarios;
-    for (const auto& f : opt->scenarios.empty() ? ScenarioFiles(opt->config, "bench", false) : opt->scenarios)
+    for (const auto& f : opt->scenarios.empty() ? ScenarioFiles(ScenarioAnchor(files), "bench", false) : opt->scenarios)
       scenarios.push_back(LoadScenario(f));
     for (const auto& b : opt->backends)
       if (!QpBackendAvailable(b)) throw std::invalid_argument("--backends: '" + b + "' is not available in this build");

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "config_search.hpp"
 #include "json_out.hpp"
 #include "metrics_json.hpp"
 #include "plant_factory.hpp"
@@ -32,9 +33,9 @@ namespace fs = std::filesystem;
 struct CompareOptions {
   std::string controllers;
   std::vector<std::string> scenarios;
-  std::string config = "config/rig.yaml";
+  std::string config;           // found by config_search.hpp when empty
   std::vector<std::string> sets;   // --set KEY=VALUE overrides of the config
-  std::string emulator_config = "config/emulator.yaml";
+  std::string emulator_config;
   std::string plant = "emulator";
   std::string clock = "lockstep";
   std::string out = "out/compare";
@@ -278,7 +279,8 @@ void PlotSummary(const std::vector<ScenarioResult>& results, const std::vector<s
 
 // ---- The command -------------------------------------------------------------------------------
 
-int Run(const CompareOptions& opt) {
+int Run(CompareOptions opt) {
+  const ConfigFiles files = ResolveConfig(opt.config, &opt.emulator_config);
   if (opt.plant != "emulator") (void)ParseClockMode(opt.clock);
   std::vector<ConfigOverride> overrides;
   for (const std::string& s : opt.sets) overrides.push_back(ParseConfigOverride(s));
@@ -289,7 +291,7 @@ int Run(const CompareOptions& opt) {
   for (const std::string& c : controllers) (void)MakeController(c, rig);  // bad names and sections fail now
 
   std::vector<ScenarioResult> results;
-  for (const std::string& f : opt.scenarios.empty() ? ScenarioFiles(opt.config, "compare", false) : opt.scenarios)
+  for (const std::string& f : opt.scenarios.empty() ? ScenarioFiles(ScenarioAnchor(files), "compare", false) : opt.scenarios)
     results.push_back({LoadScenario(f), {}});
   fs::create_directories(opt.out);
 
@@ -344,9 +346,9 @@ Runner SetUp(CLI::App& sub) {
   for (const std::string& n : ControllerNames()) known += (known.empty() ? "" : ",") + n;
   sub.add_option("--controllers", opt->controllers, "comma-separated controllers (default: all, " + known + ")");
   sub.add_option("--scenarios", opt->scenarios, "scenario files (default: every *.yaml in the config's scenarios/)");
-  sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
+  sub.add_option("--config", opt->config, kConfigHelp);
   sub.add_option("--set", opt->sets, "KEY=VALUE: override one config value, e.g. --set mpc.horizon=50 (repeatable)");
-  sub.add_option("--emulator-config", opt->emulator_config, "emulator configuration")->capture_default_str();
+  sub.add_option("--emulator-config", opt->emulator_config, "emulator configuration (default: emulator.yaml next to the rig config)");
   sub.add_option("--plant", opt->plant, kPlantHelp)->capture_default_str();
   sub.add_option("--clock", opt->clock, "for plants other than the emulator: lockstep or realtime")
       ->capture_default_str();

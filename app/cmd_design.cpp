@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "command.hpp"
+#include "config_search.hpp"
 #include "design_json.hpp"
 #include "json_out.hpp"
 #include "rigmpc/model/rig_config.hpp"
@@ -10,14 +11,14 @@ namespace rigmpc::app {
 namespace {
 
 struct DesignOptions {
-  std::string config = "config/rig.yaml";
+  std::string config;           // found by config_search.hpp when empty
   std::string controller = "all";
   std::string json = "-";
 };
 
 Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<DesignOptions>();
-  sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
+  sub.add_option("--config", opt->config, kConfigHelp);
   sub.add_option("--controller", opt->controller,
                  "which part to print: model, pi, lqr, lqi, mpc, kalman or all (the default)")
       ->capture_default_str();
@@ -25,6 +26,7 @@ Runner SetUp(CLI::App& sub) {
   sub.footer("Example: rigmpc design --controller lqi --json -\n"
              "The model part: a, B (eq. 3.9), Ad, Bd (exact ZOH at Ts) per region; u = -K x for gains.");
   return [opt] {
+    ResolveConfig(opt->config);
     const RigConfigFile cfg = LoadRigConfig(opt->config);
     nlohmann::json out = DesignJson(cfg, opt->controller);
     WriteJson(out, opt->json);

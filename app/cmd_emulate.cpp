@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "command.hpp"
+#include "config_search.hpp"
 #include "rigmpc/io/io_config.hpp"
 #include "rigmpc/io/rig_node.hpp"
 #include "rigmpc/io/transport.hpp"
@@ -19,8 +20,8 @@ extern "C" void OnSignal(int) { g_stop.store(true); }
 
 struct EmulateOptions {
   std::string plant;
-  std::string config = "config/emulator.yaml";
-  std::string rig_config = "config/rig.yaml";
+  std::string config;           // emulator.yaml next to the rig config when empty
+  std::string rig_config;       // found by config_search.hpp when empty
   std::string clock = "lockstep";
   double idle_exit = 0.0;
   long seed = -1;
@@ -33,9 +34,10 @@ Runner SetUp(CLI::App& sub) {
                  "where to serve: udp:LOCAL,REMOTE (this node binds LOCAL and answers REMOTE; defaults "
                  "127.0.0.1:15710 and 127.0.0.1:15701) or can:IFACE")
       ->required();
-  sub.add_option("--config", opt->config, "emulator configuration")->capture_default_str();
-  sub.add_option("--rig-config", opt->rig_config, "rig configuration (sample time, io frame map)")
-      ->capture_default_str();
+  sub.add_option("--config", opt->config, "emulator configuration (default: emulator.yaml next to the rig config)");
+  sub.add_option("--rig-config", opt->rig_config,
+                 std::string("rig configuration: sample time, io frame map (default: $") + kConfigEnv +
+                     ", else ./config/rig.yaml, else the installed one)");
   sub.add_option("--clock", opt->clock,
                  "lockstep: advance one Ts per SYNC (the k-th SYNC is time k Ts); realtime: advance every Ts")
       ->check(CLI::IsMember({"lockstep", "realtime"}))
@@ -52,6 +54,7 @@ Runner SetUp(CLI::App& sub) {
       "zeroes the motors when the controller's heartbeat or commands stop for 300 ms, follows NMT\n"
       "start/stop, and exits cleanly on SIGINT or SIGTERM.");
   return [opt] {
+    ResolveConfig(opt->rig_config, &opt->config, opt->quiet);
     const RigConfigFile rig = LoadRigConfig(opt->rig_config);
     const IoConfig io = IoConfigOf(rig.root);
     EmulatorConfig ec = LoadEmulatorConfig(opt->config);

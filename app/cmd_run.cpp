@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "command.hpp"
+#include "config_search.hpp"
 #include "json_out.hpp"
 #include "live_status.hpp"
 #include "metrics_json.hpp"
@@ -17,6 +18,7 @@
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
+#include "rigmpc/control/open_loop.hpp"
 #include "rigmpc/control/time_optimal.hpp"
 #include "rigmpc/io/fault_plant.hpp"
 #include "rigmpc/io/run_log.hpp"
@@ -30,15 +32,16 @@ std::atomic<bool> g_stop{false};
 void OnRunSignal(int) { g_stop.store(true); }
 
 struct RunOptions {
-  std::string config = "config/rig.yaml";
+  std::string config;           // found by config_search.hpp when empty
   std::vector<std::string> sets;   // --set KEY=VALUE overrides of the config
-  std::string emulator_config = "config/emulator.yaml";
-  std::string family = "config/plants/family.yaml";  // with family_plant: run on that plant instead
+  std::string emulator_config;
+  std::string family;           // with family_plant: run on that plant (plants/family.yaml by default)
   std::string family_plant;
   std::string controller = "mpc";
+  bool controller_given = false;   // an open-loop scenario has no controller
   std::string plant = "emulator";
   std::string clock = "realtime";
-  std::string scenario = "config/scenarios/demo.yaml";
+  std::string scenario = "demo";  // a file, or a name in the config's scenarios/
   std::string log;
   std::string plot;
   std::string json;
@@ -118,7 +121,10 @@ void MakeParentDirectory(const std::string& path) {
   if (!parent.empty()) std::filesystem::create_directories(parent);
 }
 
-int Run(const RunOptions& opt) {
+int Run(RunOptions opt) {
+  const ConfigFiles files = ResolveConfig(opt.config, &opt.emulator_config);
+  opt.scenario = FindScenario(files, opt.scenario);
+  opt.family = Companion(files, opt.family, "plants/family.yaml");
   for (const std::string* p : {&opt.log, &opt.plot, &opt.json}) MakeParentDirectory(*p);
   std::vector<ConfigOverride> overrides;
   for (const std::string& s : opt.sets) overrides.push_back(ParseConfigOverride(s));
@@ -128,7 +134,10 @@ int Run(const RunOptions& opt) {
                                     : LoadSimulationSetup(rig, FamilyPlantEmulator(opt.family, opt.family_plant));
   const Scenario scenario = LoadScenario(opt.scenario);
   const ClockMode clock = ParseClockMode(opt.clock);
-  std::unique_ptr<Controller> controller = MakeController(opt.controller, rig);
+  if (scenario.open_loop && opt.controller_given)
+    throw std::invalid_argument("run: " + opt.scenario + " is open loop (u1, u2 are given): no --controller");
+  std::unique_ptr<Controller> controller = scenario.open_loop ? std::make_unique<OpenLoopController>(scenario)
+                                                              : MakeController(opt.controller, rig);
 
   RigEmulator emulator(setup.emulator, setup.plant.ts);
   std::unique_ptr<Plant> plant = MakePlant(opt.plant, rig, &emulator, clock);
@@ -141,7 +150,8 @@ int Run(const RunOptions& opt) {
   EstimatorConfig ec = setup.estimator;
   ec.friction_model = controller->uses_friction_model();
   SpeedEstimator estimator(setup.plant, ec);
-  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+  Supervisor supervisor(scenario.open_loop ? OpenLoopSupervisor(setup.supervisor) : setup.supervisor,
+                        CommandLimits(setup.plant), setup.plant.ts);
 
   const long ticks = scenario.Ticks(setup.plant.ts);
   VectorSink memory(static_cast<std::size_t>(ticks) + 2000);
@@ -181,7 +191,11 @@ int Run(const RunOptions& opt) {
   const double none = std::nan("");
   const double med = Percentile(solve, 0.5, none), p99 = Percentile(solve, 0.99, none),
                mx = Percentile(solve, 1.0, none);
-  PrintMetrics(metrics, std::cout);
+  if (scenario.open_loop)
+    std::cout << "open loop: the scenario's u1 and u2, no reference to measure against (rigmpc identify --log "
+                 "fits the steps of the log)\n";
+  else
+    PrintMetrics(metrics, std::cout);
   std::cout << "ticks " << result.ticks << ", deadline misses " << result.deadline_misses << ", compute median "
             << Num(med, 1) << " us, p99 " << Num(p99, 1) << " us, max " << Num(mx, 1) << " us; "
             << "stopped: " << result.message << "\n";
@@ -213,10 +227,11 @@ int Run(const RunOptions& opt) {
 
 Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<RunOptions>();
-  sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
+  sub.add_option("--config", opt->config, kConfigHelp);
   sub.add_option("--set", opt->sets, "KEY=VALUE: override one config value, e.g. --set mpc.horizon=50 (repeatable)");
-  sub.add_option("--emulator-config", opt->emulator_config, "emulator parameters")->capture_default_str();
-  sub.add_option("--family", opt->family, "plant family file for --family-plant")->capture_default_str();
+  sub.add_option("--emulator-config", opt->emulator_config, "emulator parameters (default: emulator.yaml next to the rig config)");
+  sub.add_option("--family", opt->family,
+                 "plant family file for --family-plant (default: plants/family.yaml next to the rig config)");
   sub.add_option("--family-plant", opt->family_plant,
                  "run the emulator as this plant of the family (e.g. corner:weak_slow_delayed, sample:6; "
                  "`rigmpc robustness` lists the ones that fail)");
@@ -225,7 +240,7 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--clock", opt->clock,
                  "realtime (5 ms ticks), lockstep (the plant paces), fast (as fast as it computes)")
       ->capture_default_str();
-  sub.add_option("--scenario", opt->scenario, "scenario file (DESIGN.md format)")->capture_default_str();
+  sub.add_option("--scenario", opt->scenario, "scenario file (DESIGN.md format), or the name of one in the config's scenarios/ (steps_large)")->capture_default_str();
   sub.add_option("--log", opt->log, "CSV log, one row per tick");
   sub.add_option("--plot", opt->plot, "PNG: speed and reference, u1 and u2, compute time");
   sub.add_option("--json", opt->json, "run summary and metrics as JSON (FILE or -)");
@@ -238,8 +253,13 @@ Runner SetUp(CLI::App& sub) {
       "Examples:\n"
       "  rigmpc run --plot out/run.png                      # the MPC on the emulator, 5 ms realtime\n"
       "  rigmpc run --clock fast --controller lqi --scenario config/scenarios/sine_4hz_pos3.yaml\n"
+      "  rigmpc run --clock fast --scenario experiments/step_G1p --log out/g1p.csv  # open loop: u1, u2 given\n"
       "  rigmpc run --plant udp:127.0.0.1:15701,127.0.0.1:15710 --clock lockstep  # with rigmpc emulate");
-  return [opt] { return Run(*opt); };
+  const CLI::Option* controller = sub.get_option("--controller");
+  return [opt, controller] {
+    opt->controller_given = controller->count() > 0;
+    return Run(*opt);
+  };
 }
 
 const Registration kRegistration{"run", "Run a controller on a scenario (the MPC on the emulator by default)", &SetUp};

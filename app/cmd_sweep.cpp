@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "config_search.hpp"
 #include "json_out.hpp"
 #include "metrics_json.hpp"
 #include "rigmpc/bench/percentile.hpp"
@@ -32,8 +33,8 @@ struct SweepOptions {
   std::vector<std::string> sets;
   std::string controller = "mpc";
   std::vector<std::string> scenarios;
-  std::string config = "config/rig.yaml";
-  std::string emulator_config = "config/emulator.yaml";
+  std::string config;           // found by config_search.hpp when empty
+  std::string emulator_config;
   std::string out = "out/sweep";
   double preview_window = 0.1;
   bool no_plots = false;
@@ -288,12 +289,13 @@ void Plot(const std::vector<VariantResult>& results, const std::string& path) {
              {1000, 260});
 }
 
-int Run(const SweepOptions& opt) {
+int Run(SweepOptions opt) {
+  const ConfigFiles files = ResolveConfig(opt.config, &opt.emulator_config);
   std::vector<Axis> axes;
   for (const std::string& s : opt.sets) axes.push_back(ParseAxis(s));
   const std::vector<Variant> grid = Grid(axes);
   std::vector<Scenario> scenarios;
-  for (const std::string& f : opt.scenarios.empty() ? ScenarioFiles(opt.config, "sweep", true) : opt.scenarios)
+  for (const std::string& f : opt.scenarios.empty() ? ScenarioFiles(ScenarioAnchor(files), "sweep", true) : opt.scenarios)
     scenarios.push_back(LoadScenario(f));
   fs::create_directories(opt.out);
 
@@ -365,8 +367,8 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--scenarios", opt->scenarios,
                  "scenario files (default: the requirement scenarios, every *.yaml in the config's scenarios/ but "
                  "demo.yaml)");
-  sub.add_option("--config", opt->config, "rig configuration")->capture_default_str();
-  sub.add_option("--emulator-config", opt->emulator_config, "emulator configuration")->capture_default_str();
+  sub.add_option("--config", opt->config, kConfigHelp);
+  sub.add_option("--emulator-config", opt->emulator_config, "emulator configuration (default: emulator.yaml next to the rig config)");
   sub.add_option("--out", opt->out, "output directory: sweep.json, sweep.png")->capture_default_str();
   sub.add_option("--preview-window", opt->preview_window,
                  "metric windows end this long [s] before each reference change, for every variant (DESIGN.md's "

@@ -20,7 +20,10 @@ int main(int argc, char** argv) {
       "Two current-controlled motors and a brake on one shaft; speeds and commands in volts.\n"
       "Each 5 ms tick: Kalman estimate of speed and brake disturbance, a condensed MPC QP, commands\n"
       "to the rig (SocketCAN), a hardware-in-the-loop peer (UDP) or the built-in emulator.\n\n"
-      "Example: rigmpc run --clock fast --scenario config/scenarios/step_0_to_6.yaml --plot out/run.png"};
+      "Example: rigmpc run --clock fast --scenario steps_large --plot out/run.png\n"
+      "The configuration: --config FILE, else $RIGMPC_CONFIG, else ./config/rig.yaml, else the installed\n"
+      "share/rigmpc/rig.yaml; every command says which file it read."};
+  app.set_version_flag("--version", std::string("rigmpc ") + RIGMPC_VERSION);
   app.require_subcommand(1);
   app.fallthrough();
   auto& commands = Commands();
