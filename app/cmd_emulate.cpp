@@ -9,6 +9,7 @@
 #include "rigmpc/io/io_config.hpp"
 #include "rigmpc/io/rig_node.hpp"
 #include "rigmpc/io/transport.hpp"
+#include "rigmpc/io/wiring.hpp"
 #include "rigmpc/model/emulator_config.hpp"
 #include "rigmpc/model/rig_config.hpp"
 
@@ -23,6 +24,7 @@ struct EmulateOptions {
   std::string config;           // emulator.yaml next to the rig config when empty
   std::string rig_config;       // found by config_search.hpp when empty
   std::string clock = "lockstep";
+  std::string wiring;           // a wiring fault file (io/wiring.hpp); empty: wired right
   double idle_exit = 0.0;
   long seed = -1;
   bool quiet = false;
@@ -46,6 +48,9 @@ Runner SetUp(CLI::App& sub) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   sub.add_option("--seed", opt->seed, "override the emulator's seed");
+  sub.add_option("--wiring", opt->wiring,
+                 "a wiring fault file for bring-up tests: a motor, the tachometer or a position counter reversed or "
+                 "open (config/plants/wiring/*.yaml)");
   sub.add_flag("--quiet", opt->quiet, "no start and exit lines on stderr");
   sub.footer(
       "Example: rigmpc emulate --plant udp:127.0.0.1:15710,127.0.0.1:15701 --clock lockstep &\n"
@@ -63,7 +68,10 @@ Runner SetUp(CLI::App& sub) {
     RigNodeOptions no;
     no.lockstep = opt->clock == "lockstep";
     no.idle_exit = opt->idle_exit;
-    RigNode node(emulator, MakeTransport(opt->plant, io.udp_rig, io.udp_controller), io, no);
+    std::unique_ptr<FrameTransport> transport = MakeTransport(opt->plant, io.udp_rig, io.udp_controller);
+    const Wiring wiring = opt->wiring.empty() ? Wiring{} : LoadWiring(opt->wiring);
+    if (!wiring.normal()) transport = std::make_unique<WiredTransport>(std::move(transport), wiring, io);
+    RigNode node(emulator, std::move(transport), io, no);
 
     struct sigaction sa {};
     sa.sa_handler = OnSignal;
@@ -73,8 +81,9 @@ Runner SetUp(CLI::App& sub) {
 
     node.Open();
     if (!opt->quiet)
-      std::fprintf(stderr, "rigmpc emulate: rig node 0x%02X on %s, %s clock, Ts %g s\n", io.rig_node,
-                   node.transport().name().c_str(), opt->clock.c_str(), rig.plant.ts);
+      std::fprintf(stderr, "rigmpc emulate: rig node 0x%02X on %s, %s clock, Ts %g s, emulator %s, wiring %s\n",
+                   io.rig_node, node.transport().name().c_str(), opt->clock.c_str(), rig.plant.ts, opt->config.c_str(),
+                   wiring.Describe().c_str());
     const RigNodeExit why = node.Run(g_stop);
     node.Close();
     if (!opt->quiet) {

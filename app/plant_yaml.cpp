@@ -78,9 +78,9 @@ std::string CharacteristicYaml(const std::vector<CharacteristicPoint>& points) {
 
 std::string PlantYaml(const Identified& found, const PlantConfig& base, const std::string& how) {
   std::ostringstream y;
-  y << "# plant section identified by `" << how << "`\n"
-    << "# (what this run did not identify is copied from the configuration it started from, marked 'configured')\n"
-    << "plant:\n  ts: " << base.ts << "\n  speed_limit: " << base.speed_limit << "\n  motors:\n";
+  y << "plant:\n"
+    << "  # identified by `" << how << "`; what it did not identify is the configuration's ('configured')\n"
+    << "  ts: " << base.ts << "\n  speed_limit: " << base.speed_limit << "\n  motors:\n";
   for (int motor = 1; motor <= 2; ++motor) MotorYaml(y, found, base.motors[static_cast<std::size_t>(motor - 1)], motor);
   return y.str();
 }
