@@ -8,8 +8,10 @@
 
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
+#include "rigmpc/control/open_loop.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 #include "rigmpc/io/run_log.hpp"
+#include "rigmpc/model/identify_experiment.hpp"
 #include "rigmpc/model/rig_config.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -125,6 +127,31 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     EXPECT_EQ(g_allocations.load(), 0) << name << ": heap allocations in 10,000 ticks";
     EXPECT_EQ(logger.dropped(), 0) << name;
   }
+#endif
+}
+
+// An identification experiment through the loop: the open-loop controller and the log sink too.
+TEST(HotPath, AnOpenLoopExperimentAllocatesNothing) {
+#if !RIGMPC_COUNTING_MALLOC
+  GTEST_SKIP() << "the sanitizer build replaces malloc; the Release build runs this test";
+#else
+  const std::string dir = RIGMPC_SOURCE_DIR;
+  const SimulationSetup setup = LoadSimulationSetup(dir + "/config/rig.yaml", dir + "/config/emulator.yaml");
+  const Scenario scenario = StepExperimentScenario(ReportStepExperiments()[0]);
+  RigEmulator emulator(setup.emulator, setup.plant.ts);
+  EmulatorPlant plant(emulator);
+  IdentLogSink sink(static_cast<std::size_t>(scenario.Ticks(setup.plant.ts)));
+  CountingWindow window(100, 5100);
+  LoopOptions opt;
+  opt.status = &window;
+  g_allocations = 0;
+  const LoopResult result =
+      RunOpenLoop(plant, scenario, OpenLoopSetup{setup.plant, setup.estimator, setup.supervisor}, opt, sink);
+  t_counting = false;
+  EXPECT_EQ(result.reason, StopReason::kScenarioEnd) << result.message;
+  EXPECT_EQ(window.ticks(), 5000);
+  EXPECT_EQ(g_allocations.load(), 0) << "heap allocations in 5,000 open-loop ticks";
+  EXPECT_EQ(sink.dropped(), 0);
 #endif
 }
 
