@@ -7,4 +7,5 @@ target_link_libraries(rigmpc PRIVATE ${libs} Threads::Threads)
 target_link_libraries(rigmpc PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(rigmpc PRIVATE Boost::iostreams Boost::filesystem)
 target_compile_definitions(rigmpc PRIVATE RIGMPC_VERSION="${PROJECT_VERSION}"
-  RIGMPC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/rigmpc")
+  RIGMPC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/rigmpc"
+  RIGMPC_BUILD_APP_DIR="${CMAKE_CURRENT_BINARY_DIR}" RIGMPC_SOURCE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

@@ -347,7 +347,7 @@ Runner SetUp(CLI::App& sub) {
       "heartbeat, NMT start, a sensor frame after each SYNC (1 s at rest), a pulse per motor and direction\n"
       "(the tachometer's sign and both position counters against the command, a wrong polarity or a silent\n"
       "sensor fails), the brake slowing the shaft, the drives stopping when disabled and when the\n"
-      "controller's heartbeat stops. About 40 s on a rig (the shaft coasts to rest between the pulses).");
+      "controller's heartbeat stops. About 30 s on a rig (the shaft coasts to rest between the pulses).");
   return [opt] { return Run(*opt); };
 }
 

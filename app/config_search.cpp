@@ -1,7 +1,5 @@
 #include "config_search.hpp"
 
-#include <unistd.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -30,6 +28,17 @@ std::string Installed() {
   return {};
 }
 
+// The source tree's config/ when this binary is the one its build tree made.
+std::string SourceTree() {
+#if defined(RIGMPC_BUILD_APP_DIR) && defined(RIGMPC_SOURCE_CONFIG_DIR)
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec && fs::equivalent(exe.parent_path(), RIGMPC_BUILD_APP_DIR, ec) && fs::is_directory(RIGMPC_SOURCE_CONFIG_DIR, ec))
+    return RIGMPC_SOURCE_CONFIG_DIR;
+#endif
+  return {};
+}
+
 }  // namespace
 
 std::string InstalledDataDir() { return Installed(); }
@@ -37,6 +46,7 @@ std::string InstalledDataDir() { return Installed(); }
 ConfigFiles FindConfig(const std::string& config_option) {
   ConfigFiles f;
   const std::string installed = Installed();
+  const std::string source = SourceTree();
   if (!config_option.empty()) {
     f.rig = config_option;
     f.origin = "--config";
@@ -50,6 +60,9 @@ ConfigFiles FindConfig(const std::string& config_option) {
   } else if (!installed.empty() && IsFile(fs::path(installed) / "rig.yaml")) {
     f.rig = (fs::path(installed) / "rig.yaml").string();
     f.origin = "installed";
+  } else if (!source.empty() && IsFile(fs::path(source) / "rig.yaml")) {
+    f.rig = (fs::path(source) / "rig.yaml").string();
+    f.origin = "source tree";
   } else {
     throw std::invalid_argument(std::string("no rig configuration: give --config FILE or set ") + kConfigEnv +
                                 "; there is no ./config/rig.yaml" +
@@ -59,7 +72,8 @@ ConfigFiles FindConfig(const std::string& config_option) {
   const std::string own = fs::path(f.rig).parent_path().string();
   f.dirs.push_back(own.empty() ? "." : own);
   if (fs::path(f.dirs.front()) != fs::path("config")) f.dirs.push_back("config");
-  if (!installed.empty() && fs::path(f.dirs.front()) != fs::path(installed)) f.dirs.push_back(installed);
+  for (const std::string& d : {installed, source})
+    if (!d.empty() && fs::path(f.dirs.front()) != fs::path(d)) f.dirs.push_back(d);
   return f;
 }
 

@@ -2,7 +2,8 @@
 // Where the configuration comes from, whatever the working directory. The rig config is
 //   --config FILE, else $RIGMPC_CONFIG (a file, or a directory holding rig.yaml), else
 //   ./config/rig.yaml, else the installed PREFIX/share/rigmpc/rig.yaml (PREFIX: the parent of the
-//   binary's directory, then the prefix the build was configured with).
+//   binary's directory, then the prefix the build was configured with), else, for the binary in
+//   its build tree (build/app/rigmpc), the source tree's config/.
 // Its companions (emulator.yaml, scenarios/) are looked up next to it first, then in ./config and
 // the installed directory, so that a rig config written anywhere (`identify --write`) still finds
 // the shipped emulator and scenarios. Every command says on stderr which rig config it read.
@@ -18,7 +19,7 @@ inline constexpr const char* kConfigHelp =
 
 struct ConfigFiles {
   std::string rig;                 // the rig config to load
-  std::string origin;              // how it was found: --config, RIGMPC_CONFIG, ./config or installed
+  std::string origin;              // how it was found: --config, RIGMPC_CONFIG, ./config, installed or source tree
   std::vector<std::string> dirs;   // where companions are looked up, in order
 };
 
