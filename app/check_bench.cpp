@@ -140,7 +140,8 @@ bool CheckBench::Tick(const RigCommand& cmd) {
   c.pos2 = pos2_;
   trace_.push_back(c);
   if (stop_request_ && stop_request_->load()) supervisor_.RequestStop(StopReason::kSignal, "%s", "interrupted");
-  if (const std::string f = plant_->fault(); !f.empty()) supervisor_.RequestStop(StopReason::kRigFault, "%s", f.c_str());
+  if (const std::string f = plant_->fault(); !f.empty())
+    supervisor_.RequestStop(StopReason::kRigFault, "%s", f.c_str());
 
   RigCommand out = cmd;
   if (supervisor_.stopping()) {
@@ -177,7 +178,8 @@ bool CheckBench::Rest(double rest_speed, double timeout) {
     const bool slow = std::all_of(first, trace_.end(), [&](const CheckSample& c) {
       return c.fresh && std::abs(c.y) < rest_speed;
     });
-    const bool counters_still = std::abs(trace_.back().pos1 - first->pos1) <= 4 && std::abs(trace_.back().pos2 - first->pos2) <= 4;
+    const bool counters_still =
+        std::abs(trace_.back().pos1 - first->pos1) <= 4 && std::abs(trace_.back().pos2 - first->pos2) <= 4;
     if (slow && counters_still) return true;
   }
   return false;

@@ -60,9 +60,9 @@ Row JudgePulse(const std::string& name, int motor, int direction, double pulse, 
   const int c2 = m.dpos2 > kCounts ? 1 : (m.dpos2 < -kCounts ? -1 : 0);
   const int s1 = c1 * static_cast<int>(pos.signs[0]);
   const int s2 = c2 * static_cast<int>(pos.signs[1]);
-  Row r{name, Verdict::kFail, Fmt("u%.0f %+.2f V for %.2f s: y %+.2f V, ", motor, direction * pulse, pulse_time, m.peak) +
-                                  Fmt("pos1 %+.0f, pos2 %+.0f counts", static_cast<double>(m.dpos1),
-                                      static_cast<double>(m.dpos2))};
+  Row r{name, Verdict::kFail,
+        Fmt("u%.0f %+.2f V for %.2f s: y %+.2f V, ", motor, direction * pulse, pulse_time, m.peak) +
+            Fmt("pos1 %+.0f, pos2 %+.0f counts", static_cast<double>(m.dpos1), static_cast<double>(m.dpos2))};
   auto fail = [&](const std::string& why) {
     r.seen += ": " + why;
     return r;
@@ -71,7 +71,8 @@ Row JudgePulse(const std::string& name, int motor, int direction, double pulse, 
     return fail(Fmt("no motion: motor %.0f dead, not connected or not powered", motor));
   // The shaft's direction: the counters when they agree, the tachometer's otherwise.
   const int shaft = s1 != 0 && s1 == s2 ? s1 : (s1 == 0 ? s2 : (s2 == 0 ? s1 : tach));
-  if (shaft == -direction) return fail(Fmt("motor %.0f turns the shaft against its command: its polarity is reversed", motor));
+  if (shaft == -direction)
+    return fail(Fmt("motor %.0f turns the shaft against its command: its polarity is reversed", motor));
   if (tach == 0) return fail("the counters moved, the tachometer did not: no tachometer signal");
   if (tach != shaft) return fail("the tachometer reads against the shaft's direction: tachometer reversed");
   for (int i = 0; i < 2; ++i) {
@@ -80,8 +81,8 @@ Row JudgePulse(const std::string& name, int motor, int direction, double pulse, 
     const double per_vs = std::abs(static_cast<double>(d) / m.integral);
     if (s == 0) return fail(Fmt("position counter %.0f did not move: no signal", i + 1));
     if (s != shaft)
-      return fail(Fmt("position counter %.0f counts against the configured sign %+.0f (estimator.position.signs)", i + 1,
-                      pos.signs[static_cast<std::size_t>(i)]));
+      return fail(Fmt("position counter %.0f counts against the configured sign %+.0f (estimator.position.signs)",
+                      i + 1, pos.signs[static_cast<std::size_t>(i)]));
     if (std::abs(per_vs / pos.counts_per_volt_second - 1.0) > 0.3)
       return fail(Fmt("position counter %.0f: %.0f counts per V s, the config says %.0f "
                       "(estimator.position.counts_per_volt_second)",

@@ -163,10 +163,12 @@ void PrintByIterations(const SolveTiming& t) {
 Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<BenchOptions>();
   sub.add_option("--config", opt->config, kConfigHelp);
-  sub.add_option("--emulator-config", opt->emulator_config, "emulator parameters (default: emulator.yaml next to the rig config)");
+  sub.add_option("--emulator-config", opt->emulator_config,
+                 "emulator parameters (default: emulator.yaml next to the rig config)");
   sub.add_option("--horizons", opt->horizons, "horizons N to time")->delimiter(',')->capture_default_str();
   sub.add_option("--backends", opt->backends, "QP backends (dense, ipopt, ...)")->delimiter(',')->capture_default_str();
-  sub.add_option("--scenarios", opt->scenarios, "scenario files of the closed-loop runs (default: the config's scenarios/*.yaml)");
+  sub.add_option("--scenarios", opt->scenarios,
+                 "scenario files of the closed-loop runs (default: the config's scenarios/*.yaml)");
   sub.add_option("--passes", opt->passes, "passes over the sequence; each tick keeps its fastest")->capture_default_str();
   sub.add_option("--json", opt->json, "write the results as JSON to FILE or '-'");
   sub.add_option("--export-qp", opt->export_qp, "write the QP sequence that was timed (first horizon) to FILE");

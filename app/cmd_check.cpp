@@ -234,12 +234,18 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--clock", opt->clock, "realtime (5 ms ticks) or lockstep (with `rigmpc emulate --clock lockstep`)")
       ->check(CLI::IsMember({"realtime", "lockstep"}))
       ->capture_default_str();
-  sub.add_option("--pulse", opt->pulse, "|command| of each motor pulse [V]")->check(CLI::Range(0.5, 2.5))->capture_default_str();
-  sub.add_option("--pulse-time", opt->pulse_time, "length of each pulse [s]")->check(CLI::Range(0.05, 1.0))->capture_default_str();
+  sub.add_option("--pulse", opt->pulse, "|command| of each motor pulse [V]")
+      ->check(CLI::Range(0.5, 2.5))
+      ->capture_default_str();
+  sub.add_option("--pulse-time", opt->pulse_time, "length of each pulse [s]")
+      ->check(CLI::Range(0.05, 1.0))
+      ->capture_default_str();
   sub.add_option("--speed-limit", opt->speed_limit, "|speed| that stops the check (the supervisor's overspeed) [V]")
       ->check(CLI::Range(1.0, 7.5))
       ->capture_default_str();
-  sub.add_option("--brake", opt->brake, "brake command of the brake check [V]")->check(CLI::Range(0.1, 2.0))->capture_default_str();
+  sub.add_option("--brake", opt->brake, "brake command of the brake check [V]")
+      ->check(CLI::Range(0.1, 2.0))
+      ->capture_default_str();
   sub.footer(
       "Example: rigmpc check --plant can:can0\n"
       "         rigmpc emulate --plant udp --clock lockstep &  rigmpc check --plant udp --clock lockstep\n"

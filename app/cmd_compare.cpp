@@ -291,7 +291,8 @@ int Run(CompareOptions opt) {
   for (const std::string& c : controllers) (void)MakeController(c, rig);  // bad names and sections fail now
 
   std::vector<ScenarioResult> results;
-  for (const std::string& f : opt.scenarios.empty() ? ScenarioFiles(ScenarioAnchor(files), "compare", false) : opt.scenarios)
+  if (opt.scenarios.empty()) opt.scenarios = ScenarioFiles(ScenarioAnchor(files), "compare", false);
+  for (const std::string& f : opt.scenarios)
     results.push_back({LoadScenario(f), {}});
   fs::create_directories(opt.out);
 
@@ -348,7 +349,8 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--scenarios", opt->scenarios, "scenario files (default: every *.yaml in the config's scenarios/)");
   sub.add_option("--config", opt->config, kConfigHelp);
   sub.add_option("--set", opt->sets, "KEY=VALUE: override one config value, e.g. --set mpc.horizon=50 (repeatable)");
-  sub.add_option("--emulator-config", opt->emulator_config, "emulator configuration (default: emulator.yaml next to the rig config)");
+  sub.add_option("--emulator-config", opt->emulator_config,
+                 "emulator configuration (default: emulator.yaml next to the rig config)");
   sub.add_option("--plant", opt->plant, kPlantHelp)->capture_default_str();
   sub.add_option("--clock", opt->clock, "for plants other than the emulator: lockstep or realtime")
       ->capture_default_str();

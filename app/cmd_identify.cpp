@@ -185,12 +185,14 @@ int Run(IdentifyOptions opt, const std::string& how) {
   std::vector<IdentLog> logs;
 
   if (!opt.plant.empty()) {
-    const ClockMode clock = ParseClockMode(opt.clock.empty() ? (opt.plant == "emulator" ? "fast" : "realtime") : opt.clock);
+    const std::string default_clock = opt.plant == "emulator" ? "fast" : "realtime";
+    const ClockMode clock = ParseClockMode(opt.clock.empty() ? default_clock : opt.clock);
     const SimulationSetup setup = LoadSimulationSetup(rig, opt.emulator_config);
     ExperimentRunner runner(rig, setup, opt.plant, clock, opt.out);
     if (!opt.scenario.empty()) {
       const Scenario sc = LoadScenario(opt.scenario);
-      if (!sc.open_loop) throw std::invalid_argument("identify: --scenario " + opt.scenario + " has no open_loop commands");
+      if (!sc.open_loop)
+        throw std::invalid_argument("identify: --scenario " + opt.scenario + " has no open_loop commands");
       logs.push_back(runner.Run(sc));
       StepSearchOptions search;
       search.motor = opt.motor;
@@ -278,7 +280,8 @@ Runner SetUp(CLI::App& sub) {
     std::string how = "rigmpc identify";
     if (!opt->log.empty()) how += " --log " + opt->log;
     if (!opt->plant.empty())
-      how += " --plant " + opt->plant + (opt->scenario.empty() ? " --experiment " + opt->experiment : " --scenario " + opt->scenario);
+      how += " --plant " + opt->plant +
+             (opt->scenario.empty() ? " --experiment " + opt->experiment : " --scenario " + opt->scenario);
     if (opt->motor) how += " --motor " + std::to_string(opt->motor);
     if (!opt->direction.empty()) how += " --direction " + opt->direction;
     return Run(*opt, how);

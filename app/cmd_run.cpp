@@ -229,7 +229,8 @@ Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<RunOptions>();
   sub.add_option("--config", opt->config, kConfigHelp);
   sub.add_option("--set", opt->sets, "KEY=VALUE: override one config value, e.g. --set mpc.horizon=50 (repeatable)");
-  sub.add_option("--emulator-config", opt->emulator_config, "emulator parameters (default: emulator.yaml next to the rig config)");
+  sub.add_option("--emulator-config", opt->emulator_config,
+                 "emulator parameters (default: emulator.yaml next to the rig config)");
   sub.add_option("--family", opt->family,
                  "plant family file for --family-plant (default: plants/family.yaml next to the rig config)");
   sub.add_option("--family-plant", opt->family_plant,
@@ -240,7 +241,9 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--clock", opt->clock,
                  "realtime (5 ms ticks), lockstep (the plant paces), fast (as fast as it computes)")
       ->capture_default_str();
-  sub.add_option("--scenario", opt->scenario, "scenario file (DESIGN.md format), or the name of one in the config's scenarios/ (steps_large)")->capture_default_str();
+  sub.add_option("--scenario", opt->scenario,
+                 "scenario file (DESIGN.md format), or the name of one in the config's scenarios/ (steps_large)")
+      ->capture_default_str();
   sub.add_option("--log", opt->log, "CSV log, one row per tick");
   sub.add_option("--plot", opt->plot, "PNG: speed and reference, u1 and u2, compute time");
   sub.add_option("--json", opt->json, "run summary and metrics as JSON (FILE or -)");

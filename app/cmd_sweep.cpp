@@ -295,7 +295,8 @@ int Run(SweepOptions opt) {
   for (const std::string& s : opt.sets) axes.push_back(ParseAxis(s));
   const std::vector<Variant> grid = Grid(axes);
   std::vector<Scenario> scenarios;
-  for (const std::string& f : opt.scenarios.empty() ? ScenarioFiles(ScenarioAnchor(files), "sweep", true) : opt.scenarios)
+  if (opt.scenarios.empty()) opt.scenarios = ScenarioFiles(ScenarioAnchor(files), "sweep", true);
+  for (const std::string& f : opt.scenarios)
     scenarios.push_back(LoadScenario(f));
   fs::create_directories(opt.out);
 
@@ -368,7 +369,8 @@ Runner SetUp(CLI::App& sub) {
                  "scenario files (default: the requirement scenarios, every *.yaml in the config's scenarios/ but "
                  "demo.yaml)");
   sub.add_option("--config", opt->config, kConfigHelp);
-  sub.add_option("--emulator-config", opt->emulator_config, "emulator configuration (default: emulator.yaml next to the rig config)");
+  sub.add_option("--emulator-config", opt->emulator_config,
+                 "emulator configuration (default: emulator.yaml next to the rig config)");
   sub.add_option("--out", opt->out, "output directory: sweep.json, sweep.png")->capture_default_str();
   sub.add_option("--preview-window", opt->preview_window,
                  "metric windows end this long [s] before each reference change, for every variant (DESIGN.md's "

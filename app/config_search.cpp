@@ -33,7 +33,8 @@ std::string SourceTree() {
 #if defined(RIGMPC_BUILD_APP_DIR) && defined(RIGMPC_SOURCE_CONFIG_DIR)
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec && fs::equivalent(exe.parent_path(), RIGMPC_BUILD_APP_DIR, ec) && fs::is_directory(RIGMPC_SOURCE_CONFIG_DIR, ec))
+  if (!ec && fs::equivalent(exe.parent_path(), RIGMPC_BUILD_APP_DIR, ec) &&
+      fs::is_directory(RIGMPC_SOURCE_CONFIG_DIR, ec))
     return RIGMPC_SOURCE_CONFIG_DIR;
 #endif
   return {};

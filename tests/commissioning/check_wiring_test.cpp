@@ -21,7 +21,8 @@ using namespace std::chrono_literals;
 // Records the commands that reach the rig from the bus (before its wiring), for "no further motion".
 class RecordingTransport final : public FrameTransport {
  public:
-  RecordingTransport(std::unique_ptr<FrameTransport> inner, const IoConfig& io) : inner_(std::move(inner)), codec_(io) {}
+  RecordingTransport(std::unique_ptr<FrameTransport> inner, const IoConfig& io)
+      : inner_(std::move(inner)), codec_(io) {}
   void Open(std::span<const std::uint32_t> ids) override { inner_->Open(ids); }
   bool Send(const CanFrame& f) noexcept override { return inner_->Send(f); }
   ReceiveStatus Receive(CanFrame& f, std::int64_t deadline_ns, std::int64_t& rx_ns) noexcept override {

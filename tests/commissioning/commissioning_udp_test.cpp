@@ -4,6 +4,8 @@
 // plant's models, and `rigmpc run --config` with the config it wrote meets R1 on it.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -25,7 +27,8 @@ const std::string kCorner = kSource + "/config/plants/corner.yaml";
 //   0 = -w - drag w|w| + e(u, w) - sign(w) coulomb.
 double Balance(const RigEmulator& emu, int motor, double u, double w) {
   const EmulatorConfig& c = emu.config();
-  return -w - c.quadratic_drag * w * std::abs(w) + emu.DriveEffort(motor - 1, u, w) - (w > 0 ? 1 : -1) * c.coulomb_effort;
+  const double coulomb = (w > 0 ? 1 : -1) * c.coulomb_effort;
+  return -w - c.quadratic_drag * w * std::abs(w) + emu.DriveEffort(motor - 1, u, w) - coulomb;
 }
 
 // The steady speed from motion at command u (bisection on the balance, which falls with w).
@@ -116,8 +119,8 @@ TEST(CommissioningOverUdp, CheckIdentifyAndRunOnACornerPlant) {
     // The experiment holds the operating point 12 s after the saturated push: on the slow backward
     // direction (tau 2.1 s) e^(-12 / tau) of that transient, 0.02 - 0.03 V, is still in the speed.
     EXPECT_NEAR(op, truth.op_speed, 0.04);
-    const FirstOrderModel& configured = e.motor == 1 ? (e.direction > 0 ? report.motors[0].positive : report.motors[0].negative)
-                                                     : (e.direction > 0 ? report.motors[1].positive : report.motors[1].negative);
+    const MotorConfig& m = report.motors[static_cast<std::size_t>(e.motor - 1)];
+    const FirstOrderModel& configured = e.direction > 0 ? m.positive : m.negative;
     off_the_report += std::abs(A0 / configured.A0 - 1) > 0.05;
   }
   EXPECT_GE(off_the_report, 3) << "the corner plant should not look like the report's";
@@ -135,6 +138,28 @@ TEST(CommissioningOverUdp, CheckIdentifyAndRunOnACornerPlant) {
   }
   std::printf("check, identify (5 experiments) and run over UDP: %.1f s\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+}
+
+// The rig vanishes in the middle of an experiment: the supervisor's safe stop, exit 1, and the log so far.
+TEST(IdentifyOverUdp, TheRigGoneMidExperimentIsASafeStop) {
+  if (!std::filesystem::exists(RigmpcBinary())) GTEST_SKIP() << "no " << RigmpcBinary();
+  const std::string dir = ::testing::TempDir() + "/identify_rig_gone";
+  const Ports p;
+  EmulatorProcess emu({"--plant", p.rig_spec(), "--clock", "lockstep", "--config", kSource + "/config/emulator.yaml",
+                       "--rig-config", kSource + "/config/rig.yaml", "--idle-exit", "10"});
+  ASSERT_TRUE(emu.running());
+  std::this_thread::sleep_for(300ms);
+  std::thread killer([&] {
+    std::this_thread::sleep_for(400ms);  // the first experiment is under way (29 s of ticks take about 0.4 s)
+    emu.Kill(SIGKILL);
+  });
+  const ProcessResult r = RunRigmpc({"identify", "--plant", p.controller_spec(), "--clock", "lockstep", "--experiment",
+                                     "step", "--config", kSource + "/config/rig.yaml", "--out", dir});
+  killer.join();
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("runtime fault: step_G1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("safe stop at t = "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("measurement lost"), std::string::npos) << r.output;
 }
 
 }  // namespace

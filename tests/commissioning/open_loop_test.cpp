@@ -114,7 +114,8 @@ TEST(OpenLoopRun, ARunWithoutAReferenceIsNotATrackingError) {
   EXPECT_EQ(r.reason, StopReason::kScenarioEnd) << r.message;
   EXPECT_EQ(sink.log().size(), static_cast<std::size_t>(sc.Ticks(s.plant.ts)));
   EXPECT_EQ(sink.dropped(), 0);
-  EXPECT_THROW(OpenLoopController{Parse("duration: 1.0\nreference:\n  - {t: 0.0, hold: 1.0}\n")}, std::invalid_argument);
+  const Scenario closed_loop = Parse("duration: 1.0\nreference:\n  - {t: 0.0, hold: 1.0}\n");
+  EXPECT_THROW(OpenLoopController{closed_loop}, std::invalid_argument);
 }
 
 std::string ReadFile(const std::string& path) {
