@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "command.hpp"
+#include "config_search.hpp"
 #include "json_out.hpp"
 #include "metrics_json.hpp"
 #include "plotting.hpp"
@@ -25,11 +26,11 @@ namespace {
 namespace fs = std::filesystem;
 
 struct RobustnessCliOptions {
-  std::string family{"config/plants/family.yaml"};
+  std::string family;           // plants/family.yaml next to the rig config when empty
   int samples{-1};
   std::string controllers{"mpc,pi,lqi"};
   std::vector<std::string> scenarios;
-  std::string config{"config/rig.yaml"};
+  std::string config;           // found by config_search.hpp when empty
   std::vector<std::string> sets;
   int jobs{0};
   int stated_delay{0};
@@ -186,14 +187,16 @@ void PlotDistributions(const RobustnessResult& result, const std::vector<std::st
              {1100, 230});
 }
 
-int Run(const RobustnessCliOptions& opt) {
+int Run(RobustnessCliOptions opt) {
+  const ConfigFiles files = ResolveConfig(opt.config);
+  opt.family = Companion(files, opt.family, "plants/family.yaml");
   PlantFamily family = LoadPlantFamily(opt.family, opt.samples);
   RobustnessOptions ro;
   ro.rig_config = opt.config;
   for (const std::string& s : opt.sets) ro.overrides.push_back(ParseConfigOverride(s));
   ro.controllers = SplitList(opt.controllers);
   if (ro.controllers.empty()) throw std::invalid_argument("robustness: --controllers is empty");
-  ro.scenarios = opt.scenarios.empty() ? ScenarioFiles(opt.config, "robustness", true) : opt.scenarios;
+  ro.scenarios = opt.scenarios.empty() ? ScenarioFiles(ScenarioAnchor(files), "robustness", true) : opt.scenarios;
   const unsigned cores = std::max(std::thread::hardware_concurrency(), 1u);
   ro.stated_delay_ticks = opt.stated_delay;
   ro.jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(cores);
@@ -242,11 +245,12 @@ int Run(const RobustnessCliOptions& opt) {
 
 Runner SetUp(CLI::App& sub) {
   auto opt = std::make_shared<RobustnessCliOptions>();
-  sub.add_option("--family", opt->family, "plant family file (model/plant_family.hpp)")->capture_default_str();
+  sub.add_option("--family", opt->family,
+                 "plant family file (model/plant_family.hpp; default: plants/family.yaml next to the rig config)");
   sub.add_option("--samples", opt->samples, "sampled plants (default: the family file's count; 0: corners only)");
   sub.add_option("--controllers", opt->controllers, "comma-separated controllers")->capture_default_str();
   sub.add_option("--scenarios", opt->scenarios, "scenario files (default: the requirement scenarios next to --config)");
-  sub.add_option("--config", opt->config, "rig configuration (the controllers' tuning)")->capture_default_str();
+  sub.add_option("--config", opt->config, kConfigHelp);
   sub.add_option("--set", opt->sets, "KEY=VALUE: override one config value (repeatable)");
   sub.add_option("--jobs", opt->jobs, "threads (default: one per core)");
   sub.add_option("--stated-delay", opt->stated_delay,

@@ -80,7 +80,9 @@ std::string PlantYaml(const Identified& found, const PlantConfig& base, const st
   std::ostringstream y;
   y << "plant:\n"
     << "  # identified by `" << how << "`; what it did not identify is the configuration's ('configured')\n"
-    << "  ts: " << base.ts << "\n  speed_limit: " << base.speed_limit << "\n  motors:\n";
+    << "  ts: " << base.ts << "\n  speed_limit: " << base.speed_limit
+    << "\n  command_delay_ticks: " << base.command_delay_ticks << "\n  friction: "
+    << (base.friction_on_shaft ? "shaft" : "per_drive") << "\n  motors:\n";
   for (int motor = 1; motor <= 2; ++motor) MotorYaml(y, found, base.motors[static_cast<std::size_t>(motor - 1)], motor);
   return y.str();
 }

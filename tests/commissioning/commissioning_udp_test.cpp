@@ -1,5 +1,5 @@
 // The commissioning chain end to end over UDP, as a user runs it against a rig never seen before:
-// `rigmpc emulate` serves config/plants/corner.yaml (gains, time constants, dead zones and friction
+// `rigmpc emulate` serves config/plants/perturbed.yaml (gains, time constants, dead zones and friction
 // off the report's), then `rigmpc check` passes, `rigmpc identify --plant udp:...` recovers that
 // plant's models, and `rigmpc run --config` with the config it wrote meets R1 on it.
 #include <gtest/gtest.h>
@@ -21,7 +21,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-const std::string kCorner = kSource + "/config/plants/corner.yaml";
+const std::string kPerturbed = kSource + "/config/plants/perturbed.yaml";
 
 // The shaft's steady-state balance with one drive at command u (emulator.hpp):
 //   0 = -w - drag w|w| + e(u, w) - sign(w) coulomb.
@@ -63,12 +63,12 @@ const nlohmann::json& ModelNamed(const nlohmann::json& j, const std::string& nam
   throw std::runtime_error("no model " + name);
 }
 
-TEST(CommissioningOverUdp, CheckIdentifyAndRunOnACornerPlant) {
+TEST(CommissioningOverUdp, CheckIdentifyAndRunOnAPerturbedPlant) {
   if (!std::filesystem::exists(RigmpcBinary())) GTEST_SKIP() << "no " << RigmpcBinary();
   const std::string dir = ::testing::TempDir() + "/commissioning_udp";
   std::filesystem::create_directories(dir);
   const Ports p;
-  EmulatorProcess emu({"--plant", p.rig_spec(), "--clock", "lockstep", "--config", kCorner, "--rig-config",
+  EmulatorProcess emu({"--plant", p.rig_spec(), "--clock", "lockstep", "--config", kPerturbed, "--rig-config",
                        kSource + "/config/rig.yaml", "--idle-exit", "15"});
   ASSERT_TRUE(emu.running());
   std::this_thread::sleep_for(300ms);  // let it bind
@@ -85,7 +85,7 @@ TEST(CommissioningOverUdp, CheckIdentifyAndRunOnACornerPlant) {
   EXPECT_NE(check.output.find("check: 10 of 10 passed"), std::string::npos) << check.output;
 
   // 2. Identification over UDP, and the config it writes.
-  const std::string rig = dir + "/rig_corner.yaml";
+  const std::string rig = dir + "/rig_perturbed.yaml";
   const ProcessResult ident = with({"identify", "--experiment", "step", "--config", kSource + "/config/rig.yaml",
                                     "--json", dir + "/identify.json", "--write", rig, "--out", dir + "/logs"});
   ASSERT_EQ(ident.status, 0) << ident.output;
@@ -93,19 +93,19 @@ TEST(CommissioningOverUdp, CheckIdentifyAndRunOnACornerPlant) {
   const nlohmann::json udp = ReadJson(dir + "/identify.json");
 
   // The same experiments in process on the same file: the reference implementation of the experiment.
-  const ProcessResult local = RunRigmpc({"identify", "--plant", "emulator", "--emulator-config", kCorner,
+  const ProcessResult local = RunRigmpc({"identify", "--plant", "emulator", "--emulator-config", kPerturbed,
                                          "--config", kSource + "/config/rig.yaml", "--json", dir + "/local.json",
                                          "--out", dir + "/local_logs"});
   ASSERT_EQ(local.status, 0) << local.output;
   const nlohmann::json in_process = ReadJson(dir + "/local.json");
 
-  const EmulatorConfig corner = LoadEmulatorConfig(kCorner);
+  const EmulatorConfig perturbed = LoadEmulatorConfig(kPerturbed);
   const PlantConfig report = ReportPlantConfig();
   int off_the_report = 0;
   for (const StepExperiment& e : ReportStepExperiments()) {
     SCOPED_TRACE(e.name());
     const nlohmann::json& got = ModelNamed(udp, e.name());
-    const FirstOrderModel truth = PhysicsModel(corner, e);
+    const FirstOrderModel truth = PhysicsModel(perturbed, e);
     const double A0 = got["A0"], tau = got["tau"], op = got["op_speed"];
     std::printf("%s over UDP: A0 %.3f (physics %.3f, %+.1f %%), tau %.4f (%.4f, %+.1f %%), op %.4f (%.4f, %+.4f V)\n",
                 e.name().c_str(), A0, truth.A0, 100 * (A0 / truth.A0 - 1), tau, truth.tau, 100 * (tau / truth.tau - 1),
@@ -123,7 +123,7 @@ TEST(CommissioningOverUdp, CheckIdentifyAndRunOnACornerPlant) {
     const FirstOrderModel& configured = e.direction > 0 ? m.positive : m.negative;
     off_the_report += std::abs(A0 / configured.A0 - 1) > 0.05;
   }
-  EXPECT_GE(off_the_report, 3) << "the corner plant should not look like the report's";
+  EXPECT_GE(off_the_report, 3) << "the perturbed plant should not look like the report's";
 
   // 3. The MPC with the written config on the same plant: R1 (< 0.5 s) on every full-range step.
   const ProcessResult run = with({"run", "--config", rig, "--scenario", "steps_large", "--json", dir + "/run.json",

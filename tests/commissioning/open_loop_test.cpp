@@ -149,6 +149,13 @@ TEST(IdentifiedConfig, OnlyThePlantSectionChangesAndItLoads) {
   EXPECT_TRUE(got.motors[0].characteristic_positive.empty());
   EXPECT_EQ(got.motors[0].characteristic_negative.size(), configured.motors[0].characteristic_negative.size());
   EXPECT_EQ(got.motors[1].characteristic_positive.size(), configured.motors[1].characteristic_positive.size());
+  // What the plant section says besides the motors is kept.
+  PlantConfig delayed = configured;
+  delayed.command_delay_ticks = 2;
+  delayed.friction_on_shaft = true;
+  std::ofstream(path) << app::ReplacePlantSection(base, app::PlantYaml(found, delayed, "rigmpc identify"));
+  EXPECT_EQ(LoadRigConfig(path).plant.command_delay_ticks, 2);
+  EXPECT_TRUE(LoadRigConfig(path).plant.friction_on_shaft);
   // Writing again over the written file replaces the section again, once.
   const std::string twice = app::ReplacePlantSection(written, plant);
   EXPECT_EQ(twice, written);

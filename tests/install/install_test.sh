@@ -13,7 +13,7 @@ fail() { echo "install test: FAIL: $*"; exit 1; }
 
 cmake --install "$build" --prefix "$prefix" > /dev/null
 for f in bin/rigmpc share/rigmpc/rig.yaml share/rigmpc/emulator.yaml share/rigmpc/scenarios/demo.yaml \
-         share/rigmpc/plants/corner.yaml share/doc/rigmpc/commissioning.md; do
+         share/rigmpc/plants/perturbed.yaml share/doc/rigmpc/commissioning.md; do
   [ -e "$prefix/$f" ] || fail "$f is not installed"
 done
 echo "install test: installed to $prefix"

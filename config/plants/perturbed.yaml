@@ -2,7 +2,7 @@
 # stronger, motor 2 weaker), the shaft's time constants 10 % apart (faster forward, slower backward),
 # other dead zones (motor 1 +0.03 V, motor 2 -0.03 V), 20 % more Coulomb friction and another seed.
 # The commissioning chain runs on it end to end (tests/commissioning): `rigmpc emulate --config
-# config/plants/corner.yaml` as the rig, then check, identify over UDP, and the MPC with the written
+# config/plants/perturbed.yaml` as the rig, then check, identify over UDP, and the MPC with the written
 # config (docs/commissioning.md).
 emulator:
   seed: 7
