@@ -94,14 +94,22 @@ void Scenario::Preview(double t0, double ts, std::span<double> out) const noexce
 long Scenario::Ticks(double ts) const noexcept { return std::lround(duration / ts); }
 
 Scenario ParseScenario(const YamlNode& root, const std::string& name, const ScenarioLimits& limits) {
-  root.CheckKeys({"duration", "description", "reference", "brake", "faults"});
+  root.CheckKeys({"duration", "description", "reference", "brake", "faults", "open_loop"});
   Scenario s;
   s.name = name;
   s.duration = ReadInRange(root, "duration", 0.01, 3600.0);
   if (auto d = root.Optional("description")) s.description = d->AsString();
-  // A reference past the speed limit is not feasible, a brake command past 5 V a typo.
   const double nyquist = 0.5 / limits.ts;
-  s.reference = ParseProfile(root["reference"], std::min(limits.speed_limit, kSpeedLimit), nyquist);
+  if (auto ol = root.Optional("open_loop")) {
+    ol->CheckKeys({"u1", "u2"});
+    s.open_loop = true;
+    s.u1 = ol->Has("u1") ? ParseProfile((*ol)["u1"], kDriveRating, nyquist) : Profile({Segment{}});
+    s.u2 = ol->Has("u2") ? ParseProfile((*ol)["u2"], kDriveRating, nyquist) : Profile({Segment{}});
+  }
+  // A reference past the speed limit is not feasible, a brake command past 5 V a typo.
+  const double speed_limit = std::min(limits.speed_limit, kSpeedLimit);
+  s.reference = s.open_loop && !root.Has("reference") ? Profile({Segment{}})
+                                                      : ParseProfile(root["reference"], speed_limit, nyquist);
   s.brake = root.Has("brake") ? ParseProfile(root["brake"], 5.0, nyquist) : Profile({Segment{}});
   if (root.Has("faults")) s.faults = ParseFaultSchedule(root["faults"]);
   return s;
