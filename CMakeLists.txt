@@ -14,7 +14,8 @@ endif()
 
 option(RIGMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RIGMPC_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
-option(RIGMPC_NATIVE "Optimize for this machine's CPU (-march=native): AVX for Eigen's kernels" ON)
+option(RIGMPC_NATIVE "Optimize for this machine's CPU (-march=native): AVX for Eigen's kernels, a binary
+       that may not run on another x86-64" OFF)
 option(RIGMPC_STATIC_TESTS "Link the vcan test binaries statically (for the qemu initramfs)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -45,7 +46,7 @@ find_program(GNUPLOT_EXECUTABLE gnuplot REQUIRED)
 
 include(cmake/RigmpcLibrary.cmake)
 
-# One library per folder, in dependency order (DESIGN.md, "Layout"); a folder joins once it holds code.
+# One library per folder, in dependency order (docs/design.md, "Layout"), once a folder holds code.
 foreach(area model estimator mpc io control)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})

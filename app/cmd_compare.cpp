@@ -1,4 +1,4 @@
-// rigmpc compare: every controller on every scenario, measured with DESIGN.md's metrics
+// rigmpc compare: every controller on every scenario, measured with the metrics of docs/design.md
 // (control/metrics.hpp): a table on the terminal, DIR/report.json, one PNG per scenario overlaying
 // the controllers and DIR/summary.png.
 #include <algorithm>
@@ -360,7 +360,7 @@ Runner SetUp(CLI::App& sub) {
       "Example: rigmpc compare --controllers pi,lqi --scenarios config/scenarios/steps_large.yaml --out out/cmp\n"
       "         rigmpc compare --plant udp:127.0.0.1:15701,127.0.0.1:15710   # with `rigmpc emulate` as the peer\n"
       "The in-process emulator runs each scenario from rest with the fast clock (the whole default comparison\n"
-      "takes a few seconds); other plants run through the tick loop with --clock. Metrics as in DESIGN.md\n"
+      "takes a few seconds); other plants run through the tick loop with --clock. Metrics: docs/design.md\n"
       "(control/metrics.hpp); the time-optimal bound comes from the emulator config. Exit 1 if any run\n"
       "ended in a safe stop.");
   return [opt] { return Run(*opt); };

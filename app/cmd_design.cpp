@@ -1,4 +1,4 @@
-// rigmpc design: the model matrices and every controller's gains, as JSON (DESIGN.md's shape).
+// rigmpc design: the model matrices and every controller's gains, as JSON (docs/design.md).
 #include <iostream>
 
 #include "command.hpp"

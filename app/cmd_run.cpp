@@ -263,7 +263,7 @@ Runner SetUp(CLI::App& sub) {
                  "realtime (5 ms ticks), lockstep (the plant paces), fast (as fast as it computes)")
       ->capture_default_str();
   sub.add_option("--scenario", opt->scenario,
-                 "scenario file (DESIGN.md format), or the name of one in the config's scenarios/ (steps_large)")
+                 "scenario file (format: docs/design.md), or the name of one in the config's scenarios/ (steps_large)")
       ->capture_default_str();
   sub.add_option("--log", opt->log, "CSV log, one row per tick");
   sub.add_option("--plot", opt->plot, "PNG: speed and reference, u1 and u2, compute time");
@@ -272,7 +272,7 @@ Runner SetUp(CLI::App& sub) {
   sub.add_flag("--quiet", opt->quiet, "no live status line");
   sub.footer(
       "Runs the scenario's reference and brake profile through the tick loop: read, supervisor,\n"
-      "Kalman update, controller, supervisor limits, write. Ends with the metrics of DESIGN.md.\n"
+      "Kalman update, controller, supervisor limits, write. Ends with the metrics (docs/design.md).\n"
       "Exit status: 0 done, 1 safe stop on a fault, 2 bad usage or config.\n"
       "Examples:\n"
       "  rigmpc run --plot out/run.png                      # the MPC on the emulator, 5 ms realtime\n"

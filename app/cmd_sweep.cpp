@@ -373,7 +373,7 @@ Runner SetUp(CLI::App& sub) {
                  "emulator configuration (default: emulator.yaml next to the rig config)");
   sub.add_option("--out", opt->out, "output directory: sweep.json, sweep.png")->capture_default_str();
   sub.add_option("--preview-window", opt->preview_window,
-                 "metric windows end this long [s] before each reference change, for every variant (DESIGN.md's "
+                 "metric windows end this long [s] before each reference change, for every variant (docs/design.md's "
                  "metrics; larger excuses more anticipation)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 5.0));

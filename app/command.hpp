@@ -11,7 +11,7 @@
 
 namespace rigmpc::app {
 
-/// Exit codes (DESIGN.md, "Command line").
+/// Exit codes (docs/design.md, "Command line").
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitRuntimeFault = 1;
 inline constexpr int kExitBadUsage = 2;

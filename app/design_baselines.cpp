@@ -1,4 +1,4 @@
-// The "pi", "lqr" and "lqi" parts of `rigmpc design` (DESIGN.md's JSON shape; u = -K x). The
+// The "pi", "lqr" and "lqi" parts of `rigmpc design` (JSON shape: docs/design.md; u = -K x). The
 // top-level fields are the positive region's (the report's G1+/G2+ design); "negative" holds the
 // other region of the gain schedule.
 #include <cmath>

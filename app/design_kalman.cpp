@@ -1,5 +1,5 @@
 // The "kalman" part of `rigmpc design`: the steady-state Kalman gain of the speed estimator
-// (estimator/, docs/estimator.md). DESIGN.md's shape, "kalman": {"L": [L_w, L_d]}, is the positive
+// (estimator/, docs/estimator.md). "kalman": {"L": [L_w, L_d]} (docs/design.md) is the positive
 // region's tachometer gain; the rest documents the design: both regions, the noise covariances,
 // the innovation std, the closed-loop filter poles and, under "position_fusion", the same design
 // with the two position sensors fused (states [theta, w, d], measurements [y, p1, p2]).

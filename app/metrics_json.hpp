@@ -1,5 +1,5 @@
 #pragma once
-// The run JSON's "metrics" object (DESIGN.md): steps, brakes, sines, motor2_share_steady,
+// The run JSON's "metrics" object (docs/design.md): steps, brakes, sines, motor2_share_steady,
 // u_tv_per_s, and more fields; NaN (a metric that does not exist) is written as null.
 #include <nlohmann/json.hpp>
 

@@ -1,5 +1,5 @@
 #pragma once
-// --plant SPEC -> a Plant (the lead's `rigmpc run`, `compare` and `identify` call this):
+// --plant SPEC -> a Plant (`rigmpc run`, `compare` and `identify` call this):
 //   "emulator"             the in-process emulator `in_process` (must not be null)
 //   "udp:LOCAL,REMOTE"     the CAN protocol over UDP: bind LOCAL, send to REMOTE (HOST:PORT each;
 //                          either may be empty, and "udp" alone takes both defaults from io.udp of

@@ -1,4 +1,4 @@
-// The horizon scaling study of issue 7 (docs/sparse.md): per-tick MPC solve time of the sparse
+// The horizon scaling study (docs/sparse.md): per-tick MPC solve time of the sparse
 // form (SparseMpc, SuiteSparse interior point) against the condensed form on the dense active-set
 // and the Ipopt backends, at N = 10 ... 1000, on one closed-loop tick sequence.
 //

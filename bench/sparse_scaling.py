@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Table, fitted exponents, crossover and log-log plot of the horizon scaling study (issue 7).
+"""Table, fitted exponents, crossover and log-log plot of the horizon scaling study (docs/sparse.md).
 
 Input: the JSON of `rigmpc_bench --benchmark_filter=BM_MpcHorizon --benchmark_format=json`
 (bench/sparse_bench.cpp). Prints a Markdown table and the fits; writes docs/img/sparse_scaling.png

@@ -1,4 +1,4 @@
-// One whole controller tick of the MPC at its default N = 20 (issue 4, item 10: <= 2 us median):
+// One whole controller tick of the MPC at its default N = 20 (target: <= 2 us median):
 // estimator update, steady-state targets, QP build and solve, supervisor limits. Timed by the tick
 // loop itself (control/run_loop.cpp, the `solve_us` of each TickRecord: from before the estimator
 // update to after the supervisor's LimitCommand), on closed-loop runs of every requirement

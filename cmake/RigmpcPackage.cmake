@@ -1,7 +1,7 @@
 # `cmake --install BUILD [--prefix DIR]`: the binary in bin/, the configuration and scenarios in
 # share/rigmpc/ (where the binary looks for them from any working directory: app/config_search.hpp),
-# the guides in share/doc/rigmpc/. `cpack -G DEB` in BUILD packs the same tree as a .deb; configure
-# with -DRIGMPC_NATIVE=OFF for a package that runs on other machines than this one.
+# the guides in share/doc/rigmpc/. `cpack -G DEB` in BUILD packs the same tree as a .deb (built
+# without RIGMPC_NATIVE, the default, it runs on any x86-64).
 install(TARGETS rigmpc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rigmpc)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/commissioning.md

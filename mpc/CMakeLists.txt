@@ -1,4 +1,4 @@
-# The condensed MPC and its QP solvers (DESIGN.md, "Layout"). Sources are globbed from src/.
+# The condensed MPC and its QP solvers (docs/design.md, "Layout"). Sources are globbed from src/.
 # The sparse backend (qp_sparse.hpp) factors with SuiteSparse's LDL, ordered by AMD. Debian 12's
 # libsuitesparse-dev ships no CMake package for them, so they are found as plain libraries.
 find_path(SUITESPARSE_INCLUDE_DIR ldl.h PATH_SUFFIXES suitesparse REQUIRED)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The soak (issue 8, docs/robustness.md): 10 million emulated ticks of random scenarios (steps,
+# The soak (docs/robustness.md): 10 million emulated ticks of random scenarios (steps,
 # ramps, sines, brake steps), controllers (mpc, lqi, pi) and injected faults (every ride-through
 # kind at random, and one run in ten ends in a safe stop), fast clock, Release build. Asserts no
 # NaN, every tick logged (a checking sink and a RunLogger on /dev/null that drops nothing), no

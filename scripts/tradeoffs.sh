@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The MPC's trade-offs (issue 4: N, L1 or quadratic, friction feedforward; issue 7: choosing N),
+# The MPC's trade-offs (docs/mpc_tradeoffs.md: N, L1 or quadratic, friction feedforward),
 # measured with `rigmpc sweep` on the requirement scenarios: one table per study in
 # out/tradeoffs/NAME.txt, its JSON and plot beside it. About a minute on the 2-core machine.
 set -euo pipefail

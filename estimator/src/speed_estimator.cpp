@@ -291,8 +291,18 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   if (all && cfg_.gain == KalmanGainMode::kSteadyState) {
     Vec3 nu = Vec3::Zero();
     for (int j = 0; j < channels; ++j) nu(j) = z(j) - x_pred(rows[j]);
-    x_ = x_pred + (s * pos.L + (1.0 - s) * neg.L) * nu;
+    Vec3 dx = (s * pos.L + (1.0 - s) * neg.L) * nu;
     P_ = s * pos.P_post + (1.0 - s) * neg.P_post;
+    if (uncertain_now_) {
+      // The uncertain input slows d only where it grows: a d that returns towards zero (a brake
+      // released while the drives are still saturated) takes the certain gain, up to zero.
+      Vec3 certain = (s * regions_[0].L + (1.0 - s) * regions_[1].L) * nu;
+      if (certain(kD) * x_pred(kD) < 0.0) {
+        if (std::abs(certain(kD)) > std::abs(x_pred(kD))) certain(kD) = -x_pred(kD);
+        dx = certain;
+      }
+    }
+    x_ = x_pred + dx;
     last_y_ = z(0);
     last_y_w_ = x_(kW);
     return event;

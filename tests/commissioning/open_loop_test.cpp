@@ -60,7 +60,7 @@ TEST(OpenLoopScenario, ErrorsNameTheField) {
   EXPECT_THAT(ErrorOf("duration: 1.0\nopen_loop:\n  u1:\n    - {t: 0.5, hold: 1.0}\n"),
               HasSubstr("open_loop.u1[0].t: the first entry must start at t = 0"));
   EXPECT_THAT(ErrorOf("duration: 1.0\nopen_loop:\n  u2:\n    - {t: 0.0, hold: 11.0}\n"),
-              HasSubstr("open_loop.u2[0].hold: must be in [-10, 10]"));
+              HasSubstr("open_loop.u2[0].hold: must be in [-2.5, 2.5]"));
   EXPECT_THAT(ErrorOf("duration: 1.0\n"), HasSubstr("missing key 'reference'"));
 }
 

@@ -24,7 +24,7 @@ struct ProcessResult {
 };
 
 inline ProcessResult RunRigmpc(const std::vector<std::string>& args) {
-  std::string cmd = "'" + RigmpcBinary() + "'";
+  std::string cmd = std::string("'") + RigmpcBinary() + "'";
   for (const std::string& a : args) cmd += " '" + a + "'";
   cmd += " 2>&1";
   ProcessResult r;

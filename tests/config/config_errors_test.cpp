@@ -1,4 +1,4 @@
-// Bad input to model/'s loaders (issue 2, "Bad input" and item 4): every kind of config error of the
+// Bad input to model/'s loaders: every kind of config error of the
 // plant section of rig.yaml, of emulator.yaml and of scenario files names file, line, column and key
 // path. Each test asserts the exact `file:line:col: key.path:` prefix; the positions are computed
 // from the text (the first character of the offending key, value or map).
@@ -105,7 +105,7 @@ TEST(PlantConfigErrors, WrongType) {
 }
 
 TEST(PlantConfigErrors, OutOfRange) {
-  // The issue's example.
+  // The README's example.
   const std::string t = Replace(kPlant, "tau: 1.7,", "tau: -1.7,");
   EXPECT_EQ(PlantError(t), "rig.yaml:" + At(t, "-1.7,") + ": plant.motors[1].positive.tau: must be > 0, got -1.7");
   const std::string t2 = Replace(kPlant, "  ts: 0.005\n", "  ts: 5\n");

@@ -123,7 +123,7 @@ TEST_F(Baselines, TimeOptimalBoundIsALowerBound) {
   EXPECT_GT(b06, 0.05);
   EXPECT_GT(b66, b06);
   EXPECT_LT(b66, 0.5);  // both motors together can meet R1 on the hardest step
-  // Motor 1 alone is much slower (DESIGN.md: R1 and R5 pull against each other).
+  // Motor 1 alone is much slower (R1 and R5 pull against each other: docs/design.md, "Requirements").
   PlantConfig one = p;
   one.motors[1].command_min = -1e-9;
   one.motors[1].command_max = 1e-9;

@@ -62,7 +62,7 @@ TEST(KalmanDesign, AugmentedModelIsTheExactZoh) {
     EXPECT_NEAR(k3.A(0, 0), 1.0, 1e-15);
     EXPECT_NEAR((k3.A.bottomRightCorner(2, 2) - k.A).norm(), 0.0, 1e-13);
   }
-  // The report's numbers (DESIGN.md): Ad = 0.99723, Bd = [0.06487, 0.05730].
+  // The report's model, exact ZOH (docs/design.md): Ad = 0.99723, Bd = [0.06487, 0.05730].
   const KalmanDesign k = DesignKalman(plant, c, Region::kPositive);
   EXPECT_NEAR(k.A(0, 0), 0.99723, 1e-5);
   EXPECT_NEAR(k.Bu(0, 0), 0.06487, 1e-5);

@@ -1,4 +1,4 @@
-// The estimator on the emulator, open loop with known commands (issue 3's acceptance tests).
+// The estimator on the emulator, open loop with known commands (docs/estimator.md, "Measured").
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -88,8 +88,10 @@ TEST(EstimatorRegime, TheDisturbanceDoesNotWindUpWhileBothDrivesSaturate) {
   const double with = DisturbanceAfterSaturatedStart(0.5);
   const double without = DisturbanceAfterSaturatedStart(0.0);
   std::printf("d after a saturated start: %.3f with the uncertain-input gain, %.3f without\n", with, without);
-  EXPECT_LT(std::abs(with), 0.4);
-  EXPECT_GT(std::abs(without), 3 * std::abs(with));
+  // d grows at the uncertain gain and returns towards zero at the certain one (so that a released
+  // brake is unlearned at once): about a fifth of the wind-up without the regime.
+  EXPECT_LT(std::abs(with), 0.5);
+  EXPECT_GT(std::abs(without), 4 * std::abs(with));
 }
 
 TEST(EstimatorRegime, TheUncertainGainFollowsTheTachometerMoreAndDLess) {

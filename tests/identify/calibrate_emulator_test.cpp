@@ -1,4 +1,4 @@
-// The emulator's calibration (issue 2, item 6), kept as a reproducible procedure: a disabled test
+// The emulator's calibration (docs/identify.md), kept as a reproducible procedure: a disabled test
 // that fits config/emulator.yaml's drive and shaft parameters so that the report's identification
 // experiments, run on the emulator, return the report's table. Run it with
 //   build/tests/test_identify --gtest_also_run_disabled_tests --gtest_filter='*Calibrate*'
@@ -149,7 +149,7 @@ Eigen::VectorXd Residuals(const EmulatorConfig& cfg, bool print) {
     r.push_back(3.0 * Outside(emu.speed(), 6.7, 7.0) / 7.0);
     if (print) std::printf("both motors at +2.5 V: %.3f V\n", emu.speed());
   }
-  // R1 against R5 (DESIGN.md): both motors at 2.5 V take the shaft from -6 V to +6 V well under
+  // R1 against R5 (docs/design.md, "Requirements"): both motors at 2.5 V take -6 V to +6 V well under
   // 0.5 s (about 0.3 s), motor 1 alone cannot (0.6 - 0.7 s, pulled mildly towards 0.65 s).
   const double both = CrossingTime(cfg, 2.5, 2.5), alone = CrossingTime(cfg, 2.5, 0.0);
   r.push_back(Outside(both, 0.28, 0.32) / 0.3);

@@ -1,5 +1,5 @@
-// The emulator's command map (issue 2, item 6: "a gain that rises ... A0 about 25 near OP1+ and about
-// 30 near 1.2 V of command"): each drive's Hammerstein input nonlinearity, (1 + boost) times steeper
+// The emulator's command map (docs/identify.md: a gain that rises, A0 about 25 near OP1+ and about
+// 30 near 1.2 V of command): each drive's Hammerstein input nonlinearity, (1 + boost) times steeper
 // just past the dead band and nominal above the knee; its config keys (optional, validated, errors
 // that name file:line:col and the key path); and that it leaves the pole alone.
 #include <gmock/gmock.h>

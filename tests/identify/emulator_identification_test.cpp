@@ -1,4 +1,4 @@
-// The emulator's calibration check (issue 2, items 6 and 7): the report's experiments, run on the
+// The emulator's calibration check (docs/identify.md): the report's experiments, run on the
 // emulator with config/emulator.yaml, give back the report's table; the static characteristic shows
 // the stiction hysteresis; R1 and R5 pull against each other.
 #include <gtest/gtest.h>
@@ -119,7 +119,7 @@ double TimeFromMinus6To6(double u1, double u2) {
 }
 
 TEST(EmulatorLimits, R1AndR5PullAgainstEachOther) {
-  // DESIGN.md: with +-2.5 V per motor, both motors take the shaft from -6 V to +6 V well under
+  // docs/design.md, "Requirements": with +-2.5 V per motor, both motors take -6 V to +6 V well under
   // 0.5 s; motor 1 alone cannot.
   const double both = TimeFromMinus6To6(2.5, 2.5);
   const double alone = TimeFromMinus6To6(2.5, 0.0);

@@ -1,4 +1,4 @@
-// The frame codec against hand-computed frames (DESIGN.md's default map), configurable maps, and
+// The frame codec against hand-computed frames (the default map, docs/io.md), configurable maps, and
 // the rejection of malformed frames.
 #include <gtest/gtest.h>
 

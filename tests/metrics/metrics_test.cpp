@@ -1,4 +1,4 @@
-// DESIGN.md's metrics on synthetic signals with known answers.
+// The metrics (docs/design.md, "Metrics") on synthetic signals with known answers.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// The report's numbers as test vectors (DESIGN.md), and the ZOH against its scalar closed form.
+// The report's numbers as test vectors (docs/design.md), and the ZOH against its scalar closed form.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// The QP sequence of a closed-loop run of the requirement scenarios (issue 4, item 7): every
+// The QP sequence of a closed-loop run of the requirement scenarios: every
 // backend solves the very QPs the MPC met on the emulator; the dense solver agrees with Ipopt to
 // 1e-6 in objective and 1e-5 in u and meets the KKT conditions to 1e-8.
 #include <gtest/gtest.h>

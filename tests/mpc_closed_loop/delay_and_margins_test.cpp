@@ -46,7 +46,7 @@ TEST(StatedDelay, TwoTicksPredictedThroughMeetTheSettlingAndNoiseBounds) {
               WorstSettling(stated), stated.rms_error_steady, WorstSettling(unstated), unstated.rms_error_steady);
   EXPECT_LT(WorstSettling(stated), 0.5);
   EXPECT_LT(stated.rms_error_steady, 1.5 * 0.01);
-  EXPECT_LT(stated.rms_error_steady, unstated.rms_error_steady);
+  EXPECT_LT(WorstSettling(stated), 0.5 * WorstSettling(unstated));   // predicted through, not only tolerated
 }
 
 TEST(StatedDelay, NoDelayStatedIsTheUndelayedController) {

@@ -1,5 +1,5 @@
-// The dead-zone inverse at a standstill target (issue 4, item 5: "smoothed near zero speed so it
-// does not chatter"). With the reference at 0 and the shaft held by stiction, the MPC's effective
+// The dead-zone inverse at a standstill target (it must be smoothed near zero speed so that it
+// does not chatter). With the reference at 0 and the shaft held by stiction, the MPC's effective
 // command is what the disturbance estimate wanders to (a few mV to 0.2 V); the full inverse
 // v + dz tanh(v / s) turns that into commands at the edge of the dead zone or across it: chatter
 // across +-1 V, or a standing -1.2 V on a shaft at rest. mpc.friction_standstill_band fades the

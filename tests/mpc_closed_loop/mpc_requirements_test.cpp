@@ -1,7 +1,7 @@
-// The MPC on the emulator against the rig's requirements (DESIGN.md R1-R5; issue 4, item 11),
-// on the requirement scenarios of config/scenarios/, with DESIGN.md's metrics; each requirement
+// The MPC on the emulator against the rig's requirements (R1-R5, docs/design.md "Requirements"),
+// on the requirement scenarios of config/scenarios/, with the metrics of docs/design.md; each one
 // for both forms of the MPC: the shipped condensed one (backend dense) and the sparse one
-// (mpc.backend: sparse, SparseMpc; issue 7), with the same bounds.
+// (mpc.backend: sparse, SparseMpc; docs/sparse.md), with the same bounds.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -139,7 +139,7 @@ INSTANTIATE_TEST_SUITE_P(Backends, MpcSine, kBackends, BackendName);
 INSTANTIATE_TEST_SUITE_P(Backends, MpcBrake, kBackends, BackendName);
 INSTANTIATE_TEST_SUITE_P(Backends, MpcMotor2, kBackends, BackendName);
 
-// Issue 5's claim, with margins: the MPC beats the report's PI and LQI.
+// The README's claim, with margins: the MPC beats the report's PI and LQI.
 TEST(MpcVersusBaselines, BeatsPiAndLqiWhereTheRequirementsSay) {
   std::map<std::string, std::map<std::string, RunMetrics>> m;
   for (const char* name : {"mpc", "pi", "lqi"}) {

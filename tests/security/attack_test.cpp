@@ -214,11 +214,11 @@ TEST(UdpAttack, DuringARunForgedFramesChangeNothing) {
               sent.load(), t.foreign, plant.stats().fresh, plant.stats().syncs, worst, summary.c_str());
   EXPECT_LT(worst, 0.1) << "the shaft did not hold r = 3 V";
   EXPECT_EQ(plant.stats().fresh, plant.stats().syncs);
-  EXPECT_GT(t.foreign, 1000);
+  EXPECT_GT(t.foreign, sent.load() / 4);   // about half the flood is aimed at each side
   EXPECT_EQ(t.error_frames, 0);   // the forged error frames never got past the sender check
   EXPECT_EQ(plant.stats().emcy, 0);
   EXPECT_EQ(plant.stats().non_operational_heartbeats, 0);
-  EXPECT_GT(CountAfter(summary, "datagrams from other senders"), 1000) << summary;
+  EXPECT_GT(CountAfter(summary, "datagrams from other senders"), sent.load() / 4) << summary;
   EXPECT_NE(summary.find("(0 stale"), std::string::npos) << summary;
 }
 

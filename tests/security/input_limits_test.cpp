@@ -80,7 +80,7 @@ TEST(InputSize, TheLargestScenarioAllowedLoadsInBoundedTime) {
 TEST(InputSize, AnAliasBombIsNotExpanded) {
   std::string text = "a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n";
   for (int i = 1; i <= 12; ++i)   // 10^12 leaves if anything expanded it
-    text += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [*a" + std::to_string(i - 1) + ", *a" +
+    text += std::string("a") + std::to_string(i) + ": &a" + std::to_string(i) + " [*a" + std::to_string(i - 1) + ", *a" +
             std::to_string(i - 1) + ", *a" + std::to_string(i - 1) + ", *a" + std::to_string(i - 1) + "]\n";
   text += "duration: 1.0\nreference:\n  - {t: 0.0, hold: 1.0}\n";
   std::string error;

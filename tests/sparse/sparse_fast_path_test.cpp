@@ -1,4 +1,4 @@
-// What makes the sparse MPC fast (issue 7, docs/sparse.md) must not change its answers: the LDL'
+// What makes the sparse MPC fast (docs/sparse.md) must not change its answers: the LDL'
 // factorization replayed on the pattern recorded at Setup equals SuiteSparse's ldl_numeric; the
 // shifted warm start gives the cold start's solution in fewer iterations; and `mpc.backend:
 // sparse` puts SparseMpc (not the condensed QP) behind the controller.

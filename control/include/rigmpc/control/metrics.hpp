@@ -1,5 +1,5 @@
 #pragma once
-// DESIGN.md's metrics, one definition used by every report (`rigmpc run`, `rigmpc compare`, tests).
+// The metrics of docs/design.md, one definition for every report (`rigmpc run`, `compare`, tests).
 //
 // Events come from the scenario's segments (DetectEvents): a reference hold whose value differs
 // from the value before it is a step; a brake hold that changes the brake, or a brake ramp, is a

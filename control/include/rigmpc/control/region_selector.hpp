@@ -1,5 +1,5 @@
 #pragma once
-// The gain schedule's region (DESIGN.md: models switch by the sign of the speed), picked from the
+// The gain schedule's region (the models switch by the sign of the speed), picked from the
 // measured speed with a small hysteresis so that tachometer noise around 0 V does not make the
 // baselines' gains chatter. Real-time safe.
 

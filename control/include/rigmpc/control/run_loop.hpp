@@ -1,5 +1,5 @@
 #pragma once
-// The tick loop (DESIGN.md, "One tick"):
+// The tick loop (docs/design.md, "One tick"):
 //   read measurement -> supervisor checks it -> estimator update -> controller computes u from the
 //   estimate and the reference preview -> supervisor limits u -> write u -> push a log record.
 // Clocks: realtime (absolute 5 ms deadlines, clock_nanosleep on CLOCK_MONOTONIC), lockstep (the plant

@@ -1,5 +1,5 @@
 #pragma once
-// The time-optimal bound of DESIGN.md's metrics: the shortest settling that the command limits
+// The metrics' time-optimal bound (docs/design.md): the shortest settling that the command limits
 // allow on the emulator. From a steady speed `from`, both motors go to their limit toward `to`
 // (the brake held at its value), until the true shaft speed is within `tol` of `to`; then a hold
 // command keeps it there (every feasible speed has one), so that first entry into the band is the

@@ -1,5 +1,5 @@
 #pragma once
-// Kalman filter of the shaft speed w and an input disturbance d (DESIGN.md, estimator/;
+// Kalman filter of the shaft speed w and an input disturbance d (the estimator/ library;
 // docs/estimator.md has the derivation, the tuning note and the measured numbers).
 //
 // Model, per region of the gain schedule (sign of the speed), exact ZOH of
@@ -10,7 +10,7 @@
 //
 // Units of d: motor-1 command volts of the current region's model, i.e. the command motor 1 would
 // need to add to cancel it. A brake command of b V opposes the motion with the effort of b V on
-// motor 1 (DESIGN.md); in d that is d ~ -b * sign(w) * (gain_1 / tau) / B1, about 1.06 b with the
+// motor 1 (docs/design.md); in d that is d ~ -b sign(w) (gain_1 / tau) / B1, about 1.06 b with the
 // shipped emulator (its shaft pole and gain differ a little from eq. 3.9's). v_i is the effective
 // part of the command u_i (FrictionModel::Effective: the dead zone, or the identified static
 // characteristic, inverted; blended over the regions as the model) when the friction model is
@@ -23,7 +23,9 @@
 // the shaft. Then the filter uses a second gain, designed with the speed's process noise raised by
 // B1 * input_uncertainty_std per tick: it follows the tachometer closely and d learns little, so that
 // d does not wind up on a model error that holds only in that regime (the disturbance state is the
-// controller's integrator; this is its anti-windup).
+// controller's integrator; this is its anti-windup). A correction that takes d back towards zero
+// uses the certain gain (up to zero): a brake released while the drives are saturated is unlearned
+// at once instead of at the slow rate.
 //
 // Outliers: a sample is rejected only when it is far from the prediction (outlier_sigmas innovation
 // std) and also jumps from the last accepted sample by more than the predicted change allows: a

@@ -1,5 +1,5 @@
 #pragma once
-// One CAN frame as every transport carries it, and its UDP wire form (DESIGN.md, "UDP transport"):
+// One CAN frame as every transport carries it, and its UDP form (docs/design.md, "UDP transport"):
 // 16 bytes in the layout of Linux's `struct can_frame`: uint32 can_id (little-endian), uint8 len,
 // 3 bytes padding, 8 data bytes. The id keeps Linux's flag bits (extended, remote, error frame).
 

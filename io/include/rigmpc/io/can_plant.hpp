@@ -1,5 +1,5 @@
 #pragma once
-// The controller's end of the CAN protocol (DESIGN.md, "CAN protocol"), written once for every
+// The controller's end of the CAN protocol (docs/design.md, "CAN protocol"), written once for every
 // transport (SocketCAN or UDP, transport.hpp):
 //   Start():  open the device, NMT start to the rig node, wait for its heartbeat to say operational.
 //   Read(k):  SYNC with counter k mod 240 + 1, then wait (reply timeout) for the TPDO1 whose echo

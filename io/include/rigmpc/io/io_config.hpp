@@ -1,6 +1,6 @@
 #pragma once
 // The `io:` section of config/rig.yaml: the CAN frame map (every COB-ID, offset, type and scale)
-// and the protocol's timing. The defaults are DESIGN.md's map ("CAN protocol"):
+// and the protocol's timing. The defaults are the map of docs/design.md ("CAN protocol"):
 //   SYNC 0x080 [counter u8 1..240]; TPDO1 0x190 [speed i16 mV, pos1 i16, pos2 i16, status u8, echo u8];
 //   RPDO1 0x210 [u1 i16 mV, u2 i16 mV, brake i16 mV, flags u8 (bit0 enable), counter u8];
 //   heartbeat 0x700 + node id [NMT state u8]; NMT 0x000 [command u8, node u8]; EMCY 0x090

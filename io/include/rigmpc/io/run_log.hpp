@@ -1,5 +1,5 @@
 #pragma once
-// The run log (DESIGN.md): one CSV row per tick, header first, columns
+// The run log (docs/design.md, "Run log"): one CSV row per tick, header first, columns
 //   t,r,y,y_hat,d_hat,u1,u2,brake,solve_us,qp_status,qp_iter,late_us
 // then the extra columns y_true,control_status,sample_status,supervisor_state.
 //

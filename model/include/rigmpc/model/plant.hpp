@@ -1,7 +1,7 @@
 #pragma once
 // The plant interface: what the tick loop reads from and writes to. The backends (the in-process
 // emulator, SocketCAN, UDP) live in io/; the interface lives here so that control/'s loop can use
-// it without depending on io/ (DESIGN.md's one-way dependencies).
+// it without depending on io/ (the one-way dependencies of docs/design.md, "Layout").
 //
 // Lifecycle (after ros2_control's hardware components): Start() may allocate, open sockets and
 // throw; Read() and Write() are real-time safe (no allocation, no exception, no lock); Stop() is the

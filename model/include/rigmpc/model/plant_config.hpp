@@ -75,7 +75,7 @@ inline constexpr int kMaxCommandDelayTicks = 8;
 /// limits keep within the drive rating and the speed limit within the feasible speed (hard limits,
 /// model/hard_limits.hpp).
 PlantConfig ParsePlantConfig(const YamlNode& plant);
-/// The report's values (DESIGN.md's table), as config/rig.yaml holds them.
+/// The report's values (docs/design.md, "The report's models"), as config/rig.yaml holds them.
 PlantConfig ReportPlantConfig();
 
 }  // namespace rigmpc

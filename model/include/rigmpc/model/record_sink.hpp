@@ -1,6 +1,6 @@
 #pragma once
 // Where the tick loop (control/run_loop.hpp) sends each tick's record. It lives in model/ so that
-// io/'s logger can implement it without io/ depending on control/ (DESIGN.md's one-way dependencies).
+// io/'s logger can implement it without io/ depending on control/ (docs/design.md, "Layout").
 
 #include "rigmpc/model/tick_record.hpp"
 

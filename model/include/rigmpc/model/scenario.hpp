@@ -1,5 +1,5 @@
 #pragma once
-// Scenario files (DESIGN.md, "Scenario files"): a duration, a piecewise reference and a piecewise
+// Scenario files (docs/design.md, "Scenario files"): a duration, a piecewise reference and a
 // brake command. Each entry starts at t and lasts until the next: hold, ramp (from the value at its
 // start, at a rate, to a target, then holds it) or sine. An open-loop scenario (key `open_loop`)
 // gives the motor commands u1 and u2 in the same form instead of a reference: an experiment that

@@ -1,5 +1,5 @@
 #pragma once
-// One row of the run log (DESIGN.md: t,r,y,y_hat,d_hat,u1,u2,brake,solve_us,qp_status,qp_iter,late_us).
+// One row of the run log (docs/design.md, "Run log": t,r,y,y_hat,d_hat,u1,u2,brake,solve_us,...).
 
 #include <cstdint>
 

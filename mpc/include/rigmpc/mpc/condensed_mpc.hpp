@@ -1,5 +1,5 @@
 #pragma once
-// The condensed linear MPC of the rig (DESIGN.md; issue 4, "Formulation").
+// The condensed linear MPC of the rig (the README, "The MPC"; docs/mpc_tradeoffs.md).
 //
 // Model, per region of the gain schedule, in effective commands v (after the dead zones, see
 // model/friction.hpp) and the input disturbance d (motor-1 command volts, from the estimator):

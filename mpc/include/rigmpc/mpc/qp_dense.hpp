@@ -38,8 +38,8 @@
 // 40 at N = 20). For box rows M_W^-1 = H_WW - H_WF H_FF^-1 H_FW (F: the free variables), so the
 // same subproblem is z_W = b_W, H_FF z_F = -(g + H z_W)_F, y*_W = -(g + H z)_W, on a Cholesky
 // factor of H_FF (O(|F|^2) a change, O(|F|^3) to build). The free form takes over when |W|
-// exceeds 0.65 n (within a solve it stays); a solve starts in the dual form when its warm set
-// has fewer than 0.45 n rows. Same iterates, same termination, same results (tests compare the
+// exceeds 0.6 n (within a solve it stays); a solve starts in the dual form when its warm set
+// has fewer than 0.35 n rows. Same iterates, same termination, same results (tests compare the
 // forms); with general rows only the dual form.
 //
 // Saturation test (box QPs with QpData::stage_vars): a solve whose working set is empty after the

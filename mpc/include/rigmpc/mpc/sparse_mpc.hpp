@@ -1,7 +1,7 @@
 #pragma once
 // The sparse (non-condensed) form of the MPC of condensed_mpc.hpp: the same model, cost, targets
 // and constraints, with the states as decision variables and the dynamics as equality rows, so
-// that H and A are banded and the QP costs O(N) per interior-point iteration (issue 7).
+// that H and A are banded and the QP costs O(N) per interior-point iteration (docs/sparse.md).
 //
 // Decision vector, stage-major, stage j = 0..N-1:   [v1_j, v2_j, x_{j+1}]     (quadratic motor 2)
 //                                                    [v1_j, p_j, n_j, x_{j+1}] (L1: v2 = p - n)
