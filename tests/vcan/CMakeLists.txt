@@ -1,5 +1,6 @@
 # The vcan test (label vcan): SocketCAN for real under qemu (run_vcan_test.sh; prepare.sh installs
-# qemu and busybox-static and caches the kernel). The guest program is linked statically. It is
+# qemu and busybox-static and caches the kernel): the guest self-test, then the commissioning chain
+# with rigmpc itself (guest/commissioning.sh). The guest program is linked statically. It is
 # built whenever the static libraries are there (RIGMPC_STATIC_TESTS=ON insists on it), but not in
 # sanitizer or fuzzer builds (those cannot link statically); otherwise the test reports itself skipped.
 set(runner ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_test.sh)
@@ -20,7 +21,12 @@ if(RIGMPC_YAML_CPP_STATIC AND NOT RIGMPC_SANITIZE AND NOT RIGMPC_FUZZ)
   target_link_libraries(vcan_selftest PRIVATE rigmpc_vcan_guest_libs ${RIGMPC_YAML_CPP_STATIC} Threads::Threads)
   target_link_options(vcan_selftest PRIVATE -static)
   target_compile_options(vcan_selftest PRIVATE -march=x86-64 -mtune=generic)
-  add_test(NAME vcan COMMAND ${runner} $<TARGET_FILE:vcan_selftest>)
+  if(RIGMPC_NATIVE)
+    # A binary for this CPU may not run on qemu's: the commissioning chain needs the portable one.
+    add_test(NAME vcan COMMAND ${runner} $<TARGET_FILE:vcan_selftest>)
+  else()
+    add_test(NAME vcan COMMAND ${runner} $<TARGET_FILE:vcan_selftest> $<TARGET_FILE:rigmpc> ${PROJECT_SOURCE_DIR}/config)
+  endif()
 else()
   add_test(NAME vcan COMMAND ${runner} --not-built)
 endif()
