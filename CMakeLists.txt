@@ -16,9 +16,13 @@ option(RIGMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(RIGMPC_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(RIGMPC_NATIVE "Optimize for this machine's CPU (-march=native): AVX for Eigen's kernels, a binary
        that may not run on another x86-64" OFF)
+option(RIGMPC_WERROR "Treat compiler warnings as errors (CI's sanitizer tree)" OFF)
 option(RIGMPC_STATIC_TESTS "Link the vcan test binaries statically (for the qemu initramfs)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(RIGMPC_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(RIGMPC_NATIVE)
   add_compile_options(-march=native)
 endif()
@@ -56,6 +60,7 @@ endforeach()
 # bench/ holds the closed-loop harness library (used by app and tests) and the benchmarks.
 add_subdirectory(bench)
 add_subdirectory(app)
+add_subdirectory(tools)
 
 include(cmake/RigmpcPackage.cmake)
 

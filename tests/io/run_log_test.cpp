@@ -101,10 +101,10 @@ TEST(RunLoggerTest, AFullRingDropsAndCountsButNeverBlocks) {
   cfg.ring_capacity = 16;
   cfg.drain_period = 0.5;  // the writer sleeps while the loop floods the ring
   RunLogger log(path, cfg);
-  const auto t0 = std::chrono::steady_clock::now();
   for (long k = 0; k < 10000; ++k) log.Push(Record(k));
-  const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(us, 50000.0);
+  // The writer drained at most once (it sleeps 0.5 s between drains): a Push that waited for room
+  // would have needed it to drain hundreds of times before the loop could end.
+  EXPECT_LE(log.written(), 2 * static_cast<long>(cfg.ring_capacity));
   log.Close();
   EXPECT_EQ(log.pushed(), 10000);
   EXPECT_GT(log.dropped(), 9000);

@@ -165,7 +165,7 @@ TEST(Soak, TenMillionTicksOfScenariosAndFaults) {
 
   TickCpuClock cpu(ts);
   std::mt19937_64 rng(20240601);
-  long ticks = 0, runs = 0, safe_stops = 0, unexpected_stops = 0, lqi_stalls = 0, loop_misses = 0;
+  long ticks = 0, runs = 0, safe_stops = 0, unexpected_stops = 0, lqi_stalls = 0;
   long rss_warm = 0, rss_peak = 0;
   const auto t0 = std::chrono::steady_clock::now();
   while (ticks < target) {
@@ -176,7 +176,6 @@ TEST(Soak, TenMillionTicksOfScenariosAndFaults) {
     cpu.StartRun();
     const auto run = RunWithFaults(rig, *controller, sc, &tee, static_cast<std::uint64_t>(runs + 1), &cpu);
     ticks += run.loop.ticks;
-    loop_misses += run.loop.deadline_misses;
     if (IsFault(run.loop.reason)) {
       ++safe_stops;
       // The LQI puts too little on motor 2 to break a heavily braked shaft away from rest (docs/
@@ -216,7 +215,7 @@ TEST(Soak, TenMillionTicksOfScenariosAndFaults) {
   EXPECT_EQ(logger.written(), ticks);
   EXPECT_EQ(cpu.misses_, 0) << "ticks whose CPU time exceeded Ts";
   // The wall-clock compute time also counts preemption by other processes: reported, not asserted.
-  EXPECT_EQ(loop_misses, 0);
+  // (The fast clock has no deadline of its own: the tick's CPU time above is the deadline check.)
   EXPECT_EQ(unexpected_stops, 0);
   EXPECT_LT(rss_end - rss_warm, 8 * 1024) << "resident set grew by " << rss_end - rss_warm << " KiB";
 }

@@ -1,18 +1,19 @@
-// The emulator's calibration (docs/identify.md), kept as a reproducible procedure: a disabled test
-// that fits config/emulator.yaml's drive and shaft parameters so that the report's identification
+// The emulator's calibration (docs/identify.md) as a reproducible procedure: fits
+// config/emulator.yaml's drive and shaft parameters so that the report's identification
 // experiments, run on the emulator, return the report's table. Run it with
-//   build/tests/test_identify --gtest_also_run_disabled_tests --gtest_filter='*Calibrate*'
-// and copy the printed block into config/emulator.yaml. The targets:
+//   build/tools/rigmpc_calibrate_emulator [--from FILE.yaml] [--iterations N]
+// (N = 0 prints the residuals of the starting point only) and copy the printed block into
+// config/emulator.yaml. The targets:
 // - G1+, G1-, G2+, G2- from the report's step experiments: A0, tau, operating speed;
 // - section 1.4's validation (1.2 V, -0.05 V step on motor 1): A0 = 30 with the same pole;
 // - motor 1 alone saturates at +-6.5 V (figure 1.1), both motors together near 7.0 V;
 // - a mild pull of the shaft's time constants towards the report's range and of the gain rises
 //   towards zero, so that the solution stays a plausible rig rather than an extreme one.
-#include <gtest/gtest.h>
-
 #include <Eigen/Dense>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <exception>
 #include <vector>
 
 #include "identify_helpers.hpp"
@@ -171,12 +172,7 @@ Eigen::VectorXd Residuals(const EmulatorConfig& cfg, bool print) {
   return Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
 }
 
-TEST(EmulatorCalibration, DISABLED_Calibrate) {
-  // RIGMPC_CALIBRATE_FROM=file.yaml starts from another emulator config, RIGMPC_CALIBRATE_ITERATIONS=n
-  // caps the iterations (0: print the residuals of the starting point only).
-  const char* from = std::getenv("RIGMPC_CALIBRATE_FROM");
-  const char* iterations = std::getenv("RIGMPC_CALIBRATE_ITERATIONS");
-  const int max_iterations = iterations ? std::atoi(iterations) : 30;
+void Calibrate(const char* from, int max_iterations) {
   EmulatorConfig base = from ? LoadEmulatorConfig(from) : RepoEmulatorConfig();
   base.tach_noise_std = 0;
   base.tach_quantum = 0;
@@ -244,3 +240,23 @@ TEST(EmulatorCalibration, DISABLED_Calibrate) {
 
 }  // namespace
 }  // namespace rigmpc::test
+
+int main(int argc, char** argv) {
+  const char* from = nullptr;
+  int iterations = 30;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--from") == 0 && i + 1 < argc) from = argv[++i];
+    else if (std::strcmp(argv[i], "--iterations") == 0 && i + 1 < argc) iterations = std::atoi(argv[++i]);
+    else {
+      std::fprintf(stderr, "usage: %s [--from EMULATOR.yaml] [--iterations N]\n", argv[0]);
+      return 2;
+    }
+  }
+  try {
+    rigmpc::test::Calibrate(from, iterations);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "calibrate_emulator: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
