@@ -51,7 +51,7 @@ find_program(GNUPLOT_EXECUTABLE gnuplot REQUIRED)
 include(cmake/RigmpcLibrary.cmake)
 
 # One library per folder, in dependency order (docs/design.md, "Layout"), once a folder holds code.
-foreach(area model estimator mpc io control)
+foreach(area model estimator mpc io control console)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -11,6 +11,8 @@
 #include "config_search.hpp"
 #include "json_out.hpp"
 #include "live_status.hpp"
+#include "run_console.hpp"
+#include "rigmpc/model/hard_limits.hpp"
 #include "metrics_json.hpp"
 #include "plant_factory.hpp"
 #include "rigmpc/bench/percentile.hpp"
@@ -48,6 +50,10 @@ struct RunOptions {
   std::string json;
   int cpu = -1;
   bool quiet = false;
+  bool console = false;          // --console given
+  std::string console_address;   // [HOST:]PORT, 127.0.0.1:8080 when empty
+  std::string console_token;
+  double console_linger = 0.0;
 };
 
 // Every record to the CSV logger (when asked) and to memory for the metrics and the plot.
@@ -187,11 +193,17 @@ int Run(RunOptions opt) {
   std::cerr << "rigmpc: " << controller->name() << " on " << plant->name() << ", " << scenario.name << " ("
             << scenario.duration << " s, " << opt.clock << " clock)\n";
   LiveStatus status(!opt.quiet && clock != ClockMode::kFast);
+  std::unique_ptr<RunConsole> console;
+  if (opt.console)
+    console = std::make_unique<RunConsole>(opt.console_address, opt.console_token,
+                                           std::string(controller->name()) + " on " + plant->name() + ", " + scenario.name,
+                                           opt.log, setup.plant.speed_limit, kBrakeCommandMax, &status);
   LoopOptions lo;
   lo.clock = clock;
   lo.ts = setup.plant.ts;
   lo.signals = &g_signals;
-  lo.status = &status;
+  lo.status = console ? console->listener() : &status;
+  lo.operator_input = console ? &console->input() : nullptr;
   lo.truth = opt.plant == "emulator" ? &emulator : nullptr;
   const LoopResult result = RunLoop(*plant, estimator, *controller, supervisor, scenario, lo, sink);
   status.Finish();
@@ -239,6 +251,7 @@ int Run(RunOptions opt) {
     j["metrics"] = MetricsJson(metrics);
     WriteJson(j, opt.json);
   }
+  if (console) console->Finish(MetricsJson(metrics).dump(), result.message, opt.console_linger);
   if (IsFault(result.reason)) {
     std::cerr << "rigmpc: safe stop: " << result.message << "\n";
     return kExitRuntimeFault;
@@ -270,6 +283,14 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--json", opt->json, "run summary and metrics as JSON (FILE or -)");
   sub.add_option("--cpu", opt->cpu, "pin the loop to this CPU (realtime clock)");
   sub.add_flag("--quiet", opt->quiet, "no live status line");
+  CLI::Option* console = sub.add_option("--console", opt->console_address,
+                                        "serve the live console on [HOST:]PORT (127.0.0.1:8080 without a value): "
+                                        "scopes, setpoint, brake, pause and stop in a browser (docs/console.md)")
+                             ->expected(0, 1);
+  sub.add_option("--console-token", opt->console_token,
+                 "token every state-changing console request must carry (drawn at random for a non-loopback bind)");
+  sub.add_option("--console-linger", opt->console_linger, "keep the console up this long after the run [s]")
+      ->check(CLI::Range(0.0, 3600.0));
   sub.footer(
       "Runs the scenario's reference and brake profile through the tick loop: read, supervisor,\n"
       "Kalman update, controller, supervisor limits, write. Ends with the metrics (docs/design.md).\n"
@@ -278,10 +299,12 @@ Runner SetUp(CLI::App& sub) {
       "  rigmpc run --plot out/run.png                      # the MPC on the emulator, 5 ms realtime\n"
       "  rigmpc run --clock fast --controller lqi --scenario config/scenarios/sine_4hz_pos3.yaml\n"
       "  rigmpc run --clock fast --scenario experiments/step_G1p --log out/g1p.csv  # open loop: u1, u2 given\n"
-      "  rigmpc run --plant udp:127.0.0.1:15701,127.0.0.1:15710 --clock lockstep  # with rigmpc emulate");
+      "  rigmpc run --plant udp:127.0.0.1:15701,127.0.0.1:15710 --clock lockstep  # with rigmpc emulate\n"
+      "  rigmpc run --scenario long/operator --console --log out/run.csv   # then open http://127.0.0.1:8080/");
   const CLI::Option* controller = sub.get_option("--controller");
-  return [opt, controller] {
+  return [opt, controller, console] {
     opt->controller_given = controller->count() > 0;
+    opt->console = console->count() > 0;
     return Run(*opt);
   };
 }

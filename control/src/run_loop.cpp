@@ -81,9 +81,12 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   int signals_seen = opt.signals ? opt.signals->load(std::memory_order_relaxed) : 0;
   bool stop_request_seen = false;
+  bool operator_stop_seen = false;
+  const OperatorInput* op = opt.operator_input;
+  long scenario_k = 0;  // the scenario's own clock: it stands still while the operator pauses it
 
   for (long k = 0;; ++k) {
-    const bool in_scenario = k < scenario_ticks;
+    const bool in_scenario = scenario_k < scenario_ticks;
     if (!in_scenario && !supervisor.stopping()) break;  // the scenario ended normally
     if (supervisor.state() == SupervisorState::kStopped) break;
 
@@ -94,7 +97,11 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
       rec.late_us = static_cast<double>(NowNs() - deadline) * 1e-3;
     }
     const double t = static_cast<double>(k) * opt.ts;
+    const double ts_scenario = static_cast<double>(scenario_k) * opt.ts;
     rec.t = t;
+    const bool manual = op && op->manual.load(std::memory_order_relaxed);
+    const double brake_now = manual ? std::clamp(op->brake.load(std::memory_order_relaxed), 0.0, op->brake_limit)
+                                    : scenario.brake.Value(ts_scenario);
 
     // 1. read, 2. supervisor checks it
     const PlantSample sample = plant.Read(k);
@@ -109,6 +116,10 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
       stop_request_seen = stop_request_seen || requested;
       if (supervisor.stopping()) supervisor.EndStopNow();
       else supervisor.RequestStop(StopReason::kSignal);
+    }
+    if (op && !operator_stop_seen && op->stop.load(std::memory_order_relaxed)) {
+      operator_stop_seen = true;
+      if (!supervisor.stopping()) supervisor.RequestStop(StopReason::kOperator);
     }
     if (const std::string f = plant.fault(); !f.empty() && !supervisor.stopping()) {
       supervisor.RequestStop(StopReason::kRigFault);
@@ -145,7 +156,8 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
                              estimator.consecutive_rejections());
     rec.y_hat = estimator.speed();
     rec.d_hat = estimator.disturbance();
-    rec.r = scenario.reference.Value(t);
+    rec.r = manual ? std::clamp(op->setpoint.load(std::memory_order_relaxed), -op->speed_limit, op->speed_limit)
+                   : scenario.reference.Value(ts_scenario);
     if (initialized && in_scenario) {
       supervisor.CheckTracking(t, rec.r, rec.y_hat);
       supervisor.CheckStall(t, command, rec.y_hat);  // the command held over the last tick
@@ -153,7 +165,8 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
 
     // 4. controller, 5. supervisor limits
     if (!supervisor.stopping() && initialized) {
-      scenario.Preview(t, opt.ts, preview);
+      if (manual) std::fill(preview.begin(), preview.end(), rec.r);
+      else scenario.Preview(ts_scenario, opt.ts, preview);
       ControlInput in;
       in.k = k;
       in.t = t;
@@ -170,12 +183,12 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
       rec.qp_status = out.qp_status;
       rec.qp_iter = out.qp_iterations;
       rec.control_status = static_cast<std::uint8_t>(out.status);
-      command = {out.u[0], out.u[1], scenario.brake.Value(t), true};
+      command = {out.u[0], out.u[1], brake_now, true};
     } else if (supervisor.stopping()) {
       command = supervisor.StopCommand(command);
-      command.brake = in_scenario ? scenario.brake.Value(t) : 0.0;
+      command.brake = in_scenario ? brake_now : 0.0;
     } else {
-      command = {0.0, 0.0, scenario.brake.Value(t), true};  // no valid sample yet
+      command = {0.0, 0.0, brake_now, true};  // no valid sample yet
     }
     rec.solve_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 
@@ -190,6 +203,7 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
     if (opt.clock == ClockMode::kRealtime && NowNs() > deadline + period_ns) ++result.deadline_misses;
     if (opt.status) opt.status->OnTick(k, rec, result.deadline_misses);
     result.ticks = k + 1;
+    if (!(op && op->paused.load(std::memory_order_relaxed))) ++scenario_k;
   }
   result.reason = supervisor.stopping() ? supervisor.reason() : StopReason::kScenarioEnd;
   if (result.message.empty())

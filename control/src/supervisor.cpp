@@ -21,6 +21,7 @@ const char* ToString(StopReason r) noexcept {
     case StopReason::kRigFault: return "rig fault";
     case StopReason::kTrackingError: return "tracking error";
     case StopReason::kStall: return "stall";
+    case StopReason::kOperator: return "operator stop";
   }
   return "?";
 }

@@ -110,7 +110,7 @@ Scenario ParseScenario(const YamlNode& root, const std::string& name, const Scen
   const double speed_limit = std::min(limits.speed_limit, kSpeedLimit);
   s.reference = s.open_loop && !root.Has("reference") ? Profile({Segment{}})
                                                       : ParseProfile(root["reference"], speed_limit, nyquist);
-  s.brake = root.Has("brake") ? ParseProfile(root["brake"], 5.0, nyquist) : Profile({Segment{}});
+  s.brake = root.Has("brake") ? ParseProfile(root["brake"], kBrakeCommandMax, nyquist) : Profile({Segment{}});
   if (root.Has("faults")) s.faults = ParseFaultSchedule(root["faults"]);
   return s;
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rigmpc/control/controller.hpp"
+#include "rigmpc/control/operator_input.hpp"
 #include "rigmpc/control/supervisor.hpp"
 #include "rigmpc/estimator/speed_estimator.hpp"
 #include "rigmpc/model/plant.hpp"
@@ -60,6 +61,8 @@ struct LoopOptions {
   /// already under way). Use `signals` to let a second signal end the stop it started.
   const std::atomic<bool>* stop_request{nullptr};
   StatusListener* status{nullptr};
+  /// The operator's setpoint, brake, pause and stop (the live console); optional.
+  const OperatorInput* operator_input{nullptr};
   /// The emulator's true speed for the log (in-process runs only).
   const RigEmulator* truth{nullptr};
 };

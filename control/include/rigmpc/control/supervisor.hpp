@@ -58,11 +58,12 @@ enum class StopReason : std::uint8_t {
   kRigFault,
   kTrackingError,
   kStall,
+  kOperator,   // the operator's stop (the console's stop button): a safe stop, not a fault
 };
 const char* ToString(StopReason r) noexcept;
 /// Whether a stop for this reason is a runtime fault (exit status 1).
 constexpr bool IsFault(StopReason r) noexcept {
-  return r != StopReason::kNone && r != StopReason::kScenarioEnd;
+  return r != StopReason::kNone && r != StopReason::kScenarioEnd && r != StopReason::kOperator;
 }
 
 enum class SupervisorState : std::uint8_t { kRunning = 0, kBridging = 1, kStopping = 2, kStopped = 3 };

@@ -16,6 +16,8 @@ inline constexpr double kSpeedLimit = 6.5;
 inline constexpr double kTachometerRange = 10.0;
 /// |brake command| [V] the wire may carry (the RPDO1 brake field range).
 inline constexpr double kBrakeRating = 10.0;
+/// |brake command| [V] a scenario or an operator may give; more is a typo, not an experiment.
+inline constexpr double kBrakeCommandMax = 5.0;
 /// A safe stop ends within this [s]: supervisor.max_stop_time may shorten it, never lengthen it.
 inline constexpr double kMaxStopTime = 1.0;
 /// A config, scenario or emulator file larger than this is refused before it is parsed [bytes].
