@@ -11,6 +11,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   coinor-libipopt-dev libsuitesparse-dev
   gnuplot-nox libgnuplot-iostream-dev libboost-iostreams-dev libboost-filesystem-dev
+  libcpp-httplib-dev libjs-dygraphs
+  chromium python3-websocket   # the live console's browser test (tests/browser)
 )
 missing=()
 for p in "${packages[@]}"; do

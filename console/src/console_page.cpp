@@ -8,6 +8,7 @@ const char* ConsolePageHtml() noexcept {
   return R"HTML(<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>rigmpc console</title>
 <link rel="stylesheet" href="/dygraph.min.css">
+<script src="/dygraph.min.js"></script>
 <style>
  body { font: 14px system-ui, sans-serif; margin: 12px; color: #222; }
  header { display: flex; gap: 18px; align-items: baseline; flex-wrap: wrap; }

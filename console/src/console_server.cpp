@@ -2,6 +2,9 @@
 
 #include <httplib.h>
 
+#include <pthread.h>
+#include <sys/socket.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -97,17 +100,59 @@ std::string ConsoleServer::url() const {
   return u;
 }
 
+namespace {
+
+// The server's threads get small stacks: a realtime loop's mlockall(MCL_FUTURE) would otherwise lock
+// and fill RLIMIT_STACK (8 MiB) for each of them. Restores the process default when it goes.
+class SmallThreadStacks {
+ public:
+  SmallThreadStacks() {
+    have_old_ = pthread_getattr_default_np(&old_) == 0;
+    pthread_attr_t small;
+    pthread_attr_init(&small);
+    pthread_attr_setstacksize(&small, 512 * 1024);
+    pthread_setattr_default_np(&small);
+    pthread_attr_destroy(&small);
+  }
+  ~SmallThreadStacks() {
+    if (have_old_) {
+      pthread_setattr_default_np(&old_);
+      pthread_attr_destroy(&old_);
+    }
+  }
+
+ private:
+  pthread_attr_t old_{};
+  bool have_old_{false};
+};
+
+}  // namespace
+
 void ConsoleServer::Start() {
-  const int workers = std::max(options_.workers, options_.max_streams + 8);
-  server_->new_task_queue = [workers] { return new httplib::ThreadPool(static_cast<std::size_t>(workers)); };
+  const SmallThreadStacks small_stacks;
+  const auto workers = static_cast<std::size_t>(std::max(options_.workers, options_.max_streams + 8));
+  // The pool's threads start here (with the small stacks); httplib takes it over in listen.
+  httplib::TaskQueue* pool = new httplib::ThreadPool(workers);
+  server_->new_task_queue = [pool] { return pool; };
   server_->set_payload_max_length(1024);
   server_->set_read_timeout(5, 0);
   server_->set_write_timeout(2, 0);  // a page that stops reading holds its worker 2 s at most per write
   Routes();
+  // httplib listens with a backlog of 5 (its build's CPPHTTPLIB_LISTEN_BACKLOG): a crowd of pages
+  // opening at once would wait for SYN retries. listen() again on the bound socket raises it.
+  int listen_fd = -1;
+  server_->set_socket_options([&listen_fd](int sock) {
+    httplib::default_socket_options(sock);
+    listen_fd = sock;
+  });
   port_ = options_.port == 0 ? server_->bind_to_any_port(options_.host)
                              : (server_->bind_to_port(options_.host, options_.port) ? options_.port : -1);
-  if (port_ <= 0)
+  if (port_ <= 0) {
+    pool->shutdown();
+    delete pool;
     throw std::runtime_error("console: cannot listen on " + options_.host + ":" + std::to_string(options_.port));
+  }
+  if (listen_fd >= 0) ::listen(listen_fd, 512);
   listener_ = std::thread([this] { server_->listen_after_bind(); });
   pump_ = std::thread([this] { Pump(); });
 }
