@@ -15,6 +15,6 @@ set(CPACK_PACKAGE_CONTACT "rigmpc maintainers <rigmpc@localhost>")
 set(CPACK_GENERATOR DEB)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)          # the shared libraries' packages, from dpkg-shlibdeps
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "gnuplot-nox | gnuplot")   # --plot runs gnuplot
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "gnuplot-nox | gnuplot, libjs-dygraphs")   # --plot runs gnuplot; the console serves dygraphs
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 include(CPack)
