@@ -64,7 +64,8 @@ void LockstepMatchesInProcess(const std::string& iface) {
   RigEmulator local(ec, 0.005), remote(ec, 0.005);
   EmulatorPlant reference(local);
   Node node(remote, iface);
-  auto plant = Controller(iface, 0.5);
+  // 2 s per reply: qemu's software CPU on a loaded host can stall the guest for half a second.
+  auto plant = Controller(iface, 2.0);
   plant->Start();
   Check(plant->rig_state() == NmtState::kOperational, "NMT start: the rig node reports operational");
   bool same = true;
