@@ -92,7 +92,6 @@ SimulationRun RunScenario(Controller& controller, const SimulationSetup& setup, 
   LoopOptions lo;
   lo.clock = clock;
   lo.ts = setup.plant.ts;
-  lo.realtime_setup = clock == ClockMode::kRealtime;
   lo.status = status;
   SimulationRun run;
   run.loop = RunLoop(*plant, estimator, controller, supervisor, sc, lo, sink);

@@ -50,7 +50,6 @@ IdentLog ExperimentRunner::Run(const Scenario& scenario) {
   ProgressBar progress(scenario.name, scenario.Ticks(ts), ts);
   LoopOptions lo;
   lo.clock = clock_;
-  lo.realtime_setup = false;
   lo.stop_request = &g_stop;
   lo.status = &progress;
   LoopResult result;

@@ -33,7 +33,6 @@ SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, con
   LoopOptions opt;
   opt.clock = ClockMode::kFast;
   opt.ts = setup.plant.ts;
-  opt.realtime_setup = false;
   opt.truth = &emulator;
   // The scenario's ticks plus a safe-stop ramp.
   VectorSink sink(static_cast<std::size_t>(scenario.Ticks(setup.plant.ts)) + 1000);

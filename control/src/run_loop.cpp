@@ -12,6 +12,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "rigmpc/model/emulator.hpp"
+
 namespace rigmpc {
 namespace {
 

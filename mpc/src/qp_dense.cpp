@@ -12,8 +12,8 @@ namespace {
 constexpr double kDependentTolerance = 1e-11;
 // Time budget of one solve and upper bounds on the cost of its parts (qp_dense.hpp):
 //   fixed part (z_unc = -H^-1 g, the first scan, the outputs): t0(n) = 0.3 us + 0.0002 us * n^2
-//   one working-set change at working-set size w: t(n, w) = 0.3 us + 0.012 us * n + 0.0006 us * n * w
-constexpr double kBudgetUs = 1000.0;
+//   one working-set change at working-set size w: t(n, w) = 0.3 us + 0.012 us * n + 0.00025 us * n * w
+// (the budget itself: DenseQpSolver::kDefaultBudgetUs, or set_time_budget_us)
 constexpr double kFixedUs0 = 0.3, kFixedUsPerN2 = 0.0002;
 constexpr double kIterationUs0 = 0.3, kIterationUsPerVar = 0.012, kIterationUsPerNW = 0.00025;
 constexpr int kMinCap = 8;
@@ -69,9 +69,9 @@ int DenseQpSolver::DefaultIterationCap(int n, int m) noexcept {
   return WorstCaseCap(n, m, 2 * m);
 }
 
-int DenseQpSolver::WorstCaseCap(int n, int m, int nnz) noexcept {
+int DenseQpSolver::WorstCaseCap(int n, int m, int nnz, double budget_us) noexcept {
   n = std::max(n, 1);
-  return std::clamp(static_cast<int>((kBudgetUs - FixedUs(n, m, nnz)) / IterationUs(n, m, n, nnz)), kMinCap,
+  return std::clamp(static_cast<int>((budget_us - FixedUs(n, m, nnz)) / IterationUs(n, m, n, nnz)), kMinCap,
                     kMaxCap);
 }
 
@@ -154,7 +154,7 @@ void DenseQpSolver::Setup(const QpData& qp) {
   out_count_ = 0;
   explicit_cap_ = settings_.max_iterations > 0;
   nnz_ = static_cast<int>(val_.size());
-  cap_ = explicit_cap_ ? settings_.max_iterations : WorstCaseCap(n_, m_, nnz_);
+  cap_ = explicit_cap_ ? settings_.max_iterations : WorstCaseCap(n_, m_, nnz_, budget_us_);
   free_chol_.Reserve(n_);
   f_index_.assign(static_cast<std::size_t>(n_), -1);
   f_position_.assign(static_cast<std::size_t>(n_), -1);

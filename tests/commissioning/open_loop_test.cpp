@@ -91,7 +91,6 @@ open_loop:
   EmulatorPlant plant(emu);
   VectorSink sink(2000);
   LoopOptions lo;
-  lo.realtime_setup = false;
   const LoopResult r = RunOpenLoop(plant, sc, setup, lo, sink);
   EXPECT_EQ(r.reason, StopReason::kOverspeed) << r.message;
   ASSERT_GT(sink.records().size(), 10u);
@@ -109,7 +108,6 @@ TEST(OpenLoopRun, ARunWithoutAReferenceIsNotATrackingError) {
   EmulatorPlant plant(emu);
   IdentLogSink sink(static_cast<std::size_t>(sc.Ticks(s.plant.ts)));
   LoopOptions lo;
-  lo.realtime_setup = false;
   const LoopResult r = RunOpenLoop(plant, sc, setup, lo, sink);
   EXPECT_EQ(r.reason, StopReason::kScenarioEnd) << r.message;
   EXPECT_EQ(sink.log().size(), static_cast<std::size_t>(sc.Ticks(s.plant.ts)));

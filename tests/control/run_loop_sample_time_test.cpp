@@ -46,7 +46,6 @@ long StaleAfterRun(const std::vector<long>& repeat_at) {
   LoopOptions opt;
   opt.clock = ClockMode::kFast;
   opt.ts = setup.plant.ts;
-  opt.realtime_setup = false;
   const Scenario sc = LoadScenario(dir + "/config/scenarios/steps_small.yaml");
   VectorSink sink(4000);
   const LoopResult r = RunLoop(plant, estimator, *controller, supervisor, sc, opt, sink);

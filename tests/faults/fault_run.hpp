@@ -54,7 +54,6 @@ inline FaultRunResult RunWithFaults(const FaultRig& rig, Controller& controller,
   LoopOptions opt;
   opt.clock = ClockMode::kFast;
   opt.ts = setup.plant.ts;
-  opt.realtime_setup = false;
   opt.truth = &emulator;
   opt.status = status;
   VectorSink sink(static_cast<std::size_t>(scenario.Ticks(setup.plant.ts)) + 1000);

@@ -31,7 +31,6 @@ inline IdentLog RunExperiment(const EmulatorConfig& cfg, const Scenario& scenari
   IdentLogSink sink(static_cast<std::size_t>(scenario.Ticks(ts)) + 16);
   LoopOptions lo;
   lo.clock = ClockMode::kFast;
-  lo.realtime_setup = false;
   const LoopResult r = RunOpenLoop(plant, scenario, setup, lo, sink);
   if (r.reason != StopReason::kScenarioEnd) throw std::runtime_error(scenario.name + ": " + r.message);
   return sink.log();

@@ -177,7 +177,6 @@ LoopRun RunOver(Plant& plant, const SimulationSetup& s, const Scenario& sc, Cloc
   LoopOptions opt;
   opt.clock = clock;
   opt.ts = s.plant.ts;
-  opt.realtime_setup = false;
   VectorSink sink(static_cast<std::size_t>(sc.Ticks(s.plant.ts)) + 1000);
   LoopRun run;
   run.result = RunLoop(plant, estimator, controller, supervisor, sc, opt, sink);

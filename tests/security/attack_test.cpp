@@ -191,7 +191,6 @@ TEST(UdpAttack, DuringARunForgedFramesChangeNothing) {
   LoopOptions opt;
   opt.clock = ClockMode::kLockstep;
   opt.ts = setup.plant.ts;
-  opt.realtime_setup = false;
   VectorSink sink(static_cast<std::size_t>(sc.Ticks(setup.plant.ts)) + 1000);
 
   std::atomic<bool> stop{false};

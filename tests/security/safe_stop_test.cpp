@@ -189,7 +189,6 @@ LoopRun RunScenario(const SimulationSetup& setup, const std::string& controller_
   LoopOptions opt;
   opt.clock = ClockMode::kFast;
   opt.ts = setup.plant.ts;
-  opt.realtime_setup = false;
   opt.status = status;
   opt.signals = signals;
   VectorSink sink(static_cast<std::size_t>(sc.Ticks(setup.plant.ts)) + 2000);
@@ -255,7 +254,6 @@ TEST(SafeStop, AStopRequestDuringAStopEndsItAtOnce) {
   Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
   LoopOptions opt;
   opt.ts = setup.plant.ts;
-  opt.realtime_setup = false;
   opt.status = &listener;
   opt.stop_request = &flag;
   VectorSink sink(2000);

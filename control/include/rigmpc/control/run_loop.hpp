@@ -20,6 +20,8 @@
 
 namespace rigmpc {
 
+class RigEmulator;
+
 enum class ClockMode { kRealtime, kLockstep, kFast };
 /// "realtime", "lockstep", "fast"; throws std::invalid_argument otherwise.
 ClockMode ParseClockMode(const std::string& s);
@@ -52,8 +54,6 @@ class StatusListener {
 struct LoopOptions {
   ClockMode clock{ClockMode::kFast};
   double ts{0.005};
-  /// Lets the loop ask for mlockall, SCHED_FIFO and a CPU (warnings, never failures).
-  bool realtime_setup{true};
   /// Signals counted by a handler (SIGINT, SIGTERM): one while running starts the safe stop, one
   /// during a stop (for any reason, a signal's included) ends it at once.
   const std::atomic<int>* signals{nullptr};

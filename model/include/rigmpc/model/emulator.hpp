@@ -31,22 +31,9 @@
 #include <random>
 
 #include "rigmpc/model/emulator_config.hpp"
+#include "rigmpc/model/rig_signals.hpp"
 
 namespace rigmpc {
-
-struct RigCommand {
-  double u1{};
-  double u2{};
-  double brake{};
-  bool enable{true};
-};
-
-struct RigMeasurement {
-  double t{};            // time of the sample [s]
-  double speed{};        // tachometer [V], noisy and quantized
-  std::int16_t pos1{};   // raw counts, wrapping
-  std::int16_t pos2{};
-};
 
 class RigEmulator {
  public:

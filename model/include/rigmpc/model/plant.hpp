@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string>
 
-#include "rigmpc/model/emulator.hpp"
+#include "rigmpc/model/rig_signals.hpp"
 
 namespace rigmpc {
 

@@ -50,7 +50,7 @@ class UpdatableCholesky {
   void SolveForward(Eigen::Ref<Eigen::VectorXd> x) const noexcept { Forward(x.data()); }
   /// x := L^-T x (first size() entries).
   void SolveTransposed(Eigen::Ref<Eigen::VectorXd> x) const noexcept { Backward(x.data()); }
-  /// The last row of L (size() entries), e.g. to extend u = L^-1 r after an Append().
+  /// Row i of L (its first i + 1 entries are L(i, 0..i)); Row(size() - 1) after an Append() extends u = L^-1 r.
   const double* Row(int i) const noexcept { return a_.data() + static_cast<std::size_t>(i) * stride_; }
   double Diagonal(int i) const noexcept { return Row(i)[i]; }
 

@@ -115,8 +115,9 @@ class DenseQpSolver final : public QpSolver {
   static constexpr const char* kName = "dense";
   static bool available() noexcept { return true; }
   static int DefaultIterationCap(int n, int m) noexcept;
+  static constexpr double kDefaultBudgetUs = 1000.0;
   /// The changes that fit the budget when every one is at the largest working set (w = n).
-  static int WorstCaseCap(int n, int m, int nnz) noexcept;
+  static int WorstCaseCap(int n, int m, int nnz, double budget_us = kDefaultBudgetUs) noexcept;
 
   std::string_view name() const noexcept override { return kName; }
   bool allocation_free() const noexcept override { return true; }
@@ -135,7 +136,6 @@ class DenseQpSolver final : public QpSolver {
   int iteration_cap() const noexcept { return cap_; }
   /// Experiment switches (bench): seed the working set with the constraints z_unc violates.
   static constexpr int kDefaultBatchRounds = 100;
-  static constexpr double kDefaultBudgetUs = 1000.0;
   void set_batch_rounds(int rounds) noexcept { batch_rounds_ = rounds; }
   /// The time budget of one solve (default 1 ms) for the default (work-bound) cap.
   void set_time_budget_us(double us) noexcept { budget_us_ = us; }
