@@ -19,6 +19,7 @@
 #include "progress.hpp"
 #include "rigmpc/bench/scenario_files.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
 #include "rigmpc/control/time_optimal.hpp"
@@ -84,17 +85,13 @@ SimulationRun RunScenario(Controller& controller, const SimulationSetup& setup, 
   if (opt.plant == "emulator") return Simulate(controller, setup, sc);
   const ClockMode clock = ParseClockMode(opt.clock);
   std::unique_ptr<Plant> plant = MakePlant(opt.plant, rig, nullptr, clock);
-  EstimatorConfig ec = setup.estimator;
-  ec.friction_model = controller.uses_friction_model();
-  SpeedEstimator estimator(setup.plant, ec);
-  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+  ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, controller);
   VectorSink sink(static_cast<std::size_t>(sc.Ticks(setup.plant.ts)) + 2000);
   LoopOptions lo;
   lo.clock = clock;
-  lo.ts = setup.plant.ts;
   lo.status = status;
   SimulationRun run;
-  run.loop = RunLoop(*plant, estimator, controller, supervisor, sc, lo, sink);
+  run.loop = loop.Run(*plant, sc, lo, sink);
   run.records = sink.records();
   return run;
 }

@@ -18,6 +18,7 @@
 #include "rigmpc/bench/percentile.hpp"
 #include "plotting.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
 #include "rigmpc/control/open_loop.hpp"
@@ -167,11 +168,8 @@ int Run(RunOptions opt) {
     fo.dead_zone = {setup.plant.motors[0].dead_zone, setup.plant.motors[1].dead_zone};
     plant = std::make_unique<OwningFaultPlant>(std::move(plant), scenario.faults, fo);
   }
-  EstimatorConfig ec = setup.estimator;
-  ec.friction_model = controller->uses_friction_model();
-  SpeedEstimator estimator(setup.plant, ec);
-  Supervisor supervisor(scenario.open_loop ? OpenLoopSupervisor(setup.supervisor) : setup.supervisor,
-                        CommandLimits(setup.plant), setup.plant.ts);
+  ClosedLoop loop(setup.plant, setup.estimator,
+                  scenario.open_loop ? OpenLoopSupervisor(setup.supervisor) : setup.supervisor, *controller);
 
   const long ticks = scenario.Ticks(setup.plant.ts);
   VectorSink memory(static_cast<std::size_t>(ticks) + 2000);
@@ -200,12 +198,11 @@ int Run(RunOptions opt) {
                                            opt.log, setup.plant.speed_limit, kBrakeCommandMax, &status);
   LoopOptions lo;
   lo.clock = clock;
-  lo.ts = setup.plant.ts;
   lo.signals = &g_signals;
   lo.status = console ? console->listener() : &status;
   lo.operator_input = console ? &console->input() : nullptr;
   lo.truth = opt.plant == "emulator" ? &emulator : nullptr;
-  const LoopResult result = RunLoop(*plant, estimator, *controller, supervisor, scenario, lo, sink);
+  const LoopResult result = loop.Run(*plant, scenario, lo, sink);
   status.Finish();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);

@@ -1,5 +1,6 @@
 #include "rigmpc/bench/closed_loop.hpp"
 
+#include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 #include "rigmpc/model/rig_config.hpp"
@@ -26,18 +27,14 @@ SimulationSetup LoadSimulationSetup(const RigConfigFile& rig, const EmulatorConf
 SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, const Scenario& scenario) {
   RigEmulator emulator(setup.emulator, setup.plant.ts);
   EmulatorPlant plant(emulator);
-  EstimatorConfig ec = setup.estimator;
-  ec.friction_model = controller.uses_friction_model();
-  SpeedEstimator estimator(setup.plant, ec);
-  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+  ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, controller);
   LoopOptions opt;
   opt.clock = ClockMode::kFast;
-  opt.ts = setup.plant.ts;
   opt.truth = &emulator;
   // The scenario's ticks plus a safe-stop ramp.
   VectorSink sink(static_cast<std::size_t>(scenario.Ticks(setup.plant.ts)) + 1000);
   SimulationRun run;
-  run.loop = RunLoop(plant, estimator, controller, supervisor, scenario, opt, sink);
+  run.loop = loop.Run(plant, scenario, opt, sink);
   run.records = sink.records();
   return run;
 }

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 
 namespace rigmpc {
@@ -26,13 +27,8 @@ SupervisorConfig OpenLoopSupervisor(SupervisorConfig base) {
 LoopResult RunOpenLoop(Plant& plant, const Scenario& scenario, const OpenLoopSetup& setup, const LoopOptions& options,
                        RecordSink& sink) {
   OpenLoopController controller(scenario);
-  EstimatorConfig ec = setup.estimator;
-  ec.friction_model = controller.uses_friction_model();
-  SpeedEstimator estimator(setup.plant, ec);
-  Supervisor supervisor(OpenLoopSupervisor(setup.supervisor), CommandLimits(setup.plant), setup.plant.ts);
-  LoopOptions lo = options;
-  lo.ts = setup.plant.ts;
-  return RunLoop(plant, estimator, controller, supervisor, scenario, lo, sink);
+  ClosedLoop loop(setup.plant, setup.estimator, OpenLoopSupervisor(setup.supervisor), controller);
+  return loop.Run(plant, scenario, options, sink);
 }
 
 }  // namespace rigmpc

@@ -3,6 +3,7 @@
 // dropped as stale instead of being fused a second time.
 #include <gtest/gtest.h>
 
+#include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
@@ -39,18 +40,15 @@ long StaleAfterRun(const std::vector<long>& repeat_at) {
   RigEmulator emu(setup.emulator, setup.plant.ts);
   RepeatingPlant plant(emu, repeat_at);
   auto controller = MakeController("mpc", rig);
-  EstimatorConfig ec = setup.estimator;
-  ec.friction_model = controller->uses_friction_model();
-  SpeedEstimator estimator(setup.plant, ec);
-  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+  ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, *controller);
   LoopOptions opt;
   opt.clock = ClockMode::kFast;
   opt.ts = setup.plant.ts;
   const Scenario sc = LoadScenario(dir + "/config/scenarios/steps_small.yaml");
   VectorSink sink(4000);
-  const LoopResult r = RunLoop(plant, estimator, *controller, supervisor, sc, opt, sink);
+  const LoopResult r = loop.Run(plant, sc, opt, sink);
   EXPECT_EQ(r.reason, StopReason::kScenarioEnd) << r.message;
-  return estimator.stale();
+  return loop.estimator().stale();
 }
 
 TEST(RunLoopSampleTime, RepeatedSamplesAreDroppedAsStale) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 #include "rigmpc/io/fault_plant.hpp"
@@ -47,13 +48,9 @@ inline FaultRunResult RunWithFaults(const FaultRig& rig, Controller& controller,
   fo.seed = seed;
   fo.dead_zone = {setup.plant.motors[0].dead_zone, setup.plant.motors[1].dead_zone};
   FaultPlant plant(inner, scenario.faults, fo);
-  EstimatorConfig est = setup.estimator;
-  est.friction_model = controller.uses_friction_model();
-  SpeedEstimator estimator(setup.plant, est);
-  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+  ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, controller);
   LoopOptions opt;
   opt.clock = ClockMode::kFast;
-  opt.ts = setup.plant.ts;
   opt.truth = &emulator;
   opt.status = status;
   VectorSink sink(static_cast<std::size_t>(scenario.Ticks(setup.plant.ts)) + 1000);
@@ -68,7 +65,7 @@ inline FaultRunResult RunWithFaults(const FaultRig& rig, Controller& controller,
   tee.a = &sink;
   tee.b = extra_sink;
   FaultRunResult out;
-  out.loop = RunLoop(plant, estimator, controller, supervisor, scenario, opt, tee);
+  out.loop = loop.Run(plant, scenario, opt, tee);
   out.records = sink.records();
   out.dropped = sink.dropped();
   for (int i = 0; i < kFaultKinds; ++i) out.active[static_cast<std::size_t>(i)] = plant.active_ticks(static_cast<FaultKind>(i));

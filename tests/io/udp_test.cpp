@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "plant_factory.hpp"
+#include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/run_loop.hpp"
@@ -170,16 +171,13 @@ struct LoopRun {
 
 LoopRun RunOver(Plant& plant, const SimulationSetup& s, const Scenario& sc, ClockMode clock) {
   test::TestController controller;
-  EstimatorConfig ec = s.estimator;
-  ec.friction_model = controller.uses_friction_model();
-  SpeedEstimator estimator(s.plant, ec);
-  Supervisor supervisor(s.supervisor, CommandLimits(s.plant), s.plant.ts);
+  ClosedLoop loop(s.plant, s.estimator, s.supervisor, controller);
   LoopOptions opt;
   opt.clock = clock;
   opt.ts = s.plant.ts;
   VectorSink sink(static_cast<std::size_t>(sc.Ticks(s.plant.ts)) + 1000);
   LoopRun run;
-  run.result = RunLoop(plant, estimator, controller, supervisor, sc, opt, sink);
+  run.result = loop.Run(plant, sc, opt, sink);
   run.records = sink.records();
   return run;
 }

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <new>
 
+#include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/open_loop.hpp"
@@ -106,10 +107,7 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     std::unique_ptr<Controller> controller = MakeController(name, rig);
     RigEmulator emulator(setup.emulator, setup.plant.ts);
     EmulatorPlant plant(emulator);
-    EstimatorConfig ec = setup.estimator;
-    ec.friction_model = controller->uses_friction_model();
-    SpeedEstimator estimator(setup.plant, ec);
-    Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+    ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, *controller);
     const std::string log = ::testing::TempDir() + "/hot_path_" + name + ".csv";
     RunLogger logger(log);
     CountingWindow window(100, 10100);
@@ -119,7 +117,7 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     opt.status = &window;
     opt.truth = &emulator;
     g_allocations = 0;
-    const LoopResult result = RunLoop(plant, estimator, *controller, supervisor, LongScenario(), opt, logger);
+    const LoopResult result = loop.Run(plant, LongScenario(), opt, logger);
     t_counting = false;
     logger.Close();
     EXPECT_EQ(result.reason, StopReason::kScenarioEnd) << name << ": " << result.message;

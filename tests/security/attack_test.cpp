@@ -20,6 +20,7 @@
 #include <sstream>
 #include <thread>
 
+#include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/bench/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/run_loop.hpp"
@@ -181,10 +182,7 @@ TEST(UdpAttack, DuringARunForgedFramesChangeNothing) {
   CanProtocolPlant plant(std::make_unique<UdpTransport>(Loopback(p.controller), Loopback(p.rig)), io, setup.plant.ts,
                          io.lockstep_reply_timeout);
   std::unique_ptr<Controller> controller = MakeController("mpc", rig);
-  EstimatorConfig ec = setup.estimator;
-  ec.friction_model = controller->uses_friction_model();
-  SpeedEstimator estimator(setup.plant, ec);
-  Supervisor supervisor(setup.supervisor, CommandLimits(setup.plant), setup.plant.ts);
+  ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, *controller);
   const Scenario sc = ParseScenario(
       YamlNode::LoadString("duration: 2.0\nreference:\n  - {t: 0.0, hold: 0.0}\n  - {t: 0.1, hold: 3.0}\n", "r3.yaml"),
       "r3");
@@ -196,7 +194,7 @@ TEST(UdpAttack, DuringARunForgedFramesChangeNothing) {
   std::atomic<bool> stop{false};
   std::atomic<long> sent{0};
   std::thread attacker([&] { Flood(p, io, stop, sent); });
-  const LoopResult result = RunLoop(plant, estimator, *controller, supervisor, sc, opt, sink);
+  const LoopResult result = loop.Run(plant, sc, opt, sink);
   stop = true;
   attacker.join();
   emu.Kill(SIGTERM);

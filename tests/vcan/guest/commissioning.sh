@@ -13,23 +13,27 @@ share=$3
 work=/tmp/commissioning
 mkdir -p "$work"
 fails=0
+# The shipped config with a lockstep reply timeout for qemu's software CPU on a loaded host (the
+# shipped 20 ms suits a real bus, not a guest that may stall for longer).
+sed 's/^\(  lockstep_reply_timeout:\) [0-9.]*/\1 0.5/' "$share/rig.yaml" > "$share/rig_vcan.yaml"
+grep -q 'lockstep_reply_timeout: 0.5' "$share/rig_vcan.yaml" || { echo "RIGMPC-VCAN: FAIL no lockstep_reply_timeout in rig.yaml"; exit 1; }
 ok() { echo "RIGMPC-VCAN: ok   $*"; }
 fail() { echo "RIGMPC-VCAN: FAIL $*"; fails=$((fails + 1)); }
 tail_of() { echo "RIGMPC-VCAN: --- $1"; tail -n "${2:-15}" "$1" | sed 's/^/RIGMPC-VCAN: | /'; }
 
 rigmpc emulate --plant "$rig_plant" --clock lockstep --config "$share/plants/perturbed.yaml" \
-  --rig-config "$share/rig.yaml" --idle-exit 20 > "$work/emulate.log" 2>&1 &
+  --rig-config "$share/rig_vcan.yaml" --idle-exit 20 > "$work/emulate.log" 2>&1 &
 node=$!
 sleep 1
 link="--plant $iface --clock lockstep"
 
-if rigmpc check $link --config "$share/rig.yaml" > "$work/check.log" 2>&1; then
+if rigmpc check $link --config "$share/rig_vcan.yaml" > "$work/check.log" 2>&1; then
   ok "rigmpc check over $iface: $(grep 'check:' "$work/check.log" | tail -n 1)"
 else
   fail "rigmpc check over $iface"; tail_of "$work/check.log" 30
 fi
 
-if rigmpc identify $link --experiment step --config "$share/rig.yaml" --json "$work/can.json" \
+if rigmpc identify $link --experiment step --config "$share/rig_vcan.yaml" --json "$work/can.json" \
      --write "$work/rig.yaml" --out "$work/logs" > "$work/identify.log" 2>&1; then
   ok "rigmpc identify --plant $iface --experiment step --write"
 else
