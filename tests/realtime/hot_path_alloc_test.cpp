@@ -80,7 +80,7 @@ class CountingWindow final : public StatusListener {
   long ticks_{};
 };
 
-Scenario LongScenario() {
+[[maybe_unused]] Scenario LongScenario() {  // unused where the sanitizers own malloc
   // 60 s: steps across the range, brake steps, a 4 Hz sine, repeated.
   std::string yaml = "duration: 60.0\nreference:\n  - {t: 0.0, hold: 0.0}\n";
   std::string brake = "brake:\n  - {t: 0.0, hold: 0.0}\n";
