@@ -3,7 +3,7 @@
 rigmpc_library(harness DEPS rigmpc_control rigmpc_io nlohmann_json::nlohmann_json)
 
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(bench_sources)
+if(bench_sources AND RIGMPC_BUILD_BENCHMARKS)
   rigmpc_all_libraries(libs)
   add_executable(rigmpc_bench ${bench_sources})
   target_compile_definitions(rigmpc_bench PRIVATE RIGMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
