@@ -141,21 +141,34 @@ TEST(CommissioningOverUdp, CheckIdentifyAndRunOnAPerturbedPlant) {
 }
 
 // The rig vanishes in the middle of an experiment: the supervisor's safe stop, exit 1, and the log so far.
-TEST(IdentifyOverUdp, TheRigGoneMidExperimentIsASafeStop) {
-  if (!std::filesystem::exists(RigmpcBinary())) GTEST_SKIP() << "no " << RigmpcBinary();
-  const std::string dir = ::testing::TempDir() + "/identify_rig_gone";
+// One identification over UDP whose rig is killed `after` the emulator started.
+ProcessResult IdentifyWithTheRigKilledAfter(const std::string& dir, std::chrono::milliseconds after) {
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
   const Ports p;
   EmulatorProcess emu({"--plant", p.rig_spec(), "--clock", "lockstep", "--config", kSource + "/config/emulator.yaml",
-                       "--rig-config", kSource + "/config/rig.yaml", "--idle-exit", "10"});
-  ASSERT_TRUE(emu.running());
-  std::this_thread::sleep_for(300ms);
+                       "--rig-config", kSource + "/config/rig.yaml", "--idle-exit", "10"},
+                      dir + "/emulate.err");
+  EXPECT_TRUE(EmulatorProcess::WaitForStart(dir + "/emulate.err", 20s)) << "rigmpc emulate did not start";
   std::thread killer([&] {
-    std::this_thread::sleep_for(400ms);  // the first experiment is under way (29 s of ticks take about 0.4 s)
+    std::this_thread::sleep_for(after);
     emu.Kill(SIGKILL);
   });
-  const ProcessResult r = RunRigmpc({"identify", "--plant", p.controller_spec(), "--clock", "lockstep", "--experiment",
-                                     "step", "--config", kSource + "/config/rig.yaml", "--out", dir});
+  ProcessResult r = RunRigmpc({"identify", "--plant", p.controller_spec(), "--clock", "lockstep", "--experiment", "step",
+                               "--config", kSource + "/config/rig.yaml", "--out", dir});
   killer.join();
+  return r;
+}
+
+TEST(IdentifyOverUdp, TheRigGoneMidExperimentIsASafeStop) {
+  if (!std::filesystem::exists(RigmpcBinary())) GTEST_SKIP() << "no " << RigmpcBinary();
+  // The first experiment (29 s of ticks) takes about 0.4 s; a slow start (a sanitizer build, a
+  // loaded machine) can put a kill at 0.4 s before the rig is up: then the kill comes later.
+  ProcessResult r;
+  for (const auto after : {400ms, 1200ms, 3000ms}) {
+    r = IdentifyWithTheRigKilledAfter(::testing::TempDir() + "/identify_rig_gone", after);
+    if (r.output.find("did not become operational") == std::string::npos) break;
+  }
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("runtime fault: step_G1"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("safe stop at t = "), std::string::npos) << r.output;

@@ -13,7 +13,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <thread>
 #include <vector>
@@ -103,6 +106,17 @@ class EmulatorProcess {
     }
   }
   bool running() const { return pid_ > 0; }
+  /// With a stderr_path: waits until the start line (printed once the node listens) is there.
+  static bool WaitForStart(const std::string& stderr_path, std::chrono::milliseconds timeout) {
+    const auto give_up = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < give_up) {
+      std::ifstream in(stderr_path);
+      const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      if (text.find("rig node") != std::string::npos) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
   void Kill(int sig = SIGKILL) {
     if (pid_ > 0) kill(pid_, sig);
   }
