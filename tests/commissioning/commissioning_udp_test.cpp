@@ -162,15 +162,15 @@ ProcessResult IdentifyWithTheRigKilledAfter(const std::string& dir, std::chrono:
 
 TEST(IdentifyOverUdp, TheRigGoneMidExperimentIsASafeStop) {
   if (!std::filesystem::exists(RigmpcBinary())) GTEST_SKIP() << "no " << RigmpcBinary();
-  // The first experiment (29 s of ticks) takes about 0.4 s; a slow start (a sanitizer build, a
-  // loaded machine) can put a kill at 0.4 s before the rig is up: then the kill comes later.
+  // An experiment (29 s of ticks) takes about 0.4 s; a slow start (a sanitizer build, a loaded
+  // machine) or the gap between two experiments can take a kill instead: then it is tried later.
   ProcessResult r;
-  for (const auto after : {400ms, 1200ms, 3000ms}) {
+  for (const auto after : {300ms, 500ms, 700ms, 900ms, 1200ms}) {
     r = IdentifyWithTheRigKilledAfter(::testing::TempDir() + "/identify_rig_gone", after);
-    if (r.output.find("did not become operational") == std::string::npos) break;
+    if (r.output.find("runtime fault: step_G") != std::string::npos) break;
   }
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find("runtime fault: step_G1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("runtime fault: step_G"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("safe stop at t = "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("measurement lost"), std::string::npos) << r.output;
 }
