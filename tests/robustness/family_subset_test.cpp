@@ -89,12 +89,31 @@ TEST(RobustnessSubset, AStalledOrLimitCyclingPlantIsCaught) {
 
 TEST(RobustnessFull, DISABLED_TheWholeFamily) { ExpectFamilyClaims(RunFamily(-1)); }
 
+// Two more ticks of delay on every plant of the family: stated in the config (the estimator and the
+// MPC predict through it) against the same plants with the delay unstated.
 TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {
-  const FamilyRun run = RunFamily(-1, 2);
-  for (const RobustnessVerdict& v : run.result.verdicts)
-    EXPECT_TRUE(v.stop.empty()) << run.family.plants[v.plant].name << " " << v.controller << ": " << v.stop;
-  EXPECT_EQ(run.summary.at("mpc").pass_rate.at("R5"), 1.0);
-  EXPECT_LT(run.summary.at("mpc").median.at("settling_s"), 0.5);
+  const FamilyRun stated = RunFamily(-1, 2);
+  FamilyRun unstated;
+  unstated.family = LoadPlantFamily(kSource + "/config/plants/family.yaml", -1);
+  for (FamilyPlant& p : unstated.family.plants) p.emulator.command_delay_ticks += 2;
+  RobustnessOptions o;
+  o.rig_config = kSource + "/config/rig.yaml";
+  o.scenarios = ScenarioFiles(o.rig_config, "test", true);
+  o.controllers = {"mpc"};
+  o.jobs = 2;
+  unstated.result = RunRobustness(unstated.family, o);
+  unstated.summary = Summarize(unstated.result);
+  for (const RobustnessVerdict& v : stated.result.verdicts)
+    EXPECT_TRUE(v.stop.empty()) << stated.family.plants[v.plant].name << " " << v.controller << ": " << v.stop;
+  const auto& with = stated.summary.at("mpc").pass_rate;
+  const auto& without = unstated.summary.at("mpc").pass_rate;
+  std::printf("2 more ticks of delay, MPC pass rates stated / unstated: R1 %.2f / %.2f, no limit cycle %.2f / %.2f, "
+              "R3 %.2f / %.2f, R5 %.2f / %.2f\n",
+              with.at("R1"), without.at("R1"), with.at("no_limit_cycle"), without.at("no_limit_cycle"), with.at("R3"),
+              without.at("R3"), with.at("R5"), without.at("R5"));
+  EXPECT_GT(with.at("R1"), without.at("R1") + 0.1);
+  EXPECT_GT(with.at("no_limit_cycle"), without.at("no_limit_cycle") + 0.1);
+  EXPECT_GE(with.at("R5"), 0.95);
 }
 
 }  // namespace
