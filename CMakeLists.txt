@@ -61,13 +61,13 @@ endif()
 include(cmake/RigmpcLibrary.cmake)
 
 # One library per folder, in dependency order (docs/design.md, "Layout"), once a folder holds code.
-foreach(area model estimator mpc io control console)
+foreach(area model estimator mpc io control console harness)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()
 endforeach()
 
-# bench/ holds the closed-loop harness library (used by app and tests) and the benchmarks.
+# bench/ holds the Google Benchmark suites.
 add_subdirectory(bench)
 add_subdirectory(app)
 add_subdirectory(tools)

@@ -12,8 +12,8 @@
 #include "config_search.hpp"
 #include "json_out.hpp"
 #include "plotting.hpp"
-#include "rigmpc/bench/qp_sequence.hpp"
-#include "rigmpc/bench/scenario_files.hpp"
+#include "rigmpc/harness/qp_sequence.hpp"
+#include "rigmpc/harness/scenario_files.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/mpc/qp_solver.hpp"
 

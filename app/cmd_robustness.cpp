@@ -16,8 +16,8 @@
 #include "metrics_json.hpp"
 #include "plotting.hpp"
 #include "progress.hpp"
-#include "rigmpc/bench/robustness.hpp"
-#include "rigmpc/bench/scenario_files.hpp"
+#include "rigmpc/harness/robustness.hpp"
+#include "rigmpc/harness/scenario_files.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 
 namespace rigmpc::app {

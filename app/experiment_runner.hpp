@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/run_loop.hpp"
 #include "rigmpc/model/identify_log.hpp"
 #include "rigmpc/model/rig_config.hpp"

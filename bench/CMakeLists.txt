@@ -1,7 +1,4 @@
-# The closed-loop harness (a library: app and tests use it) and all benchmarks in one Google
-# Benchmark executable; run with --benchmark_format=json.
-rigmpc_library(harness DEPS rigmpc_control rigmpc_io nlohmann_json::nlohmann_json)
-
+# All benchmarks in one Google Benchmark executable; run with --benchmark_format=json.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(bench_sources AND RIGMPC_BUILD_BENCHMARKS)
   rigmpc_all_libraries(libs)

@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "rigmpc/bench/percentile.hpp"
-#include "rigmpc/bench/qp_sequence.hpp"
-#include "rigmpc/bench/scenario_files.hpp"
+#include "rigmpc/harness/percentile.hpp"
+#include "rigmpc/harness/qp_sequence.hpp"
+#include "rigmpc/harness/scenario_files.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/mpc/qp_dense.hpp"
 #include "rigmpc/mpc/qp_ipopt.hpp"

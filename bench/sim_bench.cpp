@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/model/scenario.hpp"

@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "rigmpc/bench/percentile.hpp"
+#include "rigmpc/harness/percentile.hpp"
 #include "rigmpc/model/plant_config.hpp"
 #include "rigmpc/mpc/condensed_mpc.hpp"
 #include "rigmpc/mpc/sparse_mpc.hpp"

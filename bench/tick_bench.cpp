@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "rigmpc/bench/closed_loop.hpp"
-#include "rigmpc/bench/percentile.hpp"
-#include "rigmpc/bench/scenario_files.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
+#include "rigmpc/harness/percentile.hpp"
+#include "rigmpc/harness/scenario_files.hpp"
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/model/scenario.hpp"

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "plant_yaml.hpp"
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/open_loop.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 #include "rigmpc/model/identify_experiment.hpp"

@@ -17,7 +17,7 @@
 #include <thread>
 #include <vector>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/console/console_feed.hpp"
 #include "rigmpc/console/console_server.hpp"
 #include "rigmpc/control/controller_factory.hpp"

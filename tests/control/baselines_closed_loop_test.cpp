@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
 #include "rigmpc/control/pi.hpp"

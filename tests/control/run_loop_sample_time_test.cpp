@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "rigmpc/control/closed_loop.hpp"
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 

@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/open_loop.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 #include "rigmpc/model/emulator.hpp"

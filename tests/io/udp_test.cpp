@@ -8,7 +8,7 @@
 
 #include "plant_factory.hpp"
 #include "rigmpc/control/closed_loop.hpp"
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/run_loop.hpp"
 #include "rigmpc/io/can_plant.hpp"

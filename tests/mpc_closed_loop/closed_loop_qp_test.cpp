@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "rigmpc/bench/qp_sequence.hpp"
+#include "rigmpc/harness/qp_sequence.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/mpc/qp_dense.hpp"
 #include "rigmpc/mpc/qp_kkt.hpp"

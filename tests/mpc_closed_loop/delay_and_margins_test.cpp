@@ -6,7 +6,7 @@
 #include <cmath>
 #include <deque>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/loop_margins.hpp"
 #include "rigmpc/control/metrics.hpp"
 #include "rigmpc/control/mpc_controller.hpp"

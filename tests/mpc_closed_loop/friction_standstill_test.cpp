@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/model/rig_config.hpp"
 

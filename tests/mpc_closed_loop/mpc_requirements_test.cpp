@@ -10,7 +10,7 @@
 #include <string>
 #include <tuple>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/metrics.hpp"
 #include "rigmpc/control/mpc_controller.hpp"

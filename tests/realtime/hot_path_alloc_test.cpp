@@ -7,7 +7,7 @@
 #include <new>
 
 #include "rigmpc/control/closed_loop.hpp"
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/open_loop.hpp"
 #include "rigmpc/io/emulator_plant.hpp"

@@ -1,6 +1,6 @@
 // The closed-loop requirements on plants the controllers were not tuned for: the MPC, the PI and the
 // LQI with the shipped config/rig.yaml on the corner plants and the first samples of
-// config/plants/family.yaml (bench/robustness.hpp). The full family runs under the CTest label
+// config/plants/family.yaml (harness/robustness.hpp). The full family runs under the CTest label
 // robustness_full (RobustnessFull.*).
 #include <gtest/gtest.h>
 
@@ -9,8 +9,8 @@
 #include <map>
 #include <string>
 
-#include "rigmpc/bench/robustness.hpp"
-#include "rigmpc/bench/scenario_files.hpp"
+#include "rigmpc/harness/robustness.hpp"
+#include "rigmpc/harness/scenario_files.hpp"
 
 namespace rigmpc {
 namespace {

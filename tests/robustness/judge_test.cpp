@@ -1,9 +1,9 @@
-// The robustness verdicts against the requirement bounds (bench/robustness.hpp: Judge, Summarize).
+// The robustness verdicts against the requirement bounds (harness/robustness.hpp: Judge, Summarize).
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "rigmpc/bench/robustness.hpp"
+#include "rigmpc/harness/robustness.hpp"
 
 namespace rigmpc {
 namespace {

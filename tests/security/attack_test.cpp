@@ -21,7 +21,7 @@
 #include <thread>
 
 #include "rigmpc/control/closed_loop.hpp"
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/run_loop.hpp"
 #include "rigmpc/io/can_plant.hpp"

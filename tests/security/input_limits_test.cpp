@@ -9,7 +9,7 @@
 #include <chrono>
 #include <fstream>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/model/hard_limits.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/model/scenario.hpp"

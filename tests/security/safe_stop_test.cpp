@@ -10,7 +10,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 #include "rigmpc/io/fault_plant.hpp"

@@ -12,7 +12,7 @@
 #include "rigmpc/mpc/mpc_config.hpp"
 #include "rigmpc/mpc/qp_problem.hpp"
 #include "rigmpc/mpc/qp_solver.hpp"
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 
 namespace rigmpc {
 

@@ -1,4 +1,4 @@
-#include "rigmpc/bench/qp_sequence.hpp"
+#include "rigmpc/harness/qp_sequence.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -9,7 +9,7 @@
 #include <limits>
 #include <map>
 
-#include "rigmpc/bench/percentile.hpp"
+#include "rigmpc/harness/percentile.hpp"
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/model/yaml_node.hpp"
 #include "rigmpc/mpc/qp_dense.hpp"

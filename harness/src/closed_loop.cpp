@@ -1,4 +1,4 @@
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 
 #include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"

@@ -1,4 +1,4 @@
-#include "rigmpc/bench/robustness.hpp"
+#include "rigmpc/harness/robustness.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <mutex>
 #include <thread>
 
-#include "rigmpc/bench/closed_loop.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
 #include "rigmpc/control/time_optimal.hpp"
 
