@@ -151,36 +151,38 @@ void ConsoleServer::Routes() {
         [&st](bool) { st.streams.fetch_sub(1); });
   });
 
-  s.Post("/api/setpoint", [this, may_change](const httplib::Request& req, httplib::Response& res) {
-    nlohmann::json body;
+  // A POST that sets one mailbox field: the token and run checks, the body, then `apply` (which
+  // reads and checks its field, or answers 400 and returns false).
+  auto post = [this, may_change, &s](const char* path, auto apply) {
+    s.Post(path, [this, may_change, apply](const httplib::Request& req, httplib::Response& res) {
+      nlohmann::json body;
+      if (!may_change(req, res) || !ParseBody(req, res, body) || !apply(body, res)) return Count(res);
+      res.set_content(R"({"ok":true})", "application/json");
+    });
+  };
+  post("/api/setpoint", [this](const nlohmann::json& body, httplib::Response& res) {
     double r = 0.0;
-    if (!may_change(req, res) || !ParseBody(req, res, body) ||
-        !ReadNumber(body, "r", -input_->speed_limit, input_->speed_limit, res, r))
-      return Count(res);
+    if (!ReadNumber(body, "r", -input_->speed_limit, input_->speed_limit, res, r)) return false;
     input_->setpoint.store(r);
-    res.set_content(R"({"ok":true})", "application/json");
+    return true;
   });
-  s.Post("/api/brake", [this, may_change](const httplib::Request& req, httplib::Response& res) {
-    nlohmann::json body;
+  post("/api/brake", [this](const nlohmann::json& body, httplib::Response& res) {
     double b = 0.0;
-    if (!may_change(req, res) || !ParseBody(req, res, body) || !ReadNumber(body, "brake", 0.0, input_->brake_limit, res, b))
-      return Count(res);
+    if (!ReadNumber(body, "brake", 0.0, input_->brake_limit, res, b)) return false;
     input_->brake.store(b);
-    res.set_content(R"({"ok":true})", "application/json");
+    return true;
   });
-  s.Post("/api/mode", [this, may_change](const httplib::Request& req, httplib::Response& res) {
-    nlohmann::json body;
+  post("/api/mode", [this](const nlohmann::json& body, httplib::Response& res) {
     bool manual = false;
-    if (!may_change(req, res) || !ParseBody(req, res, body) || !ReadBool(body, "manual", res, manual)) return Count(res);
+    if (!ReadBool(body, "manual", res, manual)) return false;
     input_->manual.store(manual);
-    res.set_content(R"({"ok":true})", "application/json");
+    return true;
   });
-  s.Post("/api/pause", [this, may_change](const httplib::Request& req, httplib::Response& res) {
-    nlohmann::json body;
+  post("/api/pause", [this](const nlohmann::json& body, httplib::Response& res) {
     bool paused = false;
-    if (!may_change(req, res) || !ParseBody(req, res, body) || !ReadBool(body, "paused", res, paused)) return Count(res);
+    if (!ReadBool(body, "paused", res, paused)) return false;
     input_->paused.store(paused);
-    res.set_content(R"({"ok":true})", "application/json");
+    return true;
   });
   // The stop needs no token and works after the end too: stopping is always safe.
   s.Post("/api/stop", [this](const httplib::Request&, httplib::Response& res) {
