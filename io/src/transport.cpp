@@ -15,6 +15,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace rigmpc {
@@ -31,15 +32,35 @@ std::int64_t RealtimeNs() noexcept {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-// The kernel stamps packets on CLOCK_REALTIME; the loop works on CLOCK_MONOTONIC.
+// CLOCK_MONOTONIC minus CLOCK_REALTIME. The realtime read is bracketed by two monotonic reads so
+// that a preemption between them cannot shift the offset: the narrowest of three brackets wins.
+std::int64_t MonotonicMinusRealtimeNs() noexcept {
+  std::int64_t best_width = std::numeric_limits<std::int64_t>::max();
+  std::int64_t offset = 0;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const std::int64_t before = MonotonicNs();
+    const std::int64_t real = RealtimeNs();
+    const std::int64_t after = MonotonicNs();
+    if (after - before < best_width) {
+      best_width = after - before;
+      offset = before + (after - before) / 2 - real;
+    }
+    if (best_width < 2'000) break;
+  }
+  return offset;
+}
+
+// The kernel stamps packets on CLOCK_REALTIME; the loop works on CLOCK_MONOTONIC. A stamp that
+// came out late is no trouble, one that came out early would make a reply look older than the
+// SYNC it answers: hence the bracketed offset and nanosecond stamps.
 std::int64_t ReceiveTimeNs(msghdr& msg) noexcept {
   const std::int64_t mono = MonotonicNs();
   for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_TIMESTAMP && c->cmsg_len >= CMSG_LEN(sizeof(timeval))) {
-      timeval tv{};
-      std::memcpy(&tv, CMSG_DATA(c), sizeof(tv));
-      const std::int64_t real_ns = static_cast<std::int64_t>(tv.tv_sec) * 1'000'000'000 + tv.tv_usec * 1000;
-      const std::int64_t rx = real_ns + (mono - RealtimeNs());
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+      const std::int64_t real_ns = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+      const std::int64_t rx = real_ns + MonotonicMinusRealtimeNs();
       return rx <= mono ? rx : mono;
     }
   }
@@ -64,7 +85,7 @@ std::string Errno(int e) { return std::strerror(e); }
 
 void SetTimestamping(int fd) noexcept {
   const int on = 1;
-  setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof(on));
+  setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof(on));
 }
 
 }  // namespace
@@ -153,7 +174,7 @@ ReceiveStatus UdpTransport::Receive(CanFrame& f, std::int64_t deadline_ns, std::
   if (fd_ < 0) return ReceiveStatus::kError;
   for (;;) {
     std::uint8_t buf[64];
-    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timeval))];
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
     sockaddr_in from{};
     iovec iov{buf, sizeof(buf)};
     msghdr msg{};
@@ -277,7 +298,7 @@ ReceiveStatus SocketCanTransport::Receive(CanFrame& f, std::int64_t deadline_ns,
   if (fd_ < 0) return ReceiveStatus::kError;
   for (;;) {
     can_frame cf{};
-    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timeval)) + 64];
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec)) + 64];
     iovec iov{&cf, sizeof(cf)};
     msghdr msg{};
     msg.msg_iov = &iov;

@@ -123,8 +123,7 @@ TEST(CheckWiringProcess, EmulateWithAReversedMotorFailsTheCheck) {
                        kSource + "/config/plants/wiring/motor1_reversed.yaml", "--config",
                        kSource + "/config/emulator.yaml", "--rig-config", kSource + "/config/rig.yaml", "--idle-exit",
                        "10"});
-  ASSERT_TRUE(emu.running());
-  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(emu.WaitUntilListening()) << "rigmpc emulate did not start";
   const ProcessResult r = RunRigmpc({"check", "--plant", p.controller_spec(), "--clock", "lockstep", "--config",
                                      kSource + "/config/rig.yaml"});
   EXPECT_EQ(r.status, 1) << r.output;

@@ -70,8 +70,7 @@ TEST(CommissioningOverUdp, CheckIdentifyAndRunOnAPerturbedPlant) {
   const Ports p;
   EmulatorProcess emu({"--plant", p.rig_spec(), "--clock", "lockstep", "--config", kPerturbed, "--rig-config",
                        kSource + "/config/rig.yaml", "--idle-exit", "15"});
-  ASSERT_TRUE(emu.running());
-  std::this_thread::sleep_for(300ms);  // let it bind
+  ASSERT_TRUE(emu.WaitUntilListening()) << "rigmpc emulate did not start";
   const std::vector<std::string> link = {"--plant", p.controller_spec(), "--clock", "lockstep"};
   auto with = [&](std::vector<std::string> args) {
     args.insert(args.end(), link.begin(), link.end());
@@ -149,7 +148,7 @@ ProcessResult IdentifyWithTheRigKilledAfter(const std::string& dir, std::chrono:
   EmulatorProcess emu({"--plant", p.rig_spec(), "--clock", "lockstep", "--config", kSource + "/config/emulator.yaml",
                        "--rig-config", kSource + "/config/rig.yaml", "--idle-exit", "10"},
                       dir + "/emulate.err");
-  EXPECT_TRUE(EmulatorProcess::WaitForStart(dir + "/emulate.err", 20s)) << "rigmpc emulate did not start";
+  EXPECT_TRUE(emu.WaitUntilListening()) << "rigmpc emulate did not start";
   std::thread killer([&] {
     std::this_thread::sleep_for(after);
     emu.Kill(SIGKILL);

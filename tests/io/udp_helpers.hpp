@@ -81,38 +81,49 @@ class NodeThread {
 
 inline std::string RigmpcBinary() { return std::string(RIGMPC_BINARY_DIR) + "/app/rigmpc"; }
 
-/// `rigmpc emulate` as a child process; with `stderr_path` its start and exit lines go there
-/// (otherwise --quiet).
+/// `rigmpc emulate` as a child process. Its start and exit lines go to `stderr_path`, or to a file of
+/// its own in the temporary directory; `WaitUntilListening` returns once the node has bound its socket.
 class EmulatorProcess {
  public:
-  explicit EmulatorProcess(const std::vector<std::string>& extra_args, const std::string& stderr_path = "") {
+  explicit EmulatorProcess(const std::vector<std::string>& extra_args, const std::string& stderr_path = "")
+      : stderr_path_(stderr_path.empty() ? OwnStderrPath() : stderr_path), owns_stderr_(stderr_path.empty()) {
     std::vector<std::string> args = {RigmpcBinary(), "emulate"};
-    if (stderr_path.empty()) args.push_back("--quiet");
     args.insert(args.end(), extra_args.begin(), extra_args.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
-    if (!stderr_path.empty())
-      posix_spawn_file_actions_addopen(&actions, 2, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, stderr_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&actions);
   }
+  EmulatorProcess(EmulatorProcess&& o) noexcept
+      : stderr_path_(std::move(o.stderr_path_)), owns_stderr_(o.owns_stderr_), pid_(o.pid_) {
+    o.pid_ = -1;
+    o.owns_stderr_ = false;
+  }
+  EmulatorProcess(const EmulatorProcess&) = delete;
+  EmulatorProcess& operator=(const EmulatorProcess&) = delete;
+  EmulatorProcess& operator=(EmulatorProcess&&) = delete;
   ~EmulatorProcess() {
     if (pid_ > 0) {
       kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
     }
+    if (owns_stderr_) std::filesystem::remove(stderr_path_);
   }
   bool running() const { return pid_ > 0; }
-  /// With a stderr_path: waits until the start line (printed once the node listens) is there.
-  static bool WaitForStart(const std::string& stderr_path, std::chrono::milliseconds timeout) {
+  /// Waits until the start line (printed once the node listens) is there. A start on a loaded
+  /// machine can take seconds; a process that exits first fails at once.
+  bool WaitUntilListening(std::chrono::milliseconds timeout = std::chrono::seconds(20)) {
     const auto give_up = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < give_up) {
-      std::ifstream in(stderr_path);
-      const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      if (text.find("rig node") != std::string::npos) return true;
+      if (StartLineIn(stderr_path_)) return true;
+      if (pid_ <= 0 || waitpid(pid_, nullptr, WNOHANG) == pid_) {
+        pid_ = -1;
+        return false;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     return false;
@@ -130,6 +141,20 @@ class EmulatorProcess {
   }
 
  private:
+  static bool StartLineIn(const std::string& path) {
+    std::ifstream in(path);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return text.find("rig node") != std::string::npos;
+  }
+  static std::string OwnStderrPath() {
+    static std::atomic<int> serial{0};
+    return (std::filesystem::temp_directory_path() /
+            ("rigmpc_emulate_" + std::to_string(getpid()) + "_" + std::to_string(serial++) + ".err"))
+        .string();
+  }
+
+  std::string stderr_path_;
+  bool owns_stderr_;
   pid_t pid_{-1};
 };
 

@@ -283,8 +283,7 @@ TEST(UdpProcess, EmulateKilledMidRunStopsWithinBridgeTicks) {
   const Ports p;
   EmulatorProcess emu({"--plant", p.rig_spec(), "--config", kSource + "/config/emulator.yaml", "--rig-config",
                        kSource + "/config/rig.yaml", "--idle-exit", "20"});
-  ASSERT_TRUE(emu.running());
-  std::this_thread::sleep_for(300ms);  // let it bind
+  ASSERT_TRUE(emu.WaitUntilListening()) << "rigmpc emulate did not start";
   auto plant_ptr = MakePlant(p.controller_spec(), rig, nullptr, ClockMode::kLockstep);
   auto* plant = dynamic_cast<CanProtocolPlant*>(plant_ptr.get());
   ASSERT_NE(plant, nullptr);
@@ -340,8 +339,7 @@ TEST(UdpProcess, ControllerGoneEmulateReportsZeroedMotorsWithin300ms) {
   const Ports p;
   EmulatorProcess emu({"--plant", p.rig_spec(), "--clock", "realtime", "--config",
                        kSource + "/config/emulator.yaml", "--rig-config", kSource + "/config/rig.yaml"});
-  ASSERT_TRUE(emu.running());
-  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(emu.WaitUntilListening()) << "rigmpc emulate did not start";
   auto plant = ControllerPlant(p, io, 0.003);
   plant->Start();
   for (long k = 0; k < 60; ++k) {
@@ -387,7 +385,7 @@ TEST(UdpLatency, SyncToSensorsRoundTrip) {
     proc = std::make_unique<EmulatorProcess>(std::vector<std::string>{
         "--plant", p.rig_spec(), "--config", kSource + "/config/emulator.yaml", "--rig-config",
         kSource + "/config/rig.yaml", "--idle-exit", "20"});
-    std::this_thread::sleep_for(300ms);
+    ASSERT_TRUE(proc->WaitUntilListening()) << "rigmpc emulate did not start";
   } else {
     emu = std::make_unique<RigEmulator>(s.emulator, s.plant.ts);
     node = std::make_unique<NodeThread>(*emu, p, io);
@@ -401,7 +399,9 @@ TEST(UdpLatency, SyncToSensorsRoundTrip) {
   rtt_us.reserve(kN);
   for (long k = 0; k < kN; ++k) {
     const PlantSample smp = plant->Read(k);
-    ASSERT_EQ(smp.status, SampleStatus::kFresh);
+    ASSERT_EQ(smp.status, SampleStatus::kFresh)
+        << "tick " << k << ": " << plant->stats().early_replies << " replies stamped before their SYNC, "
+        << plant->stats().stale_replies << " stale";
     rtt_us.push_back(static_cast<double>(smp.receive_ns - plant->last_sync_ns()) * 1e-3);
     plant->Write(k, RigCommand{0.0, 0.0, 0.0, true});
   }

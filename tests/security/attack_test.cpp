@@ -97,8 +97,7 @@ TEST(UdpAttack, WithNoControllerForgedFramesNeverStartTheRig) {
   const Ports p;
   const std::string log = TempPath("no_controller.txt");
   EmulatorProcess emu = StartEmulate(p, log);
-  ASSERT_TRUE(emu.running());
-  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(emu.WaitUntilListening()) << "rigmpc emulate did not start";
   // Listens where the rig node sends: what a controller at the configured address would hear.
   UdpTransport observer(Loopback(p.controller), Loopback(p.rig));
   observer.Open({});
@@ -176,8 +175,7 @@ TEST(UdpAttack, DuringARunForgedFramesChangeNothing) {
   const Ports p;
   const std::string log = TempPath("during_run.txt");
   EmulatorProcess emu = StartEmulate(p, log);
-  ASSERT_TRUE(emu.running());
-  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(emu.WaitUntilListening()) << "rigmpc emulate did not start";
 
   CanProtocolPlant plant(std::make_unique<UdpTransport>(Loopback(p.controller), Loopback(p.rig)), io, setup.plant.ts,
                          io.lockstep_reply_timeout);
