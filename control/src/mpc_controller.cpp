@@ -18,6 +18,10 @@ const MpcStep& MpcForm::Solve(double x0, double d, std::span<const double> r, co
   return std::visit([&](auto& m) -> const MpcStep& { return m.Solve(x0, d, r, v_prev); }, form_);
 }
 
+void MpcForm::set_input_range(int i, double lo, double hi) noexcept {
+  std::visit([=](auto& m) { m.set_input_range(i, lo, hi); }, form_);
+}
+
 int MpcForm::horizon() const noexcept {
   return std::visit([](const auto& m) { return m.horizon(); }, form_);
 }
@@ -55,22 +59,43 @@ double MpcController::PredictThroughDelay(double y_hat, double d) const noexcept
   return x;
 }
 
+double MpcController::Motion(const ControlInput& in) noexcept {
+  // Near rest the estimate's sign is noise, and a friction taken against it would push the shaft
+  // whichever way the noise points (positive feedback): there the friction opposes the motion that
+  // the end of the preview asks for, or none for a standstill.
+  constexpr double kRest = 3.0 * FrictionModel::kMotionSignBand;
+  if (std::abs(in.y_hat) >= kRest) return in.y_hat;
+  const double goal = in.preview.empty() ? in.r : in.preview.back();
+  return std::abs(goal) >= kRest ? std::copysign(kRest, goal) : 0.0;
+}
+
+void MpcController::ApplyShaftFraction(double f) noexcept {
+  friction_.set_shaft_fraction(f);
+  if (friction_.shaft_fraction() == shaft_fraction_ || !mpc_.config().friction_feedforward) return;
+  shaft_fraction_ = friction_.shaft_fraction();
+  for (int i = 0; i < 2; ++i) {
+    const auto [lo, hi] = friction_.EffectiveRange(i, limits_.u_min[i], limits_.u_max[i]);
+    mpc_.set_input_range(i, lo, hi);
+  }
+}
+
 ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
-  // With the friction on the shaft the QP works in commands and the friction joins the disturbance.
-  const double d = in.d_hat - (mpc_.config().friction_feedforward ? friction_.MotionFriction(in.y_hat) : 0.0);
-  const double x0 = delay_ > 0 ? PredictThroughDelay(in.y_hat, d) : in.y_hat;
-  const std::span<const double> preview =
-      in.preview.size() > static_cast<std::size_t>(delay_) ? in.preview.subspan(static_cast<std::size_t>(delay_))
-                                                          : in.preview;
-  const MpcStep& step = mpc_.Solve(x0, d, preview, last_v_);
-  last_step_ = &step;
-  // How much of the dead-zone inverse to apply: all of it unless the target is a standstill.
+  if (std::isfinite(in.shaft_fraction)) ApplyShaftFraction(in.shaft_fraction);
+  // How much of the friction compensation to apply: all of it unless the target is a standstill.
   double engage = 1.0;
   if (const double band = mpc_.config().friction_standstill_band; band > 0) {
     double reach = std::abs(in.y_hat);
     for (double r : in.preview) reach = std::max(reach, std::abs(r));
     engage = std::min(reach / band, 1.0);
   }
+  // The shaft's part of the friction joins the disturbance (the QP works in the blended map).
+  const double d = in.d_hat - (mpc_.config().friction_feedforward ? engage * friction_.MotionFriction(Motion(in)) : 0.0);
+  const double x0 = delay_ > 0 ? PredictThroughDelay(in.y_hat, d) : in.y_hat;
+  const std::span<const double> preview =
+      in.preview.size() > static_cast<std::size_t>(delay_) ? in.preview.subspan(static_cast<std::size_t>(delay_))
+                                                          : in.preview;
+  const MpcStep& step = mpc_.Solve(x0, d, preview, last_v_);
+  last_step_ = &step;
   // Motor 1's side: it changes once the push is past the band and the smoothing the other way, where
   // both sides' inverses are at the full dead zone.
   const MpcConfig& cfg = mpc_.config();

@@ -175,6 +175,7 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
       in.y = last_valid_y;
       in.y_hat = estimator.speed();
       in.d_hat = estimator.disturbance();
+      in.shaft_fraction = estimator.shaft_fraction();
       in.r = rec.r;
       in.preview = preview;
       in.u_prev[0] = command.u1;

@@ -30,6 +30,9 @@ void Validate(const EstimatorConfig& c) {
           "initial_disturbance_std must be > 0");
   Require(c.region_blend >= 0 && c.region_blend <= 1.0, "region_blend must be in [0, 1]");
   Require(c.input_uncertainty_std >= 0 && c.input_uncertainty_std <= 5.0, "input_uncertainty_std must be in [0, 5]");
+  Require(c.friction_structure_std >= 0 && c.friction_structure_std <= 1.0, "friction_structure_std must be in [0, 1]");
+  Require(c.friction_structure_process_std >= 0 && c.friction_structure_process_std <= 0.1,
+          "friction_structure_process_std must be in [0, 0.1]");
   const PositionFusionConfig& p = c.position;
   Require(p.counts_per_volt_second > 0 && std::isfinite(p.counts_per_volt_second),
           "position.counts_per_volt_second must be > 0");
@@ -119,6 +122,7 @@ SpeedEstimator::SpeedEstimator(const PlantConfig& plant, const EstimatorConfig& 
   P0_.setZero();
   P0_(kW, kW) = cfg_.initial_speed_std * cfg_.initial_speed_std;
   P0_(kD, kD) = cfg_.initial_disturbance_std * cfg_.initial_disturbance_std;
+  shaft_fraction_prior_ = friction_.shaft_fraction();
   Reset(0.0, 0.0);
 }
 
@@ -128,6 +132,23 @@ bool SpeedEstimator::InputUncertain(double u1, double u2, double v1, double v2) 
                         u2 >= u_hi_[1] - kAtLimit;
   const bool two_drives = cfg_.friction_model && v1 != 0.0 && v2 != 0.0;
   return at_limit || two_drives;
+}
+
+// A drive pushes against the rotation (outside the band where the rotation's sign is not known).
+bool SpeedEstimator::Braking(double u1, double u2, double w) const noexcept {
+  constexpr double kRotationBand = 3.0 * FrictionModel::kMotionSignBand;  // [V]
+  constexpr double kPush = 0.05;                                         // [V]
+  if (std::abs(w) < kRotationBand) return false;
+  const double against = w > 0 ? -1.0 : 1.0;
+  return u1 * against > kPush || u2 * against > kPush;
+}
+
+void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var) noexcept {
+  const double h = shaft_fraction_regressor_;
+  if (h == 0.0) return;
+  const double k = shaft_fraction_var_ * h / (h * h * shaft_fraction_var_ + innovation_var);
+  friction_.set_shaft_fraction(friction_.shaft_fraction() + k * innovation);
+  shaft_fraction_var_ = std::max(shaft_fraction_var_ - k * h * shaft_fraction_var_, 0.0);
 }
 
 double SpeedEstimator::BlendWeight(double w) const noexcept {
@@ -160,6 +181,9 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   missing_ = 0;
   stale_ = 0;
   position_rejected_ = 0;
+  friction_.set_shaft_fraction(shaft_fraction_prior_);
+  shaft_fraction_var_ = cfg_.friction_structure_std * cfg_.friction_structure_std;
+  shaft_fraction_regressor_ = 0.0;
 }
 
 double SpeedEstimator::speed_std() const noexcept { return std::sqrt(std::max(P_(kW, kW), 0.0)); }
@@ -197,8 +221,22 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const RegionData& pos = gains[0];
   const RegionData& neg = gains[1];
   const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
-  const Vec3 x_pred = A * x_ + (s * pos.Bu + (1.0 - s) * neg.Bu) * Eigen::Vector2d(v1, v2);
+  const Eigen::Matrix<double, 3, 2> Bu = s * pos.Bu + (1.0 - s) * neg.Bu;
+  const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
   const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);
+  shaft_fraction_regressor_ = 0.0;
+  if (cfg_.friction_model && cfg_.friction_structure_std > 0) {
+    const double p = cfg_.friction_structure_process_std;
+    shaft_fraction_var_ = std::min(shaft_fraction_var_ + p * p, cfg_.friction_structure_std * cfg_.friction_structure_std);
+    if (Braking(u1, u2, x_(kW))) {
+      const auto per_f = [&](int i, double u) {
+        return s * friction_.EffectivePerShaftFraction(i, u, Region::kPositive) +
+               (1.0 - s) * friction_.EffectivePerShaftFraction(i, u, Region::kNegative);
+      };
+      shaft_fraction_regressor_ = Bu(kW, 0) * (per_f(0, u1) - friction_.MotionFrictionPerShaftFraction(x_(kW))) +
+                                  Bu(kW, 1) * per_f(1, u2);
+    }
+  }
   x_ = x_pred;
   P_ = P_pred;
 
@@ -284,6 +322,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   } else {
     consecutive_bad_ = 0;
     reject_run_ = 0;
+    LearnShaftFraction(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
   }
 
   // 4. Measurement update: the steady-state gain when every channel passed, else the exact
@@ -326,7 +365,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
 EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
-               "initial_disturbance_std", "region_blend", "input_uncertainty_std", "position"});
+               "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
+               "friction_structure_process_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
   if (n.Has("speed_process_std")) c.speed_process_std = ReadNonNegative(n, "speed_process_std");
@@ -353,6 +393,9 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   if (n.Has("initial_disturbance_std")) c.initial_disturbance_std = ReadPositive(n, "initial_disturbance_std");
   c.region_blend = ReadInRange(n, "region_blend", 0.0, 1.0, c.region_blend);
   c.input_uncertainty_std = ReadInRange(n, "input_uncertainty_std", 0.0, 5.0, c.input_uncertainty_std);
+  c.friction_structure_std = ReadInRange(n, "friction_structure_std", 0.0, 1.0, c.friction_structure_std);
+  c.friction_structure_process_std =
+      ReadInRange(n, "friction_structure_process_std", 0.0, 0.1, c.friction_structure_process_std);
   if (const auto p = n.Optional("position")) {
     p->CheckKeys({"enabled", "counts_per_volt_second", "signs", "noise_counts"});
     if (const auto e = p->Optional("enabled")) c.position.enabled = e->AsBool();

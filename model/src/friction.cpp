@@ -29,16 +29,12 @@ std::pair<double, double> EffectiveCommandRange(const MotorConfig& motor, bool f
 }
 
 FrictionModel::FrictionModel(const PlantConfig& plant, double smoothing) : smoothing_(smoothing) {
-  if (plant.friction_on_shaft) {
-    // The drives are linear; the friction opposes the motion once (MotionFriction).
-    for (auto& m : maps_) m = {StaticInputMap::DeadZone(0.0), StaticInputMap::DeadZone(0.0)};
-    motion_friction_ = plant.motors[0].dead_zone;
-    return;
-  }
   for (std::size_t i = 0; i < 2; ++i) {
     maps_[i][0] = MakeStaticInputMap(plant.motors[i], +1);
     maps_[i][1] = MakeStaticInputMap(plant.motors[i], -1);
   }
+  shaft_friction_ = plant.motors[0].dead_zone;
+  shaft_fraction_ = plant.friction_on_shaft ? 1.0 : 0.0;
 }
 
 }  // namespace rigmpc

@@ -121,20 +121,7 @@ void CondensedMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out
 
   qp.lb.resize(n_);
   qp.ub.resize(n_);
-  for (int j = 0; j < N; ++j) {
-    const int k = j * stage_vars_;
-    qp.lb(k) = v_lo_[0];
-    qp.ub(k) = v_hi_[0];
-    if (stage_vars_ == 3) {
-      qp.lb(k + 1) = 0.0;
-      qp.ub(k + 1) = v_hi_[1];
-      qp.lb(k + 2) = 0.0;
-      qp.ub(k + 2) = -v_lo_[1];
-    } else {
-      qp.lb(k + 1) = v_lo_[1];
-      qp.ub(k + 1) = v_hi_[1];
-    }
-  }
+  WriteInputBounds(qp.lb, qp.ub);
   if (has_slack_) {
     qp.lb(n_ - 1) = 0.0;
     qp.ub(n_ - 1) = kInf;
@@ -175,6 +162,29 @@ void CondensedMpc::Reset(double x0) noexcept {
   have_plan_ = false;
   plan_v_.setZero();
   for (auto& r : regions_) r.solver->ClearWarmStart();
+}
+
+void CondensedMpc::WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept {
+  for (int j = 0; j < N_; ++j) {
+    const int k = j * stage_vars_;
+    lb(k) = v_lo_[0];
+    ub(k) = v_hi_[0];
+    if (stage_vars_ == 3) {
+      lb(k + 1) = 0.0;
+      ub(k + 1) = v_hi_[1];
+      lb(k + 2) = 0.0;
+      ub(k + 2) = -v_lo_[1];
+    } else {
+      lb(k + 1) = v_lo_[1];
+      ub(k + 1) = v_hi_[1];
+    }
+  }
+}
+
+void CondensedMpc::set_input_range(int i, double lo, double hi) noexcept {
+  v_lo_[static_cast<std::size_t>(i)] = lo;
+  v_hi_[static_cast<std::size_t>(i)] = hi;
+  for (auto& r : regions_) WriteInputBounds(r.qp.lb, r.qp.ub);
 }
 
 void CondensedMpc::SteadyStateTarget(Region reg, double r, double d, double out[2]) const noexcept {

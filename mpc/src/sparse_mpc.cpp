@@ -125,20 +125,7 @@ void SparseMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out) {
 
   qp.lb = Eigen::VectorXd::Constant(n_, -kInf);
   qp.ub = Eigen::VectorXd::Constant(n_, kInf);
-  for (int j = 0; j < N; ++j) {
-    const int k = V1(j);
-    qp.lb(k) = v_lo_[0];
-    qp.ub(k) = v_hi_[0];
-    if (stage_vars_ == 4) {
-      qp.lb(k + 1) = 0.0;
-      qp.ub(k + 1) = v_hi_[1];
-      qp.lb(k + 2) = 0.0;
-      qp.ub(k + 2) = -v_lo_[1];
-    } else {
-      qp.lb(k + 1) = v_lo_[1];
-      qp.ub(k + 1) = v_hi_[1];
-    }
-  }
+  WriteInputBounds(qp.lb, qp.ub);
   if (has_slack_) {
     qp.lb(n_ - 1) = 0.0;
     qp.ub(n_ - 1) = kInf;
@@ -188,6 +175,29 @@ void SparseMpc::Reset(double x0) noexcept {
   region_ = RegionOf(x0);
   have_plan_ = false;
   plan_v_.setZero();
+}
+
+void SparseMpc::WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept {
+  for (int j = 0; j < N_; ++j) {
+    const int k = V1(j);
+    lb(k) = v_lo_[0];
+    ub(k) = v_hi_[0];
+    if (stage_vars_ == 4) {
+      lb(k + 1) = 0.0;
+      ub(k + 1) = v_hi_[1];
+      lb(k + 2) = 0.0;
+      ub(k + 2) = -v_lo_[1];
+    } else {
+      lb(k + 1) = v_lo_[1];
+      ub(k + 1) = v_hi_[1];
+    }
+  }
+}
+
+void SparseMpc::set_input_range(int i, double lo, double hi) noexcept {
+  v_lo_[static_cast<std::size_t>(i)] = lo;
+  v_hi_[static_cast<std::size_t>(i)] = hi;
+  for (auto& r : regions_) WriteInputBounds(r.qp.lb, r.qp.ub);
 }
 
 void SparseMpc::SteadyStateTarget(Region reg, double r, double d, double out[2]) const noexcept {

@@ -120,5 +120,51 @@ TEST(FrictionModel, CompensateIsContinuousThroughZeroAndMonotone) {
   EXPECT_EQ(f.Compensate(0, 0.0), 0.0);
 }
 
+// The friction's structure (model/friction.hpp): a shaft fraction f blends the drives' maps with
+// the identity and puts f dz_1 of Coulomb friction against the motion.
+TEST(FrictionModel, OnTheShaftTheDrivesAreLinearAndTheFrictionOpposesTheMotion) {
+  PlantConfig p = ReportPlantConfig();
+  p.friction_on_shaft = true;
+  const FrictionModel f(p, 0.05);
+  EXPECT_EQ(f.shaft_fraction(), 1.0);
+  for (int i = 0; i < 2; ++i)
+    for (double u = -2.5; u <= 2.5; u += 0.0137) {
+      EXPECT_DOUBLE_EQ(f.Effective(i, u, Region::kPositive), u);
+      EXPECT_DOUBLE_EQ(f.Compensate(i, u, Region::kNegative), u);
+    }
+  const double dz = p.motors[0].dead_zone;
+  EXPECT_NEAR(f.MotionFriction(1.0), dz, 1e-12);
+  EXPECT_NEAR(f.MotionFriction(-1.0), -dz, 1e-12);
+  EXPECT_EQ(f.MotionFriction(0.0), 0.0);
+  const auto [lo, hi] = f.EffectiveRange(0, -2.5, 2.5);
+  EXPECT_DOUBLE_EQ(lo, -2.5);
+  EXPECT_DOUBLE_EQ(hi, 2.5);
+}
+
+TEST(FrictionModel, AShaftFractionInBetweenIsInvertedAndBrakesBetweenTheTwo) {
+  const PlantConfig p = ReportPlantConfig();
+  FrictionModel f(p, 0.05);
+  const double dz = p.motors[0].dead_zone;
+  for (double frac : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+    f.set_shaft_fraction(frac);
+    // Past the band where the blended map still has the dead band's slope f (|v| < f dz) and the
+    // smoothing, the inverse is exact whatever the fraction.
+    for (double v = -1.4; v <= 1.4; v += 0.01) {
+      if (std::abs(v) < frac * dz + 0.5) continue;
+      EXPECT_NEAR(f.Effective(0, f.Compensate(0, v)), v, 1e-6) << frac << " " << v;
+    }
+    // A braking command of -1.5 V on a shaft turning forward: -(1.5 - dz) per drive, and with f
+    // on the shaft the friction's f dz more.
+    const double braking = f.Effective(0, -1.5, Region::kPositive) - f.MotionFriction(1.0);
+    EXPECT_NEAR(braking, -(1.5 - dz) - 2.0 * frac * dz, 1e-9) << frac;
+    EXPECT_NEAR(f.EffectivePerShaftFraction(0, -1.5, Region::kPositive) - f.MotionFrictionPerShaftFraction(1.0),
+                -2.0 * dz, 1e-9);
+  }
+  f.set_shaft_fraction(1.7);
+  EXPECT_EQ(f.shaft_fraction(), 1.0);
+  f.set_shaft_fraction(-0.2);
+  EXPECT_EQ(f.shaft_fraction(), 0.0);
+}
+
 }  // namespace
 }  // namespace rigmpc

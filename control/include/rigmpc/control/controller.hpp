@@ -3,6 +3,7 @@
 // Compute() is real-time safe: no allocation, no exception, no lock.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -22,6 +23,8 @@ struct ControlInput {
   double y{};                     // measured speed (the last valid sample) [V]
   double y_hat{};                 // estimated speed [V]
   double d_hat{};                 // estimated input disturbance [motor-1 command V]
+  // The estimated fraction of the friction on the shaft (model/friction.hpp); NaN: the config's.
+  double shaft_fraction{std::numeric_limits<double>::quiet_NaN()};
   double r{};                     // reference now, r[k]
   std::span<const double> preview;// r[k+1 .. k+N], N = preview_length()
   double u_prev[2]{};             // the commands applied over the last tick

@@ -43,6 +43,8 @@ class MpcForm {
   const MpcStep& Solve(double x0, double d, std::span<const double> r, const double v_prev[2]) noexcept;
   int horizon() const noexcept;
   const MpcConfig& config() const noexcept;
+  /// Motor i's effective-command box from the next Solve on (lo < 0 < hi).
+  void set_input_range(int i, double lo, double hi) noexcept;
 
   bool is_sparse() const noexcept { return std::holds_alternative<SparseMpc>(form_); }
   /// The condensed form (nullptr when sparse) and the sparse form (nullptr when condensed).
@@ -74,6 +76,11 @@ class MpcController final : public Controller {
   double PredictThroughDelay(double y_hat, double d) const noexcept;
 
  private:
+  // The friction model at shaft fraction f, and the QP's box with it.
+  void ApplyShaftFraction(double f) noexcept;
+  // The speed whose sign the shaft's friction opposes.
+  static double Motion(const ControlInput& in) noexcept;
+
   MpcForm mpc_;
   FrictionModel friction_;
   ControlLimits limits_;
@@ -81,6 +88,7 @@ class MpcController final : public Controller {
   const MpcStep* last_step_{nullptr};
   int delay_{0};
   double friction_side_{1.0};   // the side of motor 1's inverse (+1 / -1), with hysteresis
+  double shaft_fraction_{-1.0};  // the friction model's, as last applied to the QP's box
   std::array<DiscreteScalarModel, 2> models_{};   // per region, for the prediction through the delay
   std::array<std::array<double, 2>, kMaxCommandDelayTicks> in_flight_{};  // effective commands, ring
   int in_flight_head_{0};                          // the oldest

@@ -27,6 +27,13 @@
 // uses the certain gain (up to zero): a brake released while the drives are saturated is unlearned
 // at once instead of at the slow rate.
 //
+// Friction structure: with the friction model the filter also learns the shaft fraction f of the
+// friction (model/friction.hpp: 0 a dead band per drive, 1 one Coulomb friction on the shaft),
+// a scalar Kalman filter on the tachometer's innovation with the regressor B (dv/df) over the ticks
+// where a drive brakes against the rotation: there the two structures differ by twice the dead
+// zone, and nowhere else by as much. It starts from plant.friction with friction_structure_std and
+// walks by friction_structure_process_std per tick; the controller reads it (shaft_fraction()).
+//
 // Outliers: a sample is rejected only when it is far from the prediction (outlier_sigmas innovation
 // std) and also jumps from the last accepted sample by more than the predicted change allows: a
 // spike jumps, a shaft that the model mispredicts drifts. A drift far from the prediction is used.
@@ -86,6 +93,8 @@ struct EstimatorConfig {
   double initial_disturbance_std{1.0};     // time-varying start: std of d at Reset [command V]
   double region_blend{0.05};               // |speed| band where the regions are blended [V]
   double input_uncertainty_std{0.5};       // the effective command's uncertainty in the uncertain regime [V]
+  double friction_structure_std{0.5};      // std of the shaft fraction at Reset; 0: fixed at plant.friction
+  double friction_structure_process_std{0.002};  // its random-walk step per tick
   PositionFusionConfig position{};
 };
 
@@ -159,6 +168,9 @@ class SpeedEstimator {
   /// the one used while the input is uncertain.
   const Eigen::Vector2d& gain(Region r) const noexcept { return regions_[Index(r)].tach_gain; }
   const Eigen::Vector2d& uncertain_gain(Region r) const noexcept { return uncertain_[Index(r)].tach_gain; }
+  /// The learnt fraction of the friction on the shaft (0 per drive, 1 on the shaft) and its std.
+  double shaft_fraction() const noexcept { return friction_.shaft_fraction(); }
+  double shaft_fraction_std() const noexcept { return std::sqrt(shaft_fraction_var_); }
   /// Whether the last Update ran in the uncertain-input regime.
   bool input_uncertain() const noexcept { return uncertain_now_; }
   /// The innovation standard deviation sqrt(C P C' + V) of the tachometer, per region.
@@ -185,6 +197,8 @@ class SpeedEstimator {
 
   EstimatorEvent Step(const EstimatorSample& sample, double u1, double u2) noexcept;
   bool InputUncertain(double u1, double u2, double v1, double v2) const noexcept;
+  bool Braking(double u1, double u2, double w) const noexcept;
+  void LearnShaftFraction(double innovation, double innovation_var) noexcept;
   static RegionData MakeRegion(const PlantConfig& plant, const EstimatorConfig& config, Region r, int n);
   double BlendWeight(double w) const noexcept;  // 1: positive region, 0: negative
 
@@ -198,6 +212,9 @@ class SpeedEstimator {
   int delay_{0};                                   // plant.command_delay_ticks
   std::array<std::array<double, 2>, kMaxCommandDelayTicks + 1> in_flight_{};  // written commands, ring
   int in_flight_head_{0};
+  double shaft_fraction_prior_{0.0};
+  double shaft_fraction_var_{0.0};
+  double shaft_fraction_regressor_{0.0};  // d x_pred(w) / d f of the last prediction; 0 when not braking
   double last_y_{std::numeric_limits<double>::quiet_NaN()};  // the last accepted tachometer sample
   double last_y_w_{};   // the speed estimate after that sample
   int n_{2};                        // states in use: 2 ([w, d]) or 3

@@ -16,6 +16,15 @@
 // two maps' slopes past their last points (the Region overloads; 1 for dead zones). Without it the
 // reverse push of motor 1 at 2.5 V was predicted 14 % stronger than the emulator's, and the
 // disturbance estimate it left behind made the 2.5 -> 2 V step overshoot.
+//
+// The friction's structure: the static maps cannot tell a dead band in each drive from a Coulomb
+// friction once on the shaft, as both take the same offset off a command that pushes along the
+// motion. They differ where a command opposes the rotation (a dead band takes the offset off the
+// braking command, a shaft friction adds it: 2 dz apart) and where both drives push (one offset
+// less on the shaft). The model holds a shaft fraction f in [0, 1]: the drives' maps blended with
+// the identity, (1 - f) Effective + f u, and f dz_1 of Coulomb friction against the motion
+// (MotionFriction). f = 0 is per drive, 1 on the shaft; the estimator learns f from the braking
+// ticks (estimator/speed_estimator.hpp), starting from plant.friction.
 
 #include <array>
 #include <cmath>
@@ -42,51 +51,70 @@ class FrictionModel {
 
   /// What reaches the shaft of command u on motor i [V], turning the way u pushes.
   double Effective(int i, double u) const noexcept {
-    const StaticInputMap& m = map(i, u);
-    return std::copysign(m.Effective(std::abs(u)), u) + 0.0;
+    return Blend(DriveEffective(i, u), u);
   }
   /// ... and with the shaft in `region`: a command against the rotation (braking) has its command
   /// sign's dead zone and the rotation's incremental gain, the ratio of the two maps' slopes past
   /// their last points (1 for dead zones).
   double Effective(int i, double u, Region region) const noexcept {
-    return Effective(i, u) * (Opposes(u, region) ? brake_ratio(i, region) : 1.0);
+    return Blend(DriveEffective(i, u, region), u);
+  }
+  /// The drives' own part of Effective, as if all the friction were in the drives (f = 0).
+  double DriveEffective(int i, double u) const noexcept {
+    const StaticInputMap& m = map(i, u);
+    return std::copysign(m.Effective(std::abs(u)), u) + 0.0;
+  }
+  double DriveEffective(int i, double u, Region region) const noexcept {
+    return DriveEffective(i, u) * (Opposes(u, region) ? brake_ratio(i, region) : 1.0);
   }
   /// The command that makes motor i deliver the effective command v (smoothed inverse) [V].
   double Compensate(int i, double v) const noexcept {
-    return v + map(i, v).Offset(std::abs(v)) * std::tanh(v / smoothing_);
+    return v + (1.0 - shaft_fraction_) * map(i, v).Offset(std::abs(v)) * std::tanh(v / smoothing_);
   }
   /// ... with the shaft in `region`: Effective(i, Compensate(i, v, region), region) = v away from
-  /// the smoothing band.
+  /// the smoothing band and, with a shaft fraction f, past f dz (inside it the blend keeps the
+  /// dead band's slope f, and the inverse is approximate).
   double Compensate(int i, double v, Region region) const noexcept {
-    return Compensate(i, Opposes(v, region) ? v / brake_ratio(i, region) : v);
+    return Compensate(i, v, v, region);
   }
   /// ... with the side and size of the inverse taken at `push` instead of v: the MPC passes motor
   /// 1's v shifted by a hysteresis band toward the side it keeps (control/mpc_controller.hpp), so
   /// that the inverse does not jump by twice the dead zone each time v crosses zero near a steady
   /// state. At push = v it is Compensate(i, v, region).
   double Compensate(int i, double v, double push, Region region) const noexcept {
-    const double ratio = Opposes(push, region) ? brake_ratio(i, region) : 1.0;
+    const double ratio = Opposes(push, region) ? Blend(brake_ratio(i, region), 1.0) : 1.0;
     const double p = push / ratio;
-    return v / ratio + map(i, p).Offset(std::abs(p)) * std::tanh(p / smoothing_);
+    return v / ratio + (1.0 - shaft_fraction_) * map(i, p).Offset(std::abs(p)) * std::tanh(p / smoothing_);
   }
-  /// With the friction on the shaft (plant.friction: shaft) the drives' maps are the identity and the
-  /// friction is this input in motor-1 command volts, against the speed w, its sign smoothed over
-  /// kMotionSignBand (a speed inside the tachometer's noise has no known sign); 0 per drive.
+  /// The shaft's Coulomb friction f dz_1 against the speed w, in motor-1 command volts, its sign
+  /// smoothed over kMotionSignBand (a speed inside the tachometer's noise has no known sign).
   static constexpr double kMotionSignBand = 0.05;  // [V]
   double MotionFriction(double w) const noexcept {
-    return motion_friction_ == 0.0 ? 0.0 : motion_friction_ * std::tanh(w / kMotionSignBand);
+    return shaft_fraction_ == 0.0 ? 0.0 : shaft_fraction_ * shaft_friction_ * std::tanh(w / kMotionSignBand);
   }
-  bool on_shaft() const noexcept { return motion_friction_ != 0.0; }
-  /// The friction motor 1 must overcome to push the shaft along its motion in direction `sign`
-  /// (+1 / -1) [V]: the shaft's or motor 1's dead zone that way.
-  double motor1_friction(double sign) const noexcept {
-    return on_shaft() ? motion_friction_ : dead_zone(0, sign);
+  /// d Effective / d f of motor i's command u, and d MotionFriction / d f (the estimator's regressor).
+  double EffectivePerShaftFraction(int i, double u, Region region) const noexcept {
+    return u - DriveEffective(i, u, region);
+  }
+  double MotionFrictionPerShaftFraction(double w) const noexcept {
+    return shaft_friction_ * std::tanh(w / kMotionSignBand);
+  }
+  /// The fraction f of the friction that acts on the shaft: 0 per drive, 1 on the shaft.
+  double shaft_fraction() const noexcept { return shaft_fraction_; }
+  void set_shaft_fraction(double f) noexcept { shaft_fraction_ = f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f); }
+  /// The effective command range of motor i at the current shaft fraction: the drive map's range
+  /// blended with the command range (the QP's bounds).
+  std::pair<double, double> EffectiveRange(int i, double command_min, double command_max) const noexcept {
+    return {Effective(i, command_min), Effective(i, command_max)};
   }
   /// The dead zone in the direction of u (the plain dead zone, or where the map reaches zero) [V].
   double dead_zone(int i, double u = 1.0) const noexcept { return map(i, u).dead_zone(); }
   double smoothing() const noexcept { return smoothing_; }
 
  private:
+  double Blend(double drive, double u) const noexcept {
+    return shaft_fraction_ == 0.0 ? drive : (1.0 - shaft_fraction_) * drive + shaft_fraction_ * u;
+  }
   static bool Opposes(double u, Region region) noexcept {
     return region == Region::kPositive ? u < 0 : u > 0;
   }
@@ -101,7 +129,8 @@ class FrictionModel {
 
   std::array<std::array<StaticInputMap, 2>, 2> maps_{};  // [motor][positive, negative]
   double smoothing_{0.05};
-  double motion_friction_{0.0};  // [motor-1 command V]
+  double shaft_friction_{0.0};  // all of the friction on the shaft: motor 1's dead zone [motor-1 command V]
+  double shaft_fraction_{0.0};
 };
 
 }  // namespace rigmpc

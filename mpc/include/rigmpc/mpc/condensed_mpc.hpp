@@ -62,6 +62,9 @@ class CondensedMpc {
   /// The effective-command box [lo, hi] of motor i.
   double v_min(int i) const noexcept { return v_lo_[static_cast<std::size_t>(i)]; }
   double v_max(int i) const noexcept { return v_hi_[static_cast<std::size_t>(i)]; }
+  /// Moves motor i's box to [lo, hi] (lo < 0 < hi) from the next Solve on: the friction model's
+  /// range at its current shaft fraction.
+  void set_input_range(int i, double lo, double hi) noexcept;
 
   /// The QP of a region with the vectors of the last tick solved in it (for tests, benchmarks and
   /// --export-qp: H and A are fixed, g, lb, ub, lbA, ubA change each tick).
@@ -90,6 +93,8 @@ class CondensedMpc {
   static std::size_t Index(Region r) { return static_cast<std::size_t>(r); }
 
   void BuildRegion(const PlantConfig& plant, Region r, RegionQp& out);
+  // The box of every stage's commands (v_lo_, v_hi_) into a QP's bounds.
+  void WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept;
   void BuildWarmStart(const RegionQp& from, Region to) noexcept;
   void UseFallback(MpcStep& step) noexcept;
 

@@ -59,6 +59,8 @@ class SparseMpc {
   int rows() const noexcept { return m_; }
   Region region() const noexcept { return region_; }
   const MpcConfig& config() const noexcept { return cfg_; }
+  /// As CondensedMpc::set_input_range.
+  void set_input_range(int i, double lo, double hi) noexcept;
 
   /// The QP of a region with the vectors of the last tick solved in it.
   const SparseQpData& qp(Region r) const noexcept { return regions_[Index(r)].qp; }
@@ -92,6 +94,8 @@ class SparseMpc {
   int V1(int j) const noexcept { return j * stage_vars_; }
   int X(int j) const noexcept { return j * stage_vars_ + stage_vars_ - 1; }  // x_{j+1}
   void BuildRegion(const PlantConfig& plant, Region r, RegionQp& out);
+  // The box of every stage's commands (v_lo_, v_hi_) into a QP's bounds.
+  void WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept;
   void UseFallback(MpcStep& step) noexcept;
 
   MpcConfig cfg_;

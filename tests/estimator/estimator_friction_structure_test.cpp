@@ -1,0 +1,84 @@
+// The estimator learns where the friction acts (estimator/speed_estimator.hpp, "Friction
+// structure"): per drive, on the shaft, or half each, from braking pulses on the emulator with that
+// structure; and it leaves the shaft fraction alone while nothing brakes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "estimator_test_util.hpp"
+#include "rigmpc/model/plant_family.hpp"
+
+namespace rigmpc {
+namespace {
+
+EstimatorConfig WithFrictionModel() {
+  EstimatorConfig c = test::ShippedEstimator();
+  c.friction_model = true;
+  return c;
+}
+
+// Three times: motor 1 spins the shaft up from rest to about 2.5 V in 0.3 s, then brakes at -1.5 V
+// for 0.1 s (or keeps pushing), then lets go.
+double LearntShaftFraction(const EmulatorConfig& ec, bool brake) {
+  const PlantConfig plant = test::ShippedPlant();
+  RigEmulator emu(ec, plant.ts);
+  SpeedEstimator est(plant, WithFrictionModel());
+  est.Reset(0.0);
+  RigCommand cmd{0.0, 0.0, 0.0, true};
+  for (int pulse = 0; pulse < 3; ++pulse) {
+    for (int k = 0; k < 140; ++k) {
+      cmd.u1 = k < 60 ? 1.6 : (k < 80 ? (brake ? -1.5 : 1.6) : 0.0);
+      emu.Step(cmd);
+      est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
+    }
+  }
+  return est.shaft_fraction();
+}
+
+TEST(FrictionStructure, PerDriveStaysPerDrive) {
+  EXPECT_LT(LearntShaftFraction(test::ShippedEmulator(), true), 0.15);
+}
+
+TEST(FrictionStructure, OnTheShaftIsLearntFromTheBrakingPulses) {
+  const EmulatorConfig shaft = ApplyKnobs(test::ShippedEmulator(), {{"friction_on_shaft", 1.0}});
+  // Not all the way to 1: the linear model's speed lags the true shaft in the fast stop, and the
+  // last ticks above the rotation band read part of that lag as a drive's dead band.
+  EXPECT_GT(LearntShaftFraction(shaft, true), 0.6);
+}
+
+TEST(FrictionStructure, HalfAndHalfLandsInBetween) {
+  const EmulatorConfig half = ApplyKnobs(test::ShippedEmulator(), {{"friction_on_shaft", 0.5}});
+  const double f = LearntShaftFraction(half, true);
+  std::printf("learnt shaft fraction of a half-and-half plant: %.3f\n", f);
+  EXPECT_GT(f, 0.2);
+  EXPECT_LT(f, 0.6);
+}
+
+TEST(FrictionStructure, WithoutBrakingNothingIsLearnt) {
+  // Motor 1 alone pushing along the motion: both structures predict the same, f keeps its prior.
+  const EmulatorConfig shaft = ApplyKnobs(test::ShippedEmulator(), {{"friction_on_shaft", 1.0}});
+  EXPECT_EQ(LearntShaftFraction(shaft, false), 0.0);
+}
+
+TEST(FrictionStructure, AZeroStdFixesItAtTheConfigsStructure) {
+  const PlantConfig plant = test::ShippedPlant();
+  EstimatorConfig c = WithFrictionModel();
+  c.friction_structure_std = 0.0;
+  const EmulatorConfig shaft = ApplyKnobs(test::ShippedEmulator(), {{"friction_on_shaft", 1.0}});
+  RigEmulator emu(shaft, plant.ts);
+  SpeedEstimator est(plant, c);
+  est.Reset(0.0);
+  for (int k = 0; k < 400; ++k) {
+    const RigCommand cmd{k < 200 ? 1.25 : -1.5, 0.0, 0.0, true};
+    emu.Step(cmd);
+    est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
+  }
+  EXPECT_EQ(est.shaft_fraction(), 0.0);
+  PlantConfig on_shaft = plant;
+  on_shaft.friction_on_shaft = true;
+  EXPECT_EQ(SpeedEstimator(on_shaft, c).shaft_fraction(), 1.0);
+}
+
+}  // namespace
+}  // namespace rigmpc
