@@ -131,7 +131,13 @@ bool SpeedEstimator::InputUncertain(double u1, double u2, double v1, double v2) 
   const bool at_limit = u1 <= u_lo_[0] + kAtLimit || u1 >= u_hi_[0] - kAtLimit || u2 <= u_lo_[1] + kAtLimit ||
                         u2 >= u_hi_[1] - kAtLimit;
   const bool two_drives = cfg_.friction_model && v1 != 0.0 && v2 != 0.0;
-  return at_limit || two_drives;
+  return at_limit || two_drives || CommandStepped(u1, u2);
+}
+
+// A command step: an unstated tick of transport delay would still apply the last command.
+bool SpeedEstimator::CommandStepped(double u1, double u2) const noexcept {
+  return std::abs(u1 - last_applied_[0]) > 2.0 * cfg_.input_uncertainty_std ||
+         std::abs(u2 - last_applied_[1]) > 2.0 * cfg_.input_uncertainty_std;
 }
 
 // A drive pushes against the rotation (outside the band where the rotation's sign is not known).
@@ -182,6 +188,7 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   stale_ = 0;
   position_rejected_ = 0;
   friction_.set_shaft_fraction(shaft_fraction_prior_);
+  last_applied_ = {0.0, 0.0};
   shaft_fraction_var_ = cfg_.friction_structure_std * cfg_.friction_structure_std;
   shaft_fraction_regressor_ = 0.0;
 }
@@ -217,6 +224,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     v1 -= friction_.MotionFriction(x_(kW));
   }
   uncertain_now_ = InputUncertain(u1, u2, v1, v2);
+  const bool stepped = CommandStepped(u1, u2);
+  last_applied_ = {u1, u2};
   const auto& gains = uncertain_now_ ? uncertain_ : regions_;
   const RegionData& pos = gains[0];
   const RegionData& neg = gains[1];
@@ -228,7 +237,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   if (cfg_.friction_model && cfg_.friction_structure_std > 0) {
     const double p = cfg_.friction_structure_process_std;
     shaft_fraction_var_ = std::min(shaft_fraction_var_ + p * p, cfg_.friction_structure_std * cfg_.friction_structure_std);
-    if (Braking(u1, u2, x_(kW))) {
+    // Only from ticks whose braking command is certain: not right after a step.
+    if (Braking(u1, u2, x_(kW)) && !stepped) {
       const auto per_f = [&](int i, double u) {
         return s * friction_.EffectivePerShaftFraction(i, u, Region::kPositive) +
                (1.0 - s) * friction_.EffectivePerShaftFraction(i, u, Region::kNegative);

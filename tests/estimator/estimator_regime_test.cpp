@@ -134,5 +134,21 @@ TEST(EstimatorRegime, AStatedDelayPredictsWithTheCommandApplied) {
   EXPECT_LT(err[0], 0.5 * err[1]);
 }
 
+TEST(EstimatorRegime, ACommandStepIsAnUncertainTick) {
+  // A tick of transport delay that the config does not state would still apply the last command:
+  // a step of more than twice input_uncertainty_std makes that tick uncertain, a small change not.
+  Holding h;
+  EstimatorConfig c = test::ShippedEstimator();
+  SpeedEstimator est = h.Make(c);
+  est.Update(3.0, true, h.u1, 0.0);
+  EXPECT_FALSE(est.input_uncertain());
+  est.Update(3.0, true, h.u1 - 0.5, 0.0);
+  EXPECT_FALSE(est.input_uncertain());
+  est.Update(3.0, true, h.u1 - 0.5 - 2.0 * c.input_uncertainty_std - 0.1, 0.0);
+  EXPECT_TRUE(est.input_uncertain());
+  est.Update(3.0, true, h.u1 - 0.5 - 2.0 * c.input_uncertainty_std - 0.1, 0.0);
+  EXPECT_FALSE(est.input_uncertain());
+}
+
 }  // namespace
 }  // namespace rigmpc

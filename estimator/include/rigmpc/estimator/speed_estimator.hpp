@@ -18,9 +18,10 @@
 // and every other offset of the linear model: a static inverse u1 = u1_model(r) - d is offset-free.
 //
 // Uncertain input: while a drive is at its command limit or both drives push (with the friction
-// model), the effective command that reaches the shaft is known only roughly: at full command the
-// drives run into their back-EMF headroom, and two drives may lose two dead zones or one friction on
-// the shaft. Then the filter uses a second gain, designed with the speed's process noise raised by
+// model), and on the tick after a command step of more than 2 input_uncertainty_std, the effective
+// command that reaches the shaft is known only roughly: at full command the drives run into their
+// back-EMF headroom, two drives may lose two dead zones or one friction on the shaft, and a tick of
+// transport delay that the config does not state still applies the command before the step. Then the filter uses a second gain, designed with the speed's process noise raised by
 // B1 * input_uncertainty_std per tick: it follows the tachometer closely and d learns little, so that
 // d does not wind up on a model error that holds only in that regime (the disturbance state is the
 // controller's integrator; this is its anti-windup). A correction that takes d back towards zero
@@ -30,8 +31,8 @@
 // Friction structure: with the friction model the filter also learns the shaft fraction f of the
 // friction (model/friction.hpp: 0 a dead band per drive, 1 one Coulomb friction on the shaft),
 // a scalar Kalman filter on the tachometer's innovation with the regressor B (dv/df) over the ticks
-// where a drive brakes against the rotation: there the two structures differ by twice the dead
-// zone, and nowhere else by as much. It starts from plant.friction with friction_structure_std and
+// where a drive brakes against the rotation (but not on the tick after a command step): there the
+// two structures differ by twice the dead zone, and nowhere else by as much. It starts from plant.friction with friction_structure_std and
 // walks by friction_structure_process_std per tick; the controller reads it (shaft_fraction()).
 //
 // Outliers: a sample is rejected only when it is far from the prediction (outlier_sigmas innovation
@@ -197,6 +198,7 @@ class SpeedEstimator {
 
   EstimatorEvent Step(const EstimatorSample& sample, double u1, double u2) noexcept;
   bool InputUncertain(double u1, double u2, double v1, double v2) const noexcept;
+  bool CommandStepped(double u1, double u2) const noexcept;
   bool Braking(double u1, double u2, double w) const noexcept;
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
   static RegionData MakeRegion(const PlantConfig& plant, const EstimatorConfig& config, Region r, int n);
@@ -212,6 +214,7 @@ class SpeedEstimator {
   int delay_{0};                                   // plant.command_delay_ticks
   std::array<std::array<double, 2>, kMaxCommandDelayTicks + 1> in_flight_{};  // written commands, ring
   int in_flight_head_{0};
+  std::array<double, 2> last_applied_{};  // the commands of the last prediction
   double shaft_fraction_prior_{0.0};
   double shaft_fraction_var_{0.0};
   double shaft_fraction_regressor_{0.0};  // d x_pred(w) / d f of the last prediction; 0 when not braking
