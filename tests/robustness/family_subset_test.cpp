@@ -81,13 +81,38 @@ TEST(RobustnessSubset, TheMpcHoldsTheCalibratedEmulatorsRequirements) {
   }
 }
 
+// The rig the shipped config limit-cycled on (friction once on the shaft, stronger drives, back-EMF
+// fading early) and the other structural corners: the estimator learns where the friction acts.
+TEST(RobustnessSubset, TheMpcHoldsEveryRequirementOnTheFrictionCorners) {
+  const FamilyRun& run = Subset();
+  int seen = 0;
+  for (const RobustnessVerdict& v : run.result.verdicts) {
+    const std::string& name = run.family.plants[v.plant].name;
+    if (v.controller != "mpc" ||
+        (name != "corner:shaft_friction_strong" && name != "corner:high_stiction" && name != "corner:eddy_brake"))
+      continue;
+    ++seen;
+    for (const auto& [r, ok] : v.pass) EXPECT_TRUE(ok) << name << ": " << r;
+  }
+  EXPECT_EQ(seen, 3);
+}
+
 TEST(RobustnessSubset, AStalledOrLimitCyclingPlantIsCaught) {
   // The verdicts can fail: the PI, which crawls on small steps, fails R1 on every plant.
   EXPECT_EQ(Subset().summary.at("pi").pass_rate.at("R1"), 0.0);
   EXPECT_LT(Subset().summary.at("lqi").pass_rate.at("R5"), 0.5);
 }
 
-TEST(RobustnessFull, DISABLED_TheWholeFamily) { ExpectFamilyClaims(RunFamily(-1)); }
+// Measured: R1 96 %, no limit cycle 79 %, R3 84 %, R4 95 %, R5 100 % (rigmpc robustness).
+TEST(RobustnessFull, DISABLED_TheWholeFamily) {
+  const FamilyRun run = RunFamily(-1);
+  ExpectFamilyClaims(run);
+  const auto& mpc = run.summary.at("mpc").pass_rate;
+  EXPECT_GE(mpc.at("R1"), 0.9) << Failures(run, "mpc", "R1");
+  EXPECT_GE(mpc.at("no_limit_cycle"), 0.7) << Failures(run, "mpc", "no_limit_cycle");
+  EXPECT_GE(mpc.at("R3"), 0.75) << Failures(run, "mpc", "R3");
+  EXPECT_GE(mpc.at("R4"), 0.9) << Failures(run, "mpc", "R4");
+}
 
 // Two more ticks of delay on every plant of the family: stated in the config (the estimator and the
 // MPC predict through it) against the same plants with the delay unstated.
@@ -111,6 +136,7 @@ TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {
               "R3 %.2f / %.2f, R5 %.2f / %.2f\n",
               with.at("R1"), without.at("R1"), with.at("no_limit_cycle"), without.at("no_limit_cycle"), with.at("R3"),
               without.at("R3"), with.at("R5"), without.at("R5"));
+  EXPECT_GE(with.at("R1"), 0.85);  // measured 93 %
   EXPECT_GT(with.at("R1"), without.at("R1") + 0.1);
   EXPECT_GT(with.at("no_limit_cycle"), without.at("no_limit_cycle") + 0.1);
   EXPECT_GE(with.at("R5"), 0.95);
