@@ -229,6 +229,10 @@ int Run(RunOptions opt) {
             << Num(med, 1) << " us, p99 " << Num(p99, 1) << " us, max " << Num(mx, 1) << " us; "
             << "stopped: " << result.message << "\n";
   PrintIoCounters(*plant, std::cout);
+  if (const SpeedEstimator& est = loop.estimator(); est.config().friction_model && est.config().friction_structure_std > 0)
+    std::cout << "friction structure: " << Num(100.0 * est.shaft_fraction(), 0) << " % on the shaft (learnt, std "
+              << Num(100.0 * est.shaft_fraction_std(), 0) << " %; plant.friction: "
+              << (setup.plant.friction_on_shaft ? "shaft" : "per_drive") << ")\n";
   if (logger)
     std::cout << "log: " << opt.log << " (" << logger->written() << " rows, " << logger->dropped() << " dropped)\n";
 

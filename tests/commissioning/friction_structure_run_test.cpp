@@ -1,0 +1,40 @@
+// `rigmpc run` reports where the friction acts on the rig it ran on, as the estimator learnt it
+// (docs/commissioning.md, step 5): near 0 on the calibrated emulator, whose friction is a dead band
+// per drive, and high on the corner plant whose friction acts once on the shaft.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <regex>
+#include <string>
+
+#include "rigmpc_process.hpp"
+
+namespace rigmpc::test {
+namespace {
+
+double LearntShaftPercent(const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {"run", "--clock", "fast", "--quiet", "--config", kSource + "/config/rig.yaml"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const ProcessResult r = RunRigmpc(args);
+  EXPECT_EQ(r.status, 0) << r.output;
+  std::smatch m;
+  const std::regex line(R"(friction structure: (\d+) % on the shaft \(learnt, std \d+ %; plant\.friction: per_drive\))");
+  if (!std::regex_search(r.output, m, line)) {
+    ADD_FAILURE() << "no friction structure line in:\n" << r.output;
+    return -1;
+  }
+  return std::atof(m[1].str().c_str());
+}
+
+TEST(FrictionStructureRun, TheCalibratedEmulatorIsPerDrive) {
+  if (!std::filesystem::exists(RigmpcBinary())) GTEST_SKIP() << "no " << RigmpcBinary();
+  EXPECT_LT(LearntShaftPercent({}), 15.0);
+}
+
+TEST(FrictionStructureRun, AShaftFrictionRigIsReportedAsSuch) {
+  if (!std::filesystem::exists(RigmpcBinary())) GTEST_SKIP() << "no " << RigmpcBinary();
+  EXPECT_GT(LearntShaftPercent({"--family-plant", "corner:shaft_friction_strong"}), 60.0);
+}
+
+}  // namespace
+}  // namespace rigmpc::test
