@@ -7,6 +7,7 @@
 
 #include "rigmpc/model/friction.hpp"
 #include "rigmpc/model/riccati.hpp"
+#include "rigmpc/mpc/stage_bounds.hpp"
 
 namespace rigmpc {
 namespace {
@@ -165,20 +166,7 @@ void CondensedMpc::Reset(double x0) noexcept {
 }
 
 void CondensedMpc::WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept {
-  for (int j = 0; j < N_; ++j) {
-    const int k = j * stage_vars_;
-    lb(k) = v_lo_[0];
-    ub(k) = v_hi_[0];
-    if (stage_vars_ == 3) {
-      lb(k + 1) = 0.0;
-      ub(k + 1) = v_hi_[1];
-      lb(k + 2) = 0.0;
-      ub(k + 2) = -v_lo_[1];
-    } else {
-      lb(k + 1) = v_lo_[1];
-      ub(k + 1) = v_hi_[1];
-    }
-  }
+  for (int j = 0; j < N_; ++j) WriteStageInputBounds(lb, ub, j * stage_vars_, stage_vars_ == 3, v_lo_, v_hi_);
 }
 
 void CondensedMpc::set_input_range(int i, double lo, double hi) noexcept {

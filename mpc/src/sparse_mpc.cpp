@@ -11,6 +11,7 @@
 
 #include "rigmpc/model/friction.hpp"
 #include "rigmpc/model/riccati.hpp"
+#include "rigmpc/mpc/stage_bounds.hpp"
 
 namespace rigmpc {
 namespace {
@@ -178,20 +179,7 @@ void SparseMpc::Reset(double x0) noexcept {
 }
 
 void SparseMpc::WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept {
-  for (int j = 0; j < N_; ++j) {
-    const int k = V1(j);
-    lb(k) = v_lo_[0];
-    ub(k) = v_hi_[0];
-    if (stage_vars_ == 4) {
-      lb(k + 1) = 0.0;
-      ub(k + 1) = v_hi_[1];
-      lb(k + 2) = 0.0;
-      ub(k + 2) = -v_lo_[1];
-    } else {
-      lb(k + 1) = v_lo_[1];
-      ub(k + 1) = v_hi_[1];
-    }
-  }
+  for (int j = 0; j < N_; ++j) WriteStageInputBounds(lb, ub, V1(j), stage_vars_ == 4, v_lo_, v_hi_);
 }
 
 void SparseMpc::set_input_range(int i, double lo, double hi) noexcept {
