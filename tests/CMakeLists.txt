@@ -1,14 +1,37 @@
-# Every folder tests/AREA/ becomes one GoogleTest executable test_AREA, linked to every library.
+# Every folder tests/AREA/ becomes one GoogleTest executable test_AREA, linked to the library it
+# tests (and, through it, to what that library depends on), so that a test cannot use code it does
+# not declare.
 include(GoogleTest)
-rigmpc_all_libraries(libs)
+set(tests_of_commissioning rigmpc_harness)
+set(tests_of_config rigmpc_mpc)
+set(tests_of_console rigmpc_console rigmpc_harness)
+set(tests_of_control rigmpc_harness)
+set(tests_of_estimator rigmpc_estimator)
+set(tests_of_faults rigmpc_harness)
+set(tests_of_identify rigmpc_harness)
+set(tests_of_io rigmpc_harness)
+set(tests_of_metrics rigmpc_control)
+set(tests_of_model rigmpc_model)
+set(tests_of_mpc rigmpc_control)
+set(tests_of_mpc_closed_loop rigmpc_harness)
+set(tests_of_qp rigmpc_mpc)
+set(tests_of_realtime rigmpc_harness)
+set(tests_of_robustness rigmpc_harness)
+set(tests_of_security rigmpc_harness)
+set(tests_of_soak rigmpc_harness)
+set(tests_of_sparse rigmpc_control)
 file(GLOB areas LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${areas})
   if(IS_DIRECTORY ${dir})
     get_filename_component(area ${dir} NAME)
     file(GLOB sources CONFIGURE_DEPENDS ${dir}/*.cpp)
     if(sources)
+      if(NOT DEFINED tests_of_${area})
+        message(FATAL_ERROR "tests/${area}: say which library it tests (tests_of_${area} in tests/CMakeLists.txt)")
+      endif()
       add_executable(test_${area} ${sources})
-      target_link_libraries(test_${area} PRIVATE ${libs} GTest::gtest GTest::gtest_main GTest::gmock Threads::Threads)
+      target_link_libraries(test_${area} PRIVATE ${tests_of_${area}} GTest::gtest GTest::gtest_main GTest::gmock
+                                                 Threads::Threads)
       target_compile_definitions(test_${area} PRIVATE
         RIGMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" RIGMPC_BINARY_DIR="${PROJECT_BINARY_DIR}")
       gtest_discover_tests(test_${area} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
