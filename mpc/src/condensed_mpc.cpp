@@ -7,7 +7,6 @@
 
 #include "rigmpc/model/friction.hpp"
 #include "rigmpc/model/riccati.hpp"
-#include "rigmpc/mpc/stage_bounds.hpp"
 
 namespace rigmpc {
 namespace {
@@ -31,8 +30,8 @@ CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config) : 
   ts_ = plant.ts;
   speed_limit_ = plant.speed_limit;
   for (std::size_t i = 0; i < 2; ++i) {
-    std::tie(v_lo_[i], v_hi_[i]) = EffectiveCommandRange(plant.motors[i], cfg_.friction_feedforward && !plant.friction_on_shaft);
-    if (!(v_lo_[i] < 0 && v_hi_[i] > 0))
+    std::tie(box_.lo[i], box_.hi[i]) = EffectiveCommandRange(plant.motors[i], cfg_.friction_feedforward && !plant.friction_on_shaft);
+    if (!(box_.lo[i] < 0 && box_.hi[i] > 0))
       throw std::invalid_argument("mpc: the dead zone of motor " + std::to_string(i + 1) +
                                   " leaves no command range inside the limits");
   }
@@ -166,23 +165,17 @@ void CondensedMpc::Reset(double x0) noexcept {
 }
 
 void CondensedMpc::WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept {
-  for (int j = 0; j < N_; ++j) WriteStageInputBounds(lb, ub, j * stage_vars_, stage_vars_ == 3, v_lo_, v_hi_);
+  for (int j = 0; j < N_; ++j) WriteStageInputBounds(lb, ub, j * stage_vars_, stage_vars_ == 3, box_);
 }
 
 void CondensedMpc::set_input_range(int i, double lo, double hi) noexcept {
-  v_lo_[static_cast<std::size_t>(i)] = lo;
-  v_hi_[static_cast<std::size_t>(i)] = hi;
+  box_.lo[static_cast<std::size_t>(i)] = lo;
+  box_.hi[static_cast<std::size_t>(i)] = hi;
   for (auto& r : regions_) WriteInputBounds(r.qp.lb, r.qp.ub);
 }
 
 void CondensedMpc::SteadyStateTarget(Region reg, double r, double d, double out[2]) const noexcept {
-  const DiscreteScalarModel& m = regions_[Index(reg)].model;
-  const double need = (1.0 - m.Ad) * r;  // what the inputs must supply per tick to hold x = r
-  const double alone = need / m.Bd(0) - d;
-  out[0] = std::clamp(alone, v_lo_[0], v_hi_[0]);
-  // Motor 2 only takes what motor 1 at its limit cannot hold (exactly zero otherwise).
-  out[1] = out[0] == alone ? 0.0
-                           : std::clamp((need - m.Bd(0) * (out[0] + d)) / m.Bd(1), v_lo_[1], v_hi_[1]);
+  rigmpc::SteadyStateTarget(regions_[Index(reg)].model, box_, r, d, out);
 }
 
 void CondensedMpc::DecisionToCommands(const Eigen::VectorXd& z, Eigen::VectorXd& v) const noexcept {
@@ -202,14 +195,7 @@ void CondensedMpc::BuildWarmStart(const RegionQp& from, Region to) noexcept {
 }
 
 void CondensedMpc::UseFallback(MpcStep& step) noexcept {
-  // The previous plan shifted by one stage (its last stage repeated), or the target without one.
-  if (have_plan_) {
-    for (int k = 0; k + 2 < 2 * N_; ++k) plan_v_(k) = plan_v_(k + 2);
-  } else {
-    for (int k = 0; k < 2 * N_; ++k) plan_v_(k) = targets_(k);
-  }
-  step.v[0] = std::clamp(plan_v_(0), v_lo_[0], v_hi_[0]);
-  step.v[1] = std::clamp(plan_v_(1), v_lo_[1], v_hi_[1]);
+  FallbackPlan(have_plan_, plan_v_, targets_, box_, step.v);
   step.fallback = true;
 }
 
@@ -217,8 +203,7 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
                                    const double v_prev[2]) noexcept {
   // Gain schedule with hysteresis around zero speed; the estimate carries over unchanged and the
   // move suppression on v_prev keeps the command from jumping at the switch.
-  if (region_ == Region::kPositive && x0 < -cfg_.region_hysteresis) region_ = Region::kNegative;
-  if (region_ == Region::kNegative && x0 > cfg_.region_hysteresis) region_ = Region::kPositive;
+  region_ = ScheduleRegion(region_, x0, cfg_.region_hysteresis);
   RegionQp& reg = regions_[Index(region_)];
   const double A = reg.model.Ad;
   const double b[2] = {reg.model.Bd(0), reg.model.Bd(1)};

@@ -30,6 +30,7 @@
 
 #include "rigmpc/model/linear_model.hpp"
 #include "rigmpc/model/plant_config.hpp"
+#include "rigmpc/mpc/form_common.hpp"
 #include "rigmpc/mpc/mpc_config.hpp"
 #include "rigmpc/mpc/qp_solver.hpp"
 
@@ -60,8 +61,8 @@ class CondensedMpc {
   Region region() const noexcept { return region_; }
   const MpcConfig& config() const noexcept { return cfg_; }
   /// The effective-command box [lo, hi] of motor i.
-  double v_min(int i) const noexcept { return v_lo_[static_cast<std::size_t>(i)]; }
-  double v_max(int i) const noexcept { return v_hi_[static_cast<std::size_t>(i)]; }
+  double v_min(int i) const noexcept { return box_.lo[static_cast<std::size_t>(i)]; }
+  double v_max(int i) const noexcept { return box_.hi[static_cast<std::size_t>(i)]; }
   /// Moves motor i's box to [lo, hi] (lo < 0 < hi) from the next Solve on: the friction model's
   /// range at its current shaft fraction.
   void set_input_range(int i, double lo, double hi) noexcept;
@@ -93,7 +94,7 @@ class CondensedMpc {
   static std::size_t Index(Region r) { return static_cast<std::size_t>(r); }
 
   void BuildRegion(const PlantConfig& plant, Region r, RegionQp& out);
-  // The box of every stage's commands (v_lo_, v_hi_) into a QP's bounds.
+  // The box of every stage's commands (box_) into a QP's bounds.
   void WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept;
   void BuildWarmStart(const RegionQp& from, Region to) noexcept;
   void UseFallback(MpcStep& step) noexcept;
@@ -105,7 +106,7 @@ class CondensedMpc {
   int n_{};            // decision variables (N stage_vars + slack)
   int m_{};            // general rows
   bool has_slack_{};
-  std::array<double, 2> v_lo_{}, v_hi_{};
+  InputBox box_;
   double speed_limit_{};
   double ts_{};
   std::array<RegionQp, 2> regions_;

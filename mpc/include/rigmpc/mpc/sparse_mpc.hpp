@@ -94,14 +94,14 @@ class SparseMpc {
   int V1(int j) const noexcept { return j * stage_vars_; }
   int X(int j) const noexcept { return j * stage_vars_ + stage_vars_ - 1; }  // x_{j+1}
   void BuildRegion(const PlantConfig& plant, Region r, RegionQp& out);
-  // The box of every stage's commands (v_lo_, v_hi_) into a QP's bounds.
+  // The box of every stage's commands (box_) into a QP's bounds.
   void WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept;
   void UseFallback(MpcStep& step) noexcept;
 
   MpcConfig cfg_;
   int N_{}, stage_vars_{}, stage_rows_{}, n_{}, m_{};
   bool has_slack_{}, has_rate_{};
-  std::array<double, 2> v_lo_{}, v_hi_{};
+  InputBox box_;
   double speed_limit_{}, ts_{};
   std::array<RegionQp, 2> regions_;
   Region region_{Region::kPositive};
