@@ -254,10 +254,8 @@ void BM_DenseClosedLoop(benchmark::State& state) {
       for (const QpData& qp : seq.problems) {
         solvers.push_back(std::make_unique<DenseQpSolver>());
         solvers.back()->Setup(qp);
-        if (state.range(1) == 0) {  // one constraint per iteration, no seeding (the 2026-12 solver's rule)
-          solvers.back()->set_seed_violated(false, false);
-          solvers.back()->set_batch_rounds(0);
-        }
+        if (state.range(1) == 0)  // the plain active-set rule: one constraint per iteration, no seeding
+          solvers.back()->set_options({.seed_violated = false, .batch_rounds = 0});
       }
       cap = solvers[0]->iteration_cap();
       std::vector<ActiveSide> warm(static_cast<std::size_t>(seq.problems[0].dims().constraints()));

@@ -13,7 +13,7 @@ constexpr double kDependentTolerance = 1e-11;
 // Time budget of one solve and upper bounds on the cost of its parts (qp_dense.hpp):
 //   fixed part (z_unc = -H^-1 g, the first scan, the outputs): t0(n) = 0.3 us + 0.0002 us * n^2
 //   one working-set change at working-set size w: t(n, w) = 0.3 us + 0.012 us * n + 0.00025 us * n * w
-// (the budget itself: DenseQpSolver::kDefaultBudgetUs, or set_time_budget_us)
+// (the budget itself: DenseQpOptions::time_budget_us)
 constexpr double kFixedUs0 = 0.3, kFixedUsPerN2 = 0.0002;
 constexpr double kIterationUs0 = 0.3, kIterationUsPerVar = 0.012, kIterationUsPerNW = 0.00025;
 constexpr int kMinCap = 8;
@@ -154,7 +154,7 @@ void DenseQpSolver::Setup(const QpData& qp) {
   out_count_ = 0;
   explicit_cap_ = settings_.max_iterations > 0;
   nnz_ = static_cast<int>(val_.size());
-  cap_ = explicit_cap_ ? settings_.max_iterations : WorstCaseCap(n_, m_, nnz_, budget_us_);
+  cap_ = explicit_cap_ ? settings_.max_iterations : WorstCaseCap(n_, m_, nnz_, opt_.time_budget_us);
   free_chol_.Reserve(n_);
   f_index_.assign(static_cast<std::size_t>(n_), -1);
   f_position_.assign(static_cast<std::size_t>(n_), -1);
@@ -430,8 +430,8 @@ void DenseQpSolver::ClearWorkingSet() noexcept {
 // ---- The free-variable form (box QPs) ----------------------------------------------------------
 
 bool DenseQpSolver::WantsFree(int w) const noexcept {
-  if (m_ > 0 || form_ == DenseForm::kDual) return false;
-  return form_ == DenseForm::kFree || w > free_enter_;
+  if (m_ > 0 || opt_.form == DenseForm::kDual) return false;
+  return opt_.form == DenseForm::kFree || w > free_enter_;
 }
 
 bool DenseQpSolver::BuildFreeFactor() noexcept {
@@ -623,8 +623,8 @@ int DenseQpSolver::FillWarmSigns() noexcept {
 void DenseQpSolver::MoveToWarmSet() noexcept {
   const int seed = FillWarmSigns();
   // Box QPs whose warm set holds most bounds: the free form (hysteresis on the form kept).
-  if (m_ == 0 && form_ != DenseForm::kDual) {
-    const bool free = form_ == DenseForm::kFree || (free_form_ ? seed >= free_leave_ : seed > free_enter_);
+  if (m_ == 0 && opt_.form != DenseForm::kDual) {
+    const bool free = opt_.form == DenseForm::kFree || (free_form_ ? seed >= free_leave_ : seed > free_enter_);
     if (free) {
       if (MoveToWarmSetFree()) {
         y_.head(w_size_).setZero();
@@ -764,7 +764,7 @@ QpResult DenseQpSolver::Solve() noexcept {
   }
 
   bool need_subproblem = false;
-  budget_left_us_ = budget_us_ - FixedUs(n_, m_, nnz_);
+  budget_left_us_ = opt_.time_budget_us - FixedUs(n_, m_, nnz_);
   if (warm) MoveToWarmSet();
   // Batches pay off on box QPs; with general rows (rate limits, soft limits: many rows depend on
   // the bounds) they were measured to add changes (tests/qp random family): one at a time there.
@@ -774,7 +774,7 @@ QpResult DenseQpSolver::Solve() noexcept {
     FinishOutputs(QpStatus::kSolved, &result);
     return result;
   }
-  if (batches && seed_violated_ && (seed_always_ || w_size_ == 0)) SeedViolated();
+  if (batches && opt_.seed_violated && (opt_.seed_always || w_size_ == 0)) SeedViolated();
   // The warm start's changes are charged too (not limited: at most n appends).
   // The warm start's factor work: growing the factor from `kept` to w rows is (w^3 - kept^3) / 6
   // multiply-adds (block or single appends alike) plus the gathered Schur entries; a deletion
@@ -846,7 +846,7 @@ QpResult DenseQpSolver::Solve() noexcept {
         FinishOutputs(QpStatus::kSolved, &result);
         return result;
       }
-      if (batches && batch_rounds_ > 0 && stats_.batch_rounds < batch_rounds_) {
+      if (batches && opt_.batch_rounds > 0 && stats_.batch_rounds < opt_.batch_rounds) {
         // Several violated constraints at once (a bounded number of rounds, then one at a time,
         // so the usual termination argument applies from there on).
         const int count = CollectViolated(z_, n_ - w_size_);

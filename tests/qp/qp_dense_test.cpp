@@ -213,7 +213,7 @@ TEST(DenseQpSolver, TimeBudgetCapReturnsFeasibleFiniteIterate) {
   ASSERT_GT(reference.iterations, 8);
   DenseQpSolver tight;
   tight.Setup(p.qp);
-  tight.set_time_budget_us(1e-3);
+  tight.set_options({.time_budget_us = 1e-3});
   const QpResult r = tight.Solve();
   EXPECT_EQ(r.status, QpStatus::kMaxIterations);
   EXPECT_EQ(r.iterations, 8);  // the floor of changes per solve
@@ -235,8 +235,7 @@ TEST(DenseQpSolver, BatchAndSeededWorkingSetsGiveTheSameSolution) {
   const SyntheticQpSequence seq = MakeSyntheticSequence(o, 400, 17);
   ASSERT_EQ(seq.qp.dims().m_general, 0);
   DenseQpSolver single, batch;
-  single.set_seed_violated(false, false);
-  single.set_batch_rounds(0);
+  single.set_options({.seed_violated = false, .batch_rounds = 0});
   single.Setup(seq.qp);
   batch.Setup(seq.qp);
   long batch_work = 0, single_iterations = 0, batch_iterations = 0;
@@ -274,8 +273,8 @@ TEST(DenseQpSolver, DualAndFreeFormsGiveTheSameKktPointTickByTick) {
   const SyntheticQpSequence seq = MakeSyntheticSequence(o, 400, 29);
   ASSERT_EQ(seq.qp.dims().m_general, 0);
   DenseQpSolver dual, free, automatic;
-  dual.set_form(DenseForm::kDual);
-  free.set_form(DenseForm::kFree);
+  dual.set_options({.form = DenseForm::kDual});
+  free.set_options({.form = DenseForm::kFree});
   for (DenseQpSolver* s : {&dual, &free, &automatic}) s->Setup(seq.qp);
   int auto_free_ticks = 0, auto_dual_ticks = 0, switches = 0;
   for (int t = 0; t < seq.size(); ++t) {
@@ -314,8 +313,8 @@ TEST(DenseQpSolver, FreeFormOnRandomBoxQpsMatchesTheDualForm) {
     QpSettings uncapped;
     uncapped.max_iterations = 20000;
     DenseQpSolver dual(uncapped), free(uncapped);
-    dual.set_form(DenseForm::kDual);
-    free.set_form(DenseForm::kFree);
+    dual.set_options({.form = DenseForm::kDual});
+    free.set_options({.form = DenseForm::kFree});
     dual.Setup(p.qp);
     free.Setup(p.qp);
     const QpResult a = dual.Solve();

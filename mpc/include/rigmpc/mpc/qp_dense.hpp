@@ -29,7 +29,7 @@
 // unchanged set costs no factorization. The iteration starts from y = 0, which is dual feasible
 // for any W. Box QPs (m = 0, the MPC's default) also take batches: with an empty seed every bound
 // that z_unc violates joins W at once, and after each full step every violated bound joins at
-// once (at most kDefaultBatchRounds rounds, then one at a time, so the usual termination argument
+// once (at most DenseQpOptions::batch_rounds rounds, then one at a time, so the usual termination argument
 // applies). Six or more rows are appended in one blocked factor update (UpdatableCholesky::
 // AppendBlock). With general rows batches were measured to add changes, and are off.
 //
@@ -104,8 +104,22 @@ struct DenseSolveStats {
   int saturated{0};     // 1 when the saturation test gave the solution (every bound active)
 };
 
-/// Which factorization the dense solver iterates on (DenseQpSolver::set_form; tests, bench).
+/// Which factorization the dense solver iterates on (DenseQpOptions::form; tests, bench).
 enum class DenseForm { kAuto, kDual, kFree };
+
+/// The dense solver's options beside QpSettings; the defaults are the real-time solver's, the others
+/// are for tests and the bench's ablations.
+struct DenseQpOptions {
+  /// The time budget of one solve for the default (work-bound) iteration cap [us].
+  double time_budget_us{1000.0};
+  /// kAuto: the form by working-set size; kDual / kFree force one (box QPs only).
+  DenseForm form{DenseForm::kAuto};
+  /// Seed the working set with the constraints z_unc violates: on a cold start, or always.
+  bool seed_violated{true};
+  bool seed_always{false};
+  /// Rounds that may append every violated constraint at once (0: one per iteration).
+  int batch_rounds{100};
+};
 
 class DenseQpSolver final : public QpSolver {
  public:
@@ -115,7 +129,7 @@ class DenseQpSolver final : public QpSolver {
   static constexpr const char* kName = "dense";
   static bool available() noexcept { return true; }
   static int DefaultIterationCap(int n, int m) noexcept;
-  static constexpr double kDefaultBudgetUs = 1000.0;
+  static constexpr double kDefaultBudgetUs = DenseQpOptions{}.time_budget_us;
   /// The changes that fit the budget when every one is at the largest working set (w = n).
   static int WorstCaseCap(int n, int m, int nnz, double budget_us = kDefaultBudgetUs) noexcept;
 
@@ -134,20 +148,12 @@ class DenseQpSolver final : public QpSolver {
   QpResult Solve() noexcept override;
 
   int iteration_cap() const noexcept { return cap_; }
-  /// Experiment switches (bench): seed the working set with the constraints z_unc violates.
-  static constexpr int kDefaultBatchRounds = 100;
-  void set_batch_rounds(int rounds) noexcept { batch_rounds_ = rounds; }
-  /// The time budget of one solve (default 1 ms) for the default (work-bound) cap.
-  void set_time_budget_us(double us) noexcept { budget_us_ = us; }
+  /// The options from the next Setup (the budget sets the cap there) or Solve on.
+  void set_options(const DenseQpOptions& options) noexcept { opt_ = options; }
+  const DenseQpOptions& options() const noexcept { return opt_; }
   /// The cost bound the last Solve() charged against the budget [us] (fixed part included).
-  double charged_us() const noexcept { return budget_us_ - budget_left_us_; }
-  void set_seed_violated(bool on, bool always) noexcept {
-    seed_violated_ = on;
-    seed_always_ = always;
-  }
+  double charged_us() const noexcept { return opt_.time_budget_us - budget_left_us_; }
   const DenseSolveStats& last_stats() const noexcept { return stats_; }
-  /// kAuto (default): the form by working-set size; kDual / kFree force one (box QPs only).
-  void set_form(DenseForm form) noexcept { form_ = form; }
   /// The unconstrained minimizer -H^-1 g of the current vectors (the floor of Solve()).
   void SolveUnconstrained(Eigen::Ref<Eigen::VectorXd> z) const noexcept;
 
@@ -216,15 +222,11 @@ class DenseQpSolver final : public QpSolver {
   int out_count_{0};
   double max_violation_{0.0};
   DenseSolveStats stats_;
-  bool seed_violated_{true};
-  bool seed_always_{false};
-  int batch_rounds_{kDefaultBatchRounds};
+  DenseQpOptions opt_;
   bool explicit_cap_{false};
   int nnz_{0};  // nonzeros of A
-  double budget_us_{kDefaultBudgetUs};
   double budget_left_us_{0.0};
 
-  DenseForm form_{DenseForm::kAuto};
   bool free_form_{false};          // W's factor is free_chol_ (H_FF), not chol_ (M_W)
   bool breakdown_{false};          // a non-positive pivot in the free factor
   int free_enter_{0}, free_leave_{0};  // |W| above which the free form takes over / below which a solve starts dual
