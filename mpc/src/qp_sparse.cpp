@@ -408,9 +408,10 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
   ni_ = nib_ = pairs_ = neq_ = 0;
   kind_.assign(nc, 0);
   lists_valid_ = false;
-  for (Eigen::VectorXd* v : {&ihd_, &bl_, &bu_, &ml_, &mu_, &tl_, &tu_, &ll_, &lu_, &itl_, &itu_, &ill_, &ilu_,
-                             &dtl_, &dtu_, &dll_, &dlu_, &rpl_, &rpu_, &rcl_, &rcu_, &id_, &ie_, &iadz_, &istep_, &eqv_,
-                             &yeq_, &dyeq_, &l_eff_, &u_eff_, &cz_, &ymult_, &c_tl_, &c_tu_, &c_ll_, &c_lu_,
+  for (Eigen::VectorXd* v : {&bound_hdiag_, &bound_lo_, &bound_up_, &mask_lo_, &mask_up_, &slack_lo_, &slack_up_,
+                             &mult_lo_, &mult_up_, &inv_slack_lo_, &inv_slack_up_, &inv_mult_lo_, &inv_mult_up_,
+                             &step_slack_lo_, &step_slack_up_, &step_mult_lo_, &step_mult_up_, &rpl_, &rpu_, &rcl_,
+                             &rcu_, &id_, &ie_, &iadz_, &istep_, &eqv_, &yeq_, &dyeq_, &l_eff_, &u_eff_, &cz_, &ymult_, &c_tl_, &c_tu_, &c_ll_, &c_lu_,
                              &prev_y_, &prev_ll_, &prev_lu_}) {
     v->setZero(nc_);
   }
@@ -497,17 +498,17 @@ void SparseQpSolver::Factor() noexcept {
   // -1/D on the slot's (rows). The other diagonal entries were set for this Solve() by
   // BuildLists. Also 1/t and 1/lambda (used by both directions of the iteration), from one
   // division per side: 1/(t lambda) (a masked side, t = 1 and lambda = 0, counts lambda as 1).
-  SideInverses(ni_, tl_.data(), ll_.data(), ml_.data(), itl_.data(), ill_.data());
-  SideInverses(ni_, tu_.data(), lu_.data(), mu_.data(), itu_.data(), ilu_.data());
-  const double* __restrict ll = ll_.data();
-  const double* __restrict lu = lu_.data();
-  const double* __restrict itl = itl_.data();
-  const double* __restrict itu = itu_.data();
+  SideInverses(ni_, slack_lo_.data(), mult_lo_.data(), mask_lo_.data(), inv_slack_lo_.data(), inv_mult_lo_.data());
+  SideInverses(ni_, slack_up_.data(), mult_up_.data(), mask_up_.data(), inv_slack_up_.data(), inv_mult_up_.data());
+  const double* __restrict ll = mult_lo_.data();
+  const double* __restrict lu = mult_up_.data();
+  const double* __restrict itl = inv_slack_lo_.data();
+  const double* __restrict itu = inv_slack_up_.data();
   double* __restrict dd = id_.data();
   for (int i = 0; i < ni_; ++i) dd[i] = ll[i] * itl[i] + lu[i] * itu[i];
   double* __restrict kv = k_val_.data();
   const int* __restrict diag = idiag_.data();
-  const double* __restrict hd = ihd_.data();
+  const double* __restrict hd = bound_hdiag_.data();
   for (int i = 0; i < nib_; ++i) kv[diag[i]] = hd[i] + dd[i];
   for (int i = nib_; i < ni_; ++i) kv[diag[i]] = dd[i] > 1.0 / kFreeRowW ? -1.0 / dd[i] : -kFreeRowW;
   factor_ok_ = NumericFactor();
@@ -671,8 +672,8 @@ bool SparseQpSolver::BuildLists(bool* infeasible) noexcept {
     }
     l_eff_(c) = l;
     u_eff_(c) = u;
-    bl_(i) = ml_(i) > 0.0 ? l : 0.0;
-    bu_(i) = mu_(i) > 0.0 ? u : 0.0;
+    bound_lo_(i) = mask_lo_(i) > 0.0 ? l : 0.0;
+    bound_up_(i) = mask_up_(i) > 0.0 ? u : 0.0;
   }
   for (int q = 0; q < neq_; ++q) {
     const int c = eqc_[static_cast<std::size_t>(q)];
@@ -701,11 +702,11 @@ void SparseQpSolver::RebuildLists() noexcept {
     ic_[static_cast<std::size_t>(i)] = c;
     ikp_[static_cast<std::size_t>(i)] = pinv_[static_cast<std::size_t>(kkt_index)];
     idiag_[static_cast<std::size_t>(i)] = diag_pos_[static_cast<std::size_t>(kkt_index)];
-    ihd_(i) = c < n_ ? h_diag_[k] + kPrimalReg : 0.0;
-    ml_(i) = has_l_[k] ? 1.0 : 0.0;
-    mu_(i) = has_u_[k] ? 1.0 : 0.0;
-    bl_(i) = has_l_[k] ? l : 0.0;
-    bu_(i) = has_u_[k] ? u : 0.0;
+    bound_hdiag_(i) = c < n_ ? h_diag_[k] + kPrimalReg : 0.0;
+    mask_lo_(i) = has_l_[k] ? 1.0 : 0.0;
+    mask_up_(i) = has_u_[k] ? 1.0 : 0.0;
+    bound_lo_(i) = has_l_[k] ? l : 0.0;
+    bound_up_(i) = has_u_[k] ? u : 0.0;
     pairs_ += (has_l_[k] ? 1 : 0) + (has_u_[k] ? 1 : 0);
   };
   for (int c = 0; c < n_; ++c) {
@@ -753,14 +754,14 @@ SparseQpSolver::Residuals SparseQpSolver::ComputeResiduals() noexcept {
   ConstraintValues(z_, cz_);
   const double* cz = cz_.data();
   const int* ic = ic_.data();
-  const double* bl = bl_.data();
-  const double* bu = bu_.data();
-  const double* ml = ml_.data();
-  const double* mu = mu_.data();
-  const double* tl = tl_.data();
-  const double* tu = tu_.data();
-  const double* ll = ll_.data();
-  const double* lu = lu_.data();
+  const double* bl = bound_lo_.data();
+  const double* bu = bound_up_.data();
+  const double* ml = mask_lo_.data();
+  const double* mu = mask_up_.data();
+  const double* tl = slack_lo_.data();
+  const double* tu = slack_up_.data();
+  const double* ll = mult_lo_.data();
+  const double* lu = mult_up_.data();
   double* rpl = rpl_.data();
   double* rpu = rpu_.data();
   double* ym = ymult_.data();
@@ -852,12 +853,14 @@ bool SparseQpSolver::Direction(bool corrector, double sigma_mu) noexcept {
   // dy_c = sum -sigma dlambda = D_c a_c dz + e_c with e_c = sum -sigma (rc - lambda rp) / t.
   // The corrector reads the predictor's dt, dlambda before overwriting them.
   if (corrector) {
-    ComplementarityRhs<true>(ni_, sigma_mu, ml_.data(), mu_.data(), tl_.data(), tu_.data(), ll_.data(), lu_.data(),
-                             dtl_.data(), dtu_.data(), dll_.data(), dlu_.data(), itl_.data(), itu_.data(),
+    ComplementarityRhs<true>(ni_, sigma_mu, mask_lo_.data(), mask_up_.data(), slack_lo_.data(), slack_up_.data(),
+                             mult_lo_.data(), mult_up_.data(), step_slack_lo_.data(), step_slack_up_.data(),
+                             step_mult_lo_.data(), step_mult_up_.data(), inv_slack_lo_.data(), inv_slack_up_.data(),
                              rpl_.data(), rpu_.data(), rcl_.data(), rcu_.data(), ie_.data());
   } else {
-    ComplementarityRhs<false>(ni_, 0.0, ml_.data(), mu_.data(), tl_.data(), tu_.data(), ll_.data(), lu_.data(),
-                              dtl_.data(), dtu_.data(), dll_.data(), dlu_.data(), itl_.data(), itu_.data(),
+    ComplementarityRhs<false>(ni_, 0.0, mask_lo_.data(), mask_up_.data(), slack_lo_.data(), slack_up_.data(),
+                              mult_lo_.data(), mult_up_.data(), step_slack_lo_.data(), step_slack_up_.data(),
+                              step_mult_lo_.data(), step_mult_up_.data(), inv_slack_lo_.data(), inv_slack_up_.data(),
                               rpl_.data(), rpu_.data(), rcl_.data(), rcu_.data(), ie_.data());
   }
   // The right-hand side, straight into the permuted vector.
@@ -893,9 +896,10 @@ bool SparseQpSolver::Direction(bool corrector, double sigma_mu) noexcept {
   for (int i = nib_; i < ni_; ++i) adz[i] = ic[i] < n_ ? dz[ic[i]] : RowTimes(ic[i] - n_, dz);
   // The steps of the slacks and multipliers and the largest step that keeps them >= 0.
   double* __restrict inv_step = istep_.data();
-  SideSteps(ni_, ml_.data(), mu_.data(), ll_.data(), lu_.data(), itl_.data(), itu_.data(), ill_.data(),
-            ilu_.data(), rpl_.data(), rpu_.data(), rcl_.data(), rcu_.data(), adz, dtl_.data(), dtu_.data(),
-            dll_.data(), dlu_.data(), inv_step);
+  SideSteps(ni_, mask_lo_.data(), mask_up_.data(), mult_lo_.data(), mult_up_.data(), inv_slack_lo_.data(),
+            inv_slack_up_.data(), inv_mult_lo_.data(), inv_mult_up_.data(), rpl_.data(), rpu_.data(), rcl_.data(),
+            rcu_.data(), adz, step_slack_lo_.data(), step_slack_up_.data(), step_mult_lo_.data(), step_mult_up_.data(),
+            inv_step);
   double m0 = 0.0, m1 = 0.0;
   int i = 0;
   for (; i + 1 < ni_; i += 2) {
@@ -913,14 +917,14 @@ double SparseQpSolver::StepToBoundary(double fraction) const noexcept {
 }
 
 double SparseQpSolver::AffineMu(double alpha) const noexcept {
-  const double* tl = tl_.data();
-  const double* tu = tu_.data();
-  const double* ll = ll_.data();
-  const double* lu = lu_.data();
-  const double* dtl = dtl_.data();
-  const double* dtu = dtu_.data();
-  const double* dll = dll_.data();
-  const double* dlu = dlu_.data();
+  const double* tl = slack_lo_.data();
+  const double* tu = slack_up_.data();
+  const double* ll = mult_lo_.data();
+  const double* lu = mult_up_.data();
+  const double* dtl = step_slack_lo_.data();
+  const double* dtu = step_slack_up_.data();
+  const double* dll = step_mult_lo_.data();
+  const double* dlu = step_mult_up_.data();
   double s = 0.0;
   for (int i = 0; i < ni_; ++i)
     s += (tl[i] + alpha * dtl[i]) * (ll[i] + alpha * dll[i]) + (tu[i] + alpha * dtu[i]) * (lu[i] + alpha * dlu[i]);
@@ -929,10 +933,10 @@ double SparseQpSolver::AffineMu(double alpha) const noexcept {
 
 void SparseQpSolver::TakeStep(double alpha) noexcept {
   z_ += alpha * dz_;
-  tl_.head(ni_) += alpha * dtl_.head(ni_);
-  tu_.head(ni_) += alpha * dtu_.head(ni_);
-  ll_.head(ni_) += alpha * dll_.head(ni_);
-  lu_.head(ni_) += alpha * dlu_.head(ni_);
+  slack_lo_.head(ni_) += alpha * step_slack_lo_.head(ni_);
+  slack_up_.head(ni_) += alpha * step_slack_up_.head(ni_);
+  mult_lo_.head(ni_) += alpha * step_mult_lo_.head(ni_);
+  mult_up_.head(ni_) += alpha * step_mult_up_.head(ni_);
   yeq_.head(neq_) += alpha * dyeq_.head(neq_);
 }
 
@@ -943,7 +947,7 @@ bool SparseQpSolver::Infeasible(double largest_multiplier) noexcept {
   if (!(big >= 1e8)) return false;
   double support = 0.0;
   for (int q = 0; q < neq_; ++q) support += yeq_(q) * eqv_(q);
-  for (int i = 0; i < ni_; ++i) support += lu_(i) * bu_(i) - ll_(i) * bl_(i);
+  for (int i = 0; i < ni_; ++i) support += mult_up_(i) * bound_up_(i) - mult_lo_(i) * bound_lo_(i);
   Eigen::VectorXd& cty = tmp_n_;
   Gradient(z_, ymult_, false, cty);
   return cty.lpNorm<Eigen::Infinity>() <= 1e-6 * big && support < -1e-6 * big;
@@ -982,19 +986,19 @@ void SparseQpSolver::InitialPoint(bool warm) noexcept {
     for (int i = 0; i < ni_; ++i) {
       const int c = ic_[static_cast<std::size_t>(i)];
       const int src = source(c);
-      if (ml_(i) > 0.0) {
-        tl_(i) = std::max(cz_(c) - bl_(i), kWarmFloor);
-        ll_(i) = std::max(prev_ll_(src), kWarmMu / tl_(i));
+      if (mask_lo_(i) > 0.0) {
+        slack_lo_(i) = std::max(cz_(c) - bound_lo_(i), kWarmFloor);
+        mult_lo_(i) = std::max(prev_ll_(src), kWarmMu / slack_lo_(i));
       } else {
-        tl_(i) = 1.0;
-        ll_(i) = 0.0;
+        slack_lo_(i) = 1.0;
+        mult_lo_(i) = 0.0;
       }
-      if (mu_(i) > 0.0) {
-        tu_(i) = std::max(bu_(i) - cz_(c), kWarmFloor);
-        lu_(i) = std::max(prev_lu_(src), kWarmMu / tu_(i));
+      if (mask_up_(i) > 0.0) {
+        slack_up_(i) = std::max(bound_up_(i) - cz_(c), kWarmFloor);
+        mult_up_(i) = std::max(prev_lu_(src), kWarmMu / slack_up_(i));
       } else {
-        tu_(i) = 1.0;
-        lu_(i) = 0.0;
+        slack_up_(i) = 1.0;
+        mult_up_(i) = 0.0;
       }
     }
     return;
@@ -1015,10 +1019,10 @@ void SparseQpSolver::InitialPoint(bool warm) noexcept {
   ConstraintValues(z_, cz_);
   for (int i = 0; i < ni_; ++i) {
     const double v = cz_(ic_[static_cast<std::size_t>(i)]);
-    tl_(i) = ml_(i) > 0.0 ? std::max(v - bl_(i), 1.0) : 1.0;
-    tu_(i) = mu_(i) > 0.0 ? std::max(bu_(i) - v, 1.0) : 1.0;
-    ll_(i) = ml_(i);
-    lu_(i) = mu_(i);
+    slack_lo_(i) = mask_lo_(i) > 0.0 ? std::max(v - bound_lo_(i), 1.0) : 1.0;
+    slack_up_(i) = mask_up_(i) > 0.0 ? std::max(bound_up_(i) - v, 1.0) : 1.0;
+    mult_lo_(i) = mask_lo_(i);
+    mult_up_(i) = mask_up_(i);
   }
 }
 
@@ -1034,10 +1038,10 @@ QpResult SparseQpSolver::Solve() noexcept {
   if (bad || infeasible) {
     warm_requested_ = false;
     z_.setZero();
-    tl_.setOnes();
-    tu_.setOnes();
-    ll_.setZero();
-    lu_.setZero();
+    slack_lo_.setOnes();
+    slack_up_.setOnes();
+    mult_lo_.setZero();
+    mult_up_.setZero();
     Finish(bad ? QpStatus::kNumericalError : QpStatus::kInfeasible, 0, &result);
     return result;
   }
@@ -1123,10 +1127,10 @@ void SparseQpSolver::Finish(QpStatus status, int iterations, QpResult* result) n
   c_lu_.setZero();
   for (int i = 0; i < ni_; ++i) {
     const int c = ic_[static_cast<std::size_t>(i)];
-    c_tl_(c) = tl_(i);
-    c_tu_(c) = tu_(i);
-    c_ll_(c) = ll_(i);
-    c_lu_(c) = lu_(i);
+    c_tl_(c) = slack_lo_(i);
+    c_tu_(c) = slack_up_(i);
+    c_ll_(c) = mult_lo_(i);
+    c_lu_(c) = mult_up_(i);
   }
   for (int k = 0; k < n_; ++k) {
     double v = std::isfinite(z_(k)) && status != QpStatus::kNumericalError ? z_(k) : 0.0;
@@ -1156,8 +1160,8 @@ void SparseQpSolver::Finish(QpStatus status, int iterations, QpResult* result) n
   }
   // The warm start of a later ShiftWarmStart(): this iterate when it is a usable one.
   have_prev_ = (status == QpStatus::kSolved || status == QpStatus::kMaxIterations) && z_.allFinite() &&
-               yeq_.head(neq_).allFinite() && tl_.head(ni_).allFinite() && tu_.head(ni_).allFinite() &&
-               ll_.head(ni_).allFinite() && lu_.head(ni_).allFinite();
+               yeq_.head(neq_).allFinite() && slack_lo_.head(ni_).allFinite() && slack_up_.head(ni_).allFinite() &&
+               mult_lo_.head(ni_).allFinite() && mult_up_.head(ni_).allFinite();
   if (have_prev_) {
     prev_z_ = z_;
     prev_y_ = ymult_;

@@ -143,7 +143,8 @@ class SparseQpSolver final : public QpSolver {
   };
   Residuals ComputeResiduals() noexcept;  // at the current iterate: fills rpl_, rpu_, ymult_, rd_
   // The Newton direction of the predictor, or of the corrector with centring sigma_mu: fills
-  // rcl_/rcu_, dz_, dyeq_, dtl_/dll_/dtu_/dlu_ and amax_. Returns false on a non-finite result.
+  // rcl_/rcu_, dz_, dyeq_, step_slack_lo_/up_, step_mult_lo_/up_ and amax_. Returns false on a
+  // non-finite result.
   bool Direction(bool corrector, double sigma_mu) noexcept;
   double AffineMu(double alpha) const noexcept;  // mean complementarity after the predictor's step
   void TakeStep(double alpha) noexcept;
@@ -199,11 +200,11 @@ class SparseQpSolver final : public QpSolver {
   // every pass runs branch-free over all entries.
   int ni_{0}, nib_{0}, pairs_{0};
   std::vector<int> ic_, ikp_, idiag_;  // constraint; its KKT index (permuted); its diagonal in k_val_
-  Eigen::VectorXd ihd_;                // bounds: H's diagonal + rho (the fixed part of the diagonal)
-  Eigen::VectorXd bl_, bu_, ml_, mu_;  // bounds and masks of the sides
-  Eigen::VectorXd tl_, tu_, ll_, lu_;  // slacks and multipliers
-  Eigen::VectorXd itl_, itu_, ill_, ilu_;  // their inverses (of this iteration)
-  Eigen::VectorXd dtl_, dtu_, dll_, dlu_;  // the direction
+  Eigen::VectorXd bound_hdiag_;                // bounds: H's diagonal + rho (the fixed part of the diagonal)
+  Eigen::VectorXd bound_lo_, bound_up_, mask_lo_, mask_up_;  // bounds and masks of the sides
+  Eigen::VectorXd slack_lo_, slack_up_, mult_lo_, mult_up_;  // slacks and multipliers
+  Eigen::VectorXd inv_slack_lo_, inv_slack_up_, inv_mult_lo_, inv_mult_up_;  // their inverses (of this iteration)
+  Eigen::VectorXd step_slack_lo_, step_slack_up_, step_mult_lo_, step_mult_up_;  // the direction
   Eigen::VectorXd rpl_, rpu_, rcl_, rcu_;  // primal residuals, complementarity right-hand sides
   Eigen::VectorXd id_, ie_, iadz_, istep_;  // D = sum lambda / t, e (see Direction), a_c dz, 1 / step
   // The equality list: constraint, KKT index, value, multiplier and its step.
