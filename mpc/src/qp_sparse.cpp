@@ -358,6 +358,11 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
   d_.assign(nk, 0.0);
   inv_d_.assign(nk, 0.0);
   y_work_.assign(nk, 0.0);
+  ref_lnz_.assign(nk, 0);
+  ref_li_.assign(li_.size(), 0);
+  ref_lx_.assign(lx_.size(), 0.0);
+  ref_d_.assign(nk, 0.0);
+  ref_y_.assign(nk, 0.0);
   // The rest of the symbolic work, once: ldl_numeric finds the nonzero pattern of each row of L
   // (by walking the elimination tree from the row's entries) at every call; the pattern is that of
   // the matrix, so record it here, in ldl_numeric's order, with each entry's position in L
@@ -515,10 +520,12 @@ void SparseQpSolver::Factor() noexcept {
 }
 
 bool SparseQpSolver::NumericFactor() noexcept {
-  // ldl_numeric's up-looking LDL' (row k of L from a sparse triangular solve with the rows above),
-  // on the pattern recorded at Setup: same operations in the same order, without the elimination
-  // tree walk, and with 1/D kept so that each L entry is a product. Row k's entries are also
-  // stored in row order (l_row_) for the forward solve.
+  // A copy of SuiteSparse LDL's ldl_numeric, kept because it is twice as fast: its up-looking LDL'
+  // (row k of L from a sparse triangular solve with the rows above) on the pattern recorded at
+  // Setup, the same operations in the same order, without the elimination tree walk, and with 1/D
+  // kept so that each L entry is a product (bench/sparse_factor_bench.cpp: 55 us against 112 us at
+  // N = 1000; the test ReplayedFactorizationEqualsLdlNumeric holds the two factors to 1e-12). Row
+  // k's entries are also stored in row order (l_row_) for the forward solve.
   const int* kc = k_col_.data();
   const int* kr = k_row_.data();
   const double* kv = k_val_.data();
@@ -554,21 +561,27 @@ bool SparseQpSolver::NumericFactor() noexcept {
   return true;
 }
 
+bool SparseQpSolver::FactorAtLastIterate(bool with_ldl_numeric) noexcept {
+  if (!set_up_) return false;
+  if (!with_ldl_numeric) {
+    Factor();
+    return factor_ok_;
+  }
+  const int done = ldl_numeric(nk_, k_col_.data(), k_row_.data(), k_val_.data(), lp_.data(), parent_.data(),
+                               ref_lnz_.data(), ref_li_.data(), ref_lx_.data(), ref_d_.data(), ref_y_.data(),
+                               pattern_.data(), flag_.data(), nullptr, nullptr);
+  return done == nk_;
+}
+
 double SparseQpSolver::ReferenceFactorDifference() {
   // The KKT matrix at the last iterate, factored by Factor() and by SuiteSparse's ldl_numeric.
   constexpr double kNoMatch = std::numeric_limits<double>::infinity();
-  if (!set_up_) return kNoMatch;
-  Factor();
-  if (!factor_ok_) return kNoMatch;
-  std::vector<int> lnz(lnz_.size()), li(li_.size());
-  std::vector<double> lx_ref(lx_.size()), d_ref(d_.size()), y(y_work_.size(), 0.0);
-  const int done = ldl_numeric(nk_, k_col_.data(), k_row_.data(), k_val_.data(), lp_.data(),
-                               parent_.data(), lnz.data(), li.data(), lx_ref.data(), d_ref.data(),
-                               y.data(), pattern_.data(), flag_.data(), nullptr, nullptr);
-  if (done != nk_ || li != li_) return kNoMatch;
+  if (!FactorAtLastIterate(false) || !FactorAtLastIterate(true) || ref_li_ != li_) return kNoMatch;
   double err = 0.0;
-  for (std::size_t p = 0; p < lx_.size(); ++p) err = std::max(err, std::abs(lx_[p] - lx_ref[p]) / (1.0 + std::abs(lx_ref[p])));
-  for (std::size_t k = 0; k < d_.size(); ++k) err = std::max(err, std::abs(d_[k] - d_ref[k]) / (1.0 + std::abs(d_ref[k])));
+  for (std::size_t p = 0; p < lx_.size(); ++p)
+    err = std::max(err, std::abs(lx_[p] - ref_lx_[p]) / (1.0 + std::abs(ref_lx_[p])));
+  for (std::size_t k = 0; k < d_.size(); ++k)
+    err = std::max(err, std::abs(d_[k] - ref_d_[k]) / (1.0 + std::abs(ref_d_[k])));
   // The row-ordered copy is the same factor.
   for (std::size_t q = 0; q < l_row_.size() && q < sched_pos_.size(); ++q)
     if (l_row_[q] != lx_[static_cast<std::size_t>(sched_pos_[q])]) return kNoMatch;

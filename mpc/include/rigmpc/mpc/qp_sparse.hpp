@@ -122,6 +122,10 @@ class SparseQpSolver final : public QpSolver {
   /// the replayed factorization and with SuiteSparse's ldl_numeric; the largest relative
   /// difference of L's and D's entries (infinity when L's row pattern differs or either fails).
   double ReferenceFactorDifference();
+  /// For the bench: one numeric factorization of the KKT matrix at the last iterate, either the
+  /// replay that Solve() uses or SuiteSparse's ldl_numeric into arrays of its own (sized at Setup).
+  /// False when it breaks down or there is nothing set up.
+  bool FactorAtLastIterate(bool with_ldl_numeric) noexcept;
 
  private:
   // Per Solve(): which sides of each constraint are finite; the inequality and equality lists.
@@ -178,6 +182,9 @@ class SparseQpSolver final : public QpSolver {
   std::vector<double> diag_reg_;  // per permuted index: the regularization in its diagonal
   // LDL's factor and workspace (sized by ldl_symbolic at Setup).
   std::vector<int> lp_, parent_, lnz_, li_, pattern_, flag_;
+  // ldl_numeric's own outputs and workspace (ReferenceFactorDifference, FactorAtLastIterate).
+  std::vector<int> ref_lnz_, ref_li_;
+  std::vector<double> ref_lx_, ref_d_, ref_y_;
   std::vector<double> lx_, d_, inv_d_, y_work_;
   // Row k of L: entries sched_col_[q] (the column i) at positions sched_pos_[q] of lx_, for q in
   // [sched_start_[k], sched_start_[k + 1]), in ldl_numeric's order; l_row_[q] the same values in
