@@ -143,19 +143,16 @@ void SparseQpSolver::Setup(const QpData& qp) {
   Setup(ToSparse(qp));
 }
 
-void SparseQpSolver::Setup(const SparseQpData& qp) {
-  ValidateSparseQpData(qp);
-  set_up_ = false;
-  n_ = static_cast<int>(qp.H.rows());
-  m_ = static_cast<int>(qp.A.rows());
-  nc_ = n_ + m_;
-  const auto n = static_cast<std::size_t>(n_);
-
+SparseQpSolver::UpperTriangle SparseQpSolver::StoreHessian(const Eigen::SparseMatrix<double>& hessian) {
   // H's upper triangle by columns, every diagonal entry present (last in its column).
-  std::vector<int> h_col(n + 1, 0), h_row;
-  std::vector<double> h_val;
+  const auto n = static_cast<std::size_t>(n_);
+  UpperTriangle upper;
+  std::vector<int>& h_col = upper.col;
+  std::vector<int>& h_row = upper.row;
+  std::vector<double>& h_val = upper.val;
+  h_col.assign(n + 1, 0);
   {
-    Eigen::SparseMatrix<double> H = qp.H;
+    Eigen::SparseMatrix<double> H = hessian;
     H.makeCompressed();
     for (int j = 0; j < n_; ++j) {
       double diag = 0.0;
@@ -201,6 +198,11 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
       hs_start_[i + 1] = static_cast<int>(hs_col_.size());
     }
   }
+  return upper;
+}
+
+void SparseQpSolver::StoreConstraints(const Eigen::SparseMatrix<double>& constraints) {
+  const auto n = static_cast<std::size_t>(n_);
   // A by rows and by columns.
   a_start_.assign(static_cast<std::size_t>(m_) + 1, 0);
   a_col_.clear();
@@ -209,7 +211,7 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
   at_row_.clear();
   at_val_.clear();
   if (m_ > 0) {
-    Eigen::SparseMatrix<double, Eigen::RowMajor> A = qp.A;
+    Eigen::SparseMatrix<double, Eigen::RowMajor> A = constraints;
     A.makeCompressed();
     for (int j = 0; j < m_; ++j) {
       for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(A, j); it; ++it) {
@@ -219,7 +221,7 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
       }
       a_start_[static_cast<std::size_t>(j) + 1] = static_cast<int>(a_col_.size());
     }
-    Eigen::SparseMatrix<double, Eigen::ColMajor> Ac = qp.A;
+    Eigen::SparseMatrix<double, Eigen::ColMajor> Ac = constraints;
     Ac.makeCompressed();
     for (int k = 0; k < n_; ++k) {
       for (Eigen::SparseMatrix<double, Eigen::ColMajor>::InnerIterator it(Ac, k); it; ++it) {
@@ -230,12 +232,9 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
       at_start_[static_cast<std::size_t>(k) + 1] = static_cast<int>(at_row_.size());
     }
   }
-  g_ = qp.g;
-  lo_.resize(nc_);
-  hi_.resize(nc_);
-  lo_ << qp.lb, qp.lbA;
-  hi_ << qp.ub, qp.ubA;
+}
 
+void SparseQpSolver::AssignSlots() {
   // Slots: every general row; the bounds fixed at Setup (an interior point needs them as rows).
   slot_constraint_.clear();
   slot_of_.assign(static_cast<std::size_t>(nc_), -1);
@@ -250,17 +249,15 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
     slot_constraint_.push_back(n_ + j);
   }
   nk_ = n_ + static_cast<int>(slot_constraint_.size());
+}
 
+std::vector<SparseQpSolver::KktEntry> SparseQpSolver::KktPattern(const UpperTriangle& upper) const {
   // The KKT pattern (upper triangle, original ordering) as entries (row, col, fixed value).
-  struct Entry {
-    int row, col;
-    double value;
-  };
-  std::vector<Entry> entries;
-  entries.reserve(h_val.size() + a_val_.size() + static_cast<std::size_t>(nk_));
+  std::vector<KktEntry> entries;
+  entries.reserve(upper.val.size() + a_val_.size() + static_cast<std::size_t>(nk_));
   for (int j = 0; j < n_; ++j)
-    for (int p = h_col[static_cast<std::size_t>(j)]; p < h_col[static_cast<std::size_t>(j) + 1]; ++p)
-      entries.push_back({h_row[static_cast<std::size_t>(p)], j, h_val[static_cast<std::size_t>(p)]});
+    for (int p = upper.col[static_cast<std::size_t>(j)]; p < upper.col[static_cast<std::size_t>(j) + 1]; ++p)
+      entries.push_back({upper.row[static_cast<std::size_t>(p)], j, upper.val[static_cast<std::size_t>(p)]});
   for (int s = 0; s < nk_ - n_; ++s) {
     const int c = slot_constraint_[static_cast<std::size_t>(s)];
     const int col = n_ + s;
@@ -273,69 +270,76 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
     }
     entries.push_back({col, col, 0.0});
   }
-  // AMD on the original pattern.
-  {
-    std::vector<int> ap(static_cast<std::size_t>(nk_) + 1, 0), ai;
-    std::vector<Entry> by_col = entries;
-    std::stable_sort(by_col.begin(), by_col.end(), [](const Entry& a, const Entry& b) {
-      return std::tie(a.col, a.row) < std::tie(b.col, b.row);
-    });
-    ai.reserve(by_col.size());
-    for (const Entry& e : by_col) {
-      ai.push_back(e.row);
-      ++ap[static_cast<std::size_t>(e.col) + 1];
-    }
-    for (int j = 0; j < nk_; ++j) ap[static_cast<std::size_t>(j) + 1] += ap[static_cast<std::size_t>(j)];
-    perm_.assign(static_cast<std::size_t>(nk_), 0);
-    const int status = amd_order(nk_, ap.data(), ai.data(), perm_.data(), nullptr, nullptr);
-    if (status != AMD_OK && status != AMD_OK_BUT_JUMBLED)
-      throw std::runtime_error("SparseQpSolver: AMD ordering failed (" + std::to_string(status) + ")");
+  return entries;
+}
+
+// AMD on the original pattern.
+void SparseQpSolver::OrderAmd(const std::vector<KktEntry>& entries) {
+  std::vector<int> ap(static_cast<std::size_t>(nk_) + 1, 0), ai;
+  std::vector<KktEntry> by_col = entries;
+  std::stable_sort(by_col.begin(), by_col.end(), [](const KktEntry& a, const KktEntry& b) {
+    return std::tie(a.col, a.row) < std::tie(b.col, b.row);
+  });
+  ai.reserve(by_col.size());
+  for (const KktEntry& e : by_col) {
+    ai.push_back(e.row);
+    ++ap[static_cast<std::size_t>(e.col) + 1];
   }
-  // Permutes the pattern by `perm` (new -> old) into k_col_/k_row_/k_val_ and runs ldl_symbolic:
-  // the factor's size, and the height of the elimination tree (the longest chain of rows that
-  // depend on each other: the critical path of the factorization and of the triangular solves).
+  for (int j = 0; j < nk_; ++j) ap[static_cast<std::size_t>(j) + 1] += ap[static_cast<std::size_t>(j)];
+  perm_.assign(static_cast<std::size_t>(nk_), 0);
+  const int status = amd_order(nk_, ap.data(), ai.data(), perm_.data(), nullptr, nullptr);
+  if (status != AMD_OK && status != AMD_OK_BUT_JUMBLED)
+    throw std::runtime_error("SparseQpSolver: AMD ordering failed (" + std::to_string(status) + ")");
+}
+
+// Permutes the pattern by `perm` (new -> old) into k_col_/k_row_/k_val_ and runs ldl_symbolic: the
+// factor's size, and the height of the elimination tree (the longest chain of rows that depend on
+// each other: the critical path of the factorization and of the triangular solves).
+int SparseQpSolver::Analyse(const std::vector<KktEntry>& entries, const std::vector<int>& perm, int* height) {
   const auto nk = static_cast<std::size_t>(nk_);
-  auto analyse = [&](const std::vector<int>& perm, int* height) {
-    pinv_.assign(nk, 0);
-    for (int k = 0; k < nk_; ++k) pinv_[static_cast<std::size_t>(perm[static_cast<std::size_t>(k)])] = k;
-    std::vector<Entry> permuted;
-    permuted.reserve(entries.size());
-    for (const Entry& e : entries) {
-      const int pi = pinv_[static_cast<std::size_t>(e.row)], pj = pinv_[static_cast<std::size_t>(e.col)];
-      permuted.push_back({std::min(pi, pj), std::max(pi, pj), e.value});
-    }
-    std::sort(permuted.begin(), permuted.end(), [](const Entry& a, const Entry& b) {
-      return std::tie(a.col, a.row) < std::tie(b.col, b.row);
-    });
-    k_col_.assign(nk + 1, 0);
-    k_row_.clear();
-    k_val_.clear();
-    diag_pos_.assign(nk, -1);
-    for (const Entry& e : permuted) {
-      if (e.row == e.col) diag_pos_[static_cast<std::size_t>(perm[static_cast<std::size_t>(e.col)])] =
-          static_cast<int>(k_row_.size());
-      k_row_.push_back(e.row);
-      k_val_.push_back(e.value);
-      ++k_col_[static_cast<std::size_t>(e.col) + 1];
-    }
-    for (int j = 0; j < nk_; ++j) k_col_[static_cast<std::size_t>(j) + 1] += k_col_[static_cast<std::size_t>(j)];
-    lp_.assign(nk + 1, 0);
-    parent_.assign(nk, 0);
-    lnz_.assign(nk, 0);
-    flag_.assign(nk, 0);
-    ldl_symbolic(nk_, k_col_.data(), k_row_.data(), lp_.data(), parent_.data(), lnz_.data(),
-                 flag_.data(), nullptr, nullptr);
-    std::vector<int> level(nk, 1);
-    *height = nk_ > 0 ? 1 : 0;
-    for (int k = 0; k < nk_; ++k) {
-      const int p = parent_[static_cast<std::size_t>(k)];
-      if (p >= 0) level[static_cast<std::size_t>(p)] = std::max(level[static_cast<std::size_t>(p)], level[static_cast<std::size_t>(k)] + 1);
-      *height = std::max(*height, level[static_cast<std::size_t>(k)]);
-    }
-    return lp_[nk];
-  };
+  pinv_.assign(nk, 0);
+  for (int k = 0; k < nk_; ++k) pinv_[static_cast<std::size_t>(perm[static_cast<std::size_t>(k)])] = k;
+  std::vector<KktEntry> permuted;
+  permuted.reserve(entries.size());
+  for (const KktEntry& e : entries) {
+    const int pi = pinv_[static_cast<std::size_t>(e.row)], pj = pinv_[static_cast<std::size_t>(e.col)];
+    permuted.push_back({std::min(pi, pj), std::max(pi, pj), e.value});
+  }
+  std::sort(permuted.begin(), permuted.end(), [](const KktEntry& a, const KktEntry& b) {
+    return std::tie(a.col, a.row) < std::tie(b.col, b.row);
+  });
+  k_col_.assign(nk + 1, 0);
+  k_row_.clear();
+  k_val_.clear();
+  diag_pos_.assign(nk, -1);
+  for (const KktEntry& e : permuted) {
+    if (e.row == e.col) diag_pos_[static_cast<std::size_t>(perm[static_cast<std::size_t>(e.col)])] =
+        static_cast<int>(k_row_.size());
+    k_row_.push_back(e.row);
+    k_val_.push_back(e.value);
+    ++k_col_[static_cast<std::size_t>(e.col) + 1];
+  }
+  for (int j = 0; j < nk_; ++j) k_col_[static_cast<std::size_t>(j) + 1] += k_col_[static_cast<std::size_t>(j)];
+  lp_.assign(nk + 1, 0);
+  parent_.assign(nk, 0);
+  lnz_.assign(nk, 0);
+  flag_.assign(nk, 0);
+  ldl_symbolic(nk_, k_col_.data(), k_row_.data(), lp_.data(), parent_.data(), lnz_.data(),
+               flag_.data(), nullptr, nullptr);
+  std::vector<int> level(nk, 1);
+  *height = nk_ > 0 ? 1 : 0;
+  for (int k = 0; k < nk_; ++k) {
+    const int p = parent_[static_cast<std::size_t>(k)];
+    if (p >= 0) level[static_cast<std::size_t>(p)] = std::max(level[static_cast<std::size_t>(p)], level[static_cast<std::size_t>(k)] + 1);
+    *height = std::max(*height, level[static_cast<std::size_t>(k)]);
+  }
+  return lp_[nk];
+}
+
+void SparseQpSolver::ChooseOrdering(const std::vector<KktEntry>& entries) {
+  OrderAmd(entries);
   int height = 0;
-  const int amd_nnz = analyse(perm_, &height);
+  const int amd_nnz = Analyse(entries, perm_, &height);
   {
     // A banded matrix (the MPC's) gives AMD one long chain from one end of the horizon to the
     // other: each row of the factorization and of the solves waits for the one before. The same
@@ -343,13 +347,17 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
     // height, and the processor overlaps the two halves. Kept only when it is that.
     std::vector<int> two_ended = TwoEndedOrder(perm_, parent_);
     int two_height = 0;
-    const int two_nnz = analyse(two_ended, &two_height);
+    const int two_nnz = Analyse(entries, two_ended, &two_height);
     if (two_nnz <= amd_nnz + amd_nnz / 20 && 4 * two_height <= 3 * height) {
       perm_ = std::move(two_ended);
     } else {
-      analyse(perm_, &height);
+      Analyse(entries, perm_, &height);
     }
   }
+}
+
+void SparseQpSolver::AllocateFactor() {
+  const auto nk = static_cast<std::size_t>(nk_);
   diag_reg_.assign(nk, 0.0);
   pattern_.assign(nk, 0);
   li_.assign(static_cast<std::size_t>(std::max(lp_[nk], 1)), 0);
@@ -363,6 +371,10 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
   ref_lx_.assign(lx_.size(), 0.0);
   ref_d_.assign(nk, 0.0);
   ref_y_.assign(nk, 0.0);
+}
+
+void SparseQpSolver::RecordFactorSchedule() {
+  const auto nk = static_cast<std::size_t>(nk_);
   // The rest of the symbolic work, once: ldl_numeric finds the nonzero pattern of each row of L
   // (by walking the elimination tree from the row's entries) at every call; the pattern is that of
   // the matrix, so record it here, in ldl_numeric's order, with each entry's position in L
@@ -400,7 +412,9 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
       if (used[static_cast<std::size_t>(k)] != lnz_[static_cast<std::size_t>(k)])
         throw std::logic_error("SparseQpSolver: the recorded factor pattern disagrees with ldl_symbolic");
   }
+}
 
+void SparseQpSolver::AllocateIterates() {
   const auto nc = static_cast<std::size_t>(nc_);
   has_l_.assign(nc, 0);
   has_u_.assign(nc, 0);
@@ -416,15 +430,35 @@ void SparseQpSolver::Setup(const SparseQpData& qp) {
   for (Eigen::VectorXd* v : {&bound_hdiag_, &bound_lo_, &bound_up_, &mask_lo_, &mask_up_, &slack_lo_, &slack_up_,
                              &mult_lo_, &mult_up_, &inv_slack_lo_, &inv_slack_up_, &inv_mult_lo_, &inv_mult_up_,
                              &step_slack_lo_, &step_slack_up_, &step_mult_lo_, &step_mult_up_, &rpl_, &rpu_, &rcl_,
-                             &rcu_, &id_, &ie_, &iadz_, &istep_, &eqv_, &yeq_, &dyeq_, &l_eff_, &u_eff_, &cz_, &ymult_, &c_tl_, &c_tu_, &c_ll_, &c_lu_,
-                             &prev_y_, &prev_ll_, &prev_lu_}) {
+                             &rcu_, &id_, &ie_, &iadz_, &istep_, &eqv_, &yeq_, &dyeq_, &l_eff_, &u_eff_, &cz_,
+                             &ymult_, &c_tl_, &c_tu_, &c_ll_, &c_lu_, &prev_y_, &prev_ll_, &prev_lu_}) {
     v->setZero(nc_);
   }
   for (Eigen::VectorXd* v : {&z_, &rd_, &dz_, &tmp_n_, &prev_z_}) v->setZero(n_);
   for (Eigen::VectorXd* v : {&sol_, &res_, &perm_x_, &true_diag_}) v->setZero(nk_);
   have_prev_ = false;
   warm_requested_ = false;
+}
 
+void SparseQpSolver::Setup(const SparseQpData& qp) {
+  ValidateSparseQpData(qp);
+  set_up_ = false;
+  n_ = static_cast<int>(qp.H.rows());
+  m_ = static_cast<int>(qp.A.rows());
+  nc_ = n_ + m_;
+  const UpperTriangle upper = StoreHessian(qp.H);
+  StoreConstraints(qp.A);
+  g_ = qp.g;
+  lo_.resize(nc_);
+  hi_.resize(nc_);
+  lo_ << qp.lb, qp.lbA;
+  hi_ << qp.ub, qp.ubA;
+  AssignSlots();
+  const std::vector<KktEntry> entries = KktPattern(upper);
+  ChooseOrdering(entries);
+  AllocateFactor();
+  RecordFactorSchedule();
+  AllocateIterates();
   ResizeOutputs({n_, m_});
   set_up_ = true;
 }

@@ -132,6 +132,27 @@ class SparseQpSolver final : public QpSolver {
   // Returns false for NaN bounds; *infeasible for lb > ub.
   bool BuildLists(bool* infeasible) noexcept;
   void RebuildLists() noexcept;
+  // Setup's phases, in order.
+  struct UpperTriangle {  // a symmetric matrix's upper triangle by columns
+    std::vector<int> col, row;
+    std::vector<double> val;
+  };
+  struct KktEntry {  // one entry of the KKT matrix's upper triangle, with its fixed value
+    int row, col;
+    double value;
+  };
+  UpperTriangle StoreHessian(const Eigen::SparseMatrix<double>& H);  // also hs_*, h_diag_
+  void StoreConstraints(const Eigen::SparseMatrix<double>& A);       // a_*, at_*
+  void AssignSlots();                                                // slot_*, nk_
+  std::vector<KktEntry> KktPattern(const UpperTriangle& upper) const;
+  void OrderAmd(const std::vector<KktEntry>& entries);               // perm_
+  // The KKT pattern permuted by `perm` into k_*, and ldl_symbolic on it: L's nonzeros, and the
+  // elimination tree's height into *height.
+  int Analyse(const std::vector<KktEntry>& entries, const std::vector<int>& perm, int* height);
+  void ChooseOrdering(const std::vector<KktEntry>& entries);         // AMD's, or the two-ended one
+  void AllocateFactor();
+  void RecordFactorSchedule();                                       // sched_*, li_
+  void AllocateIterates();
   void Factor() noexcept;  // fills the diagonal from t, lambda and factors; sets factor_ok_
   bool NumericFactor() noexcept;  // LDL' of k_val_ on the recorded pattern
   void SolveKkt() noexcept;  // sol_: P b in, P K^-1 b out (refined when refine_)
