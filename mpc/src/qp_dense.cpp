@@ -732,6 +732,120 @@ void DenseQpSolver::RemoveFromWorkingSet(int position) noexcept {
   if (free_form_) AddToFree(c);
 }
 
+bool DenseQpSolver::RejectInputs(QpResult* result) noexcept {
+  const bool crossed = (lo_.array() > hi_.array()).any();
+  if (!crossed && g_.allFinite()) return false;
+  ClearWorkingSet();
+  z_unc_.setZero();
+  FallbackOutputs(crossed ? QpStatus::kInfeasible : QpStatus::kNumericalError, result);
+  return true;
+}
+
+void DenseQpSolver::ChargeWarmStart() noexcept {
+  // The warm start's changes are charged too (not limited: at most n appends).
+  // The warm start's factor work: growing the factor from `kept` to w rows is (w^3 - kept^3) / 6
+  // multiply-adds (block or single appends alike) plus the gathered Schur entries; a deletion
+  // about 2 w^2; at kNsPerFma each. The first subproblem and the kept rows' forward substitution
+  // are two more changes.
+  // In the free form the factor is H_FF's: a rebuild is f^3 / 6 (SwitchToFree charged its own),
+  // each delete or append about 2 f^2.
+  if (w_size_ == 0) return;
+  const double w = w_size_, kept = stats_.warm_kept, f = f_size_;
+  const double changes = stats_.warm_appends + stats_.warm_removals;
+  const double fmas = !free_form_ ? (w * w * w - kept * kept * kept) / 6.0 + (w - kept) * (w + n_) +
+                                        2.0 * w * w * stats_.warm_removals
+                      : stats_.rebuilds > 0 ? f * f * f / 6.0 + f * f
+                                            : changes * 2.0 * (f + 1.0) * (f + 1.0);
+  budget_left_us_ -= kMargin * kNsPerFma * 1e-3 * fmas + 2.0 * IterationUs(n_, m_, w_size_, nnz_);
+}
+
+DenseQpSolver::SubproblemStep DenseQpSolver::StepToSubproblem(int iterations) noexcept {
+  // Subproblem multipliers y* = M_W^-1 (C_W z_unc - b_W), then a step toward them.
+  // u = L^-1 r is kept up to date by every append and removal: one back substitution (the
+  // free form solves with H_FF instead).
+  const int w = w_size_;
+  if (free_form_) {
+    FreeSubproblem();
+  } else {
+    y_star_.head(w) = u_.head(w);
+    chol_.SolveTransposed(y_star_);
+  }
+  double alpha = 1.0;
+  int block = -1;
+  for (int p = 0; p < w; ++p) {
+    const double s = w_sign_[p];
+    if (s == 0.0 || s * y_star_(p) >= 0.0) continue;
+    const double t = s * y_(p) / (s * y_(p) - s * y_star_(p));
+    if (t < alpha) {
+      alpha = t;
+      block = p;
+    }
+  }
+  if (block >= 0) {
+    if (Affordable(iterations, 1) < 1) return SubproblemStep::kCapped;
+    y_.head(w) += alpha * (y_star_.head(w) - y_.head(w));
+    RemoveFromWorkingSet(block);
+    ++stats_.removals;
+    return SubproblemStep::kRemoved;
+  }
+  y_.head(w) = y_star_.head(w);
+  if (free_form_) {
+    z_ = tmp_;
+  } else {
+    ComputePrimal();
+  }
+  ++stats_.subproblems;
+  return SubproblemStep::kReached;
+}
+
+int DenseQpSolver::AppendBatch(int iterations) noexcept {
+  // Several violated constraints at once (a bounded number of rounds, then one at a time, so the
+  // usual termination argument applies from there on).
+  const int count = CollectViolated(z_, n_ - w_size_);
+  const int afford = count > 1 ? Affordable(iterations, count) : 0;
+  const int added = afford > 1 ? AppendList(afford) : 0;
+  // Refund what was charged and not appended (dependent rows, or a single one that the
+  // one-at-a-time path charges again), at the smallest cost it was charged at.
+  if (!explicit_cap_ && afford > added) budget_left_us_ += (afford - added) * IterationUs(n_, m_, w_size_ + 1, nnz_);
+  if (added > 0) {
+    ++stats_.batch_rounds;
+    stats_.appends += added;
+  }
+  return added;
+}
+
+bool DenseQpSolver::RayStep(int k, std::int8_t sign, QpStatus* failure) noexcept {
+  // Row k depends on the working set: ray step y_W += t p_W, y_k = t dir along C'p = 0.
+  const double dir = sign != 0 ? sign : (RowDot(k, z_) > hi_(k) ? 1.0 : -1.0);
+  const int w = w_size_;
+  column_.head(w) = row_.head(w);
+  chol_.SolveTransposed(column_);
+  column_.head(w) *= -dir;
+  double t_min = std::numeric_limits<double>::infinity();
+  int block = -1;
+  for (int p = 0; p < w; ++p) {
+    const double s = w_sign_[p];
+    if (s == 0.0 || s * column_(p) >= 0.0) continue;
+    const double t = s * y_(p) / (-s * column_(p));
+    if (t < t_min) {
+      t_min = t;
+      block = p;
+    }
+  }
+  if (block < 0) {
+    *failure = QpStatus::kInfeasible;
+    return false;
+  }
+  y_.head(w) += t_min * column_.head(w);
+  RemoveFromWorkingSet(block);
+  if (!TryAppend(k, sign)) {
+    *failure = QpStatus::kNumericalError;
+    return false;
+  }
+  y_(w_size_ - 1) = t_min * dir;
+  return true;
+}
+
 QpResult DenseQpSolver::Solve() noexcept {
   QpResult result;
   stats_ = DenseSolveStats{};
@@ -740,18 +854,7 @@ QpResult DenseQpSolver::Solve() noexcept {
   const bool warm = warm_requested_;
   warm_requested_ = false;
   if (!warm) ClearWorkingSet();
-  if ((lo_.array() > hi_.array()).any()) {
-    ClearWorkingSet();
-    z_unc_.setZero();
-    FallbackOutputs(QpStatus::kInfeasible, &result);
-    return result;
-  }
-  if (!g_.allFinite()) {
-    ClearWorkingSet();
-    z_unc_.setZero();
-    FallbackOutputs(QpStatus::kNumericalError, &result);
-    return result;
-  }
+  if (RejectInputs(&result)) return result;
   SolveUnconstrained(z_unc_);
   z_ = z_unc_;
   double violation = 0.0;
@@ -763,7 +866,6 @@ QpResult DenseQpSolver::Solve() noexcept {
     return result;
   }
 
-  bool need_subproblem = false;
   budget_left_us_ = opt_.time_budget_us - FixedUs(n_, m_, nnz_);
   if (warm) MoveToWarmSet();
   // Batches pay off on box QPs; with general rows (rate limits, soft limits: many rows depend on
@@ -775,22 +877,8 @@ QpResult DenseQpSolver::Solve() noexcept {
     return result;
   }
   if (batches && opt_.seed_violated && (opt_.seed_always || w_size_ == 0)) SeedViolated();
-  // The warm start's changes are charged too (not limited: at most n appends).
-  // The warm start's factor work: growing the factor from `kept` to w rows is (w^3 - kept^3) / 6
-  // multiply-adds (block or single appends alike) plus the gathered Schur entries; a deletion
-  // about 2 w^2; at kNsPerFma each. The first subproblem and the kept rows' forward substitution
-  // are two more changes.
-  // In the free form the factor is H_FF's: a rebuild is f^3 / 6 (SwitchToFree charged its own),
-  // each delete or append about 2 f^2.
-  if (w_size_ > 0) {
-    const double w = w_size_, kept = stats_.warm_kept, f = f_size_;
-    const double changes = stats_.warm_appends + stats_.warm_removals;
-    const double fmas = !free_form_ ? (w * w * w - kept * kept * kept) / 6.0 + (w - kept) * (w + n_) +
-                                          2.0 * w * w * stats_.warm_removals
-                        : stats_.rebuilds > 0 ? f * f * f / 6.0 + f * f
-                                              : changes * 2.0 * (f + 1.0) * (f + 1.0);
-    budget_left_us_ -= kMargin * kNsPerFma * 1e-3 * fmas + 2.0 * IterationUs(n_, m_, w_size_, nnz_);
-  }
+  ChargeWarmStart();
+  bool need_subproblem = false;
   if (warm || w_size_ > 0) {
     need_subproblem = w_size_ > 0;
     if (!need_subproblem) MostViolated(/*skip_working_set=*/true, &violation, &sign);
@@ -804,42 +892,12 @@ QpResult DenseQpSolver::Solve() noexcept {
       return result;
     }
     if (need_subproblem) {
-      // Subproblem multipliers y* = M_W^-1 (C_W z_unc - b_W), then a step toward them.
-      // u = L^-1 r is kept up to date by every append and removal: one back substitution (the
-      // free form solves with H_FF instead).
-      const int w = w_size_;
-      if (free_form_) {
-        FreeSubproblem();
-      } else {
-        y_star_.head(w) = u_.head(w);
-        chol_.SolveTransposed(y_star_);
-      }
-      double alpha = 1.0;
-      int block = -1;
-      for (int p = 0; p < w; ++p) {
-        const double s = w_sign_[p];
-        if (s == 0.0 || s * y_star_(p) >= 0.0) continue;
-        const double t = s * y_(p) / (s * y_(p) - s * y_star_(p));
-        if (t < alpha) {
-          alpha = t;
-          block = p;
-        }
-      }
-      if (block >= 0) {
-        if (Affordable(iterations, 1) < 1) break;
-        y_.head(w) += alpha * (y_star_.head(w) - y_.head(w));
-        RemoveFromWorkingSet(block);
-        ++stats_.removals;
+      const SubproblemStep step = StepToSubproblem(iterations);
+      if (step == SubproblemStep::kCapped) break;
+      if (step == SubproblemStep::kRemoved) {
         ++iterations;
         continue;
       }
-      y_.head(w) = y_star_.head(w);
-      if (free_form_) {
-        z_ = tmp_;
-      } else {
-        ComputePrimal();
-      }
-      ++stats_.subproblems;
       k = MostViolated(/*skip_working_set=*/true, &violation, &sign);
       if (k < 0) {
         result.iterations = iterations;
@@ -847,17 +905,7 @@ QpResult DenseQpSolver::Solve() noexcept {
         return result;
       }
       if (batches && opt_.batch_rounds > 0 && stats_.batch_rounds < opt_.batch_rounds) {
-        // Several violated constraints at once (a bounded number of rounds, then one at a time,
-        // so the usual termination argument applies from there on).
-        const int count = CollectViolated(z_, n_ - w_size_);
-        const int afford = count > 1 ? Affordable(iterations, count) : 0;
-        const int added = afford > 1 ? AppendList(afford) : 0;
-        // Refund what was charged and not appended (dependent rows, or a single one that the
-        // one-at-a-time path below charges again), at the smallest cost it was charged at.
-        if (!explicit_cap_ && afford > added) budget_left_us_ += (afford - added) * IterationUs(n_, m_, w_size_ + 1, nnz_);
-        if (added > 0) {
-          ++stats_.batch_rounds;
-          stats_.appends += added;
+        if (const int added = AppendBatch(iterations); added > 0) {
           iterations += added;
           continue;
         }
@@ -875,37 +923,11 @@ QpResult DenseQpSolver::Solve() noexcept {
       breakdown_ = true;
       continue;
     }
-
-    // Row k depends on the working set: ray step y_W += t p_W, y_k = t dir along C'p = 0.
-    const double dir = sign != 0 ? sign : (RowDot(k, z_) > hi_(k) ? 1.0 : -1.0);
-    const int w = w_size_;
-    column_.head(w) = row_.head(w);
-    chol_.SolveTransposed(column_);
-    column_.head(w) *= -dir;
-    double t_min = std::numeric_limits<double>::infinity();
-    int block = -1;
-    for (int p = 0; p < w; ++p) {
-      const double s = w_sign_[p];
-      if (s == 0.0 || s * column_(p) >= 0.0) continue;
-      const double t = s * y_(p) / (-s * column_(p));
-      if (t < t_min) {
-        t_min = t;
-        block = p;
-      }
-    }
-    if (block < 0) {
+    if (QpStatus failure{}; !RayStep(k, sign, &failure)) {
       result.iterations = iterations;
-      FallbackOutputs(QpStatus::kInfeasible, &result);
+      FallbackOutputs(failure, &result);
       return result;
     }
-    y_.head(w) += t_min * column_.head(w);
-    RemoveFromWorkingSet(block);
-    if (!TryAppend(k, sign)) {
-      result.iterations = iterations;
-      FallbackOutputs(QpStatus::kNumericalError, &result);
-      return result;
-    }
-    y_(w_size_ - 1) = t_min * dir;
   }
   // Iteration cap: the current primal iterate, clipped to the box.
   ComputePrimal();

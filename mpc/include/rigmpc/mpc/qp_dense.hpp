@@ -189,6 +189,16 @@ class DenseQpSolver final : public QpSolver {
   bool MoveToWarmSetFree() noexcept;     // false: the warm set asks for the dual form
   void FreeSubproblem() noexcept;        // y_star_ and the subproblem's primal in tmp_
   bool SolvedSaturated() noexcept;       // the saturation test (QpData::stage_vars)
+  // Solve's steps: bounds that cross or a non-finite g end the solve (true); the warm start's
+  // factor work charged against the budget; a step toward the subproblem's multipliers (a
+  // blocking row removed, or the subproblem solved); several violated rows appended at once (how
+  // many); a ray step when row k depends on the working set (false with the status that ends it).
+  enum class SubproblemStep { kCapped, kRemoved, kReached };
+  bool RejectInputs(QpResult* result) noexcept;
+  void ChargeWarmStart() noexcept;
+  SubproblemStep StepToSubproblem(int iterations) noexcept;
+  int AppendBatch(int iterations) noexcept;
+  bool RayStep(int k, std::int8_t sign, QpStatus* failure) noexcept;
   void FinishOutputs(QpStatus status, QpResult* result) noexcept;
   void FallbackOutputs(QpStatus status, QpResult* result) noexcept;
 
