@@ -37,14 +37,18 @@ double LearntShaftFraction(const EmulatorConfig& ec, bool brake) {
 }
 
 TEST(FrictionStructure, PerDriveStaysPerDrive) {
-  EXPECT_LT(LearntShaftFraction(test::ShippedEmulator(), true), 0.15);
+  const double f = LearntShaftFraction(test::ShippedEmulator(), true);
+  std::printf("learnt shaft fraction of the calibrated (per-drive) emulator: %.3f\n", f);
+  EXPECT_LT(f, 0.15);
 }
 
 TEST(FrictionStructure, OnTheShaftIsLearntFromTheBrakingPulses) {
   const EmulatorConfig shaft = ApplyKnobs(test::ShippedEmulator(), {{"friction_on_shaft", 1.0}});
   // Not all the way to 1: the linear model's speed lags the true shaft in the fast stop, and the
   // last ticks above the rotation band read part of that lag as a drive's dead band.
-  EXPECT_GT(LearntShaftFraction(shaft, true), 0.6);
+  const double f = LearntShaftFraction(shaft, true);
+  std::printf("learnt shaft fraction of a shaft-friction plant: %.3f\n", f);
+  EXPECT_GT(f, 0.6);
 }
 
 TEST(FrictionStructure, HalfAndHalfLandsInBetween) {
