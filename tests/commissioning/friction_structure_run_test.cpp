@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <regex>
 #include <string>
 
 #include "rigmpc_process.hpp"
@@ -17,13 +16,18 @@ double LearntShaftPercent(const std::vector<std::string>& extra) {
   args.insert(args.end(), extra.begin(), extra.end());
   const ProcessResult r = RunRigmpc(args);
   EXPECT_EQ(r.status, 0) << r.output;
-  std::smatch m;
-  const std::regex line(R"(friction structure: (\d+) % on the shaft \(learnt, std \d+ %; plant\.friction: per_drive\))");
-  if (!std::regex_search(r.output, m, line)) {
+  // "friction structure: 84 % on the shaft (learnt, std 3 %; plant.friction: per_drive)"
+  const std::string key = "friction structure: ";
+  const std::size_t at = r.output.find(key);
+  const std::size_t end = at == std::string::npos ? at : r.output.find('\n', at);
+  if (at == std::string::npos) {
     ADD_FAILURE() << "no friction structure line in:\n" << r.output;
     return -1;
   }
-  return std::atof(m[1].str().c_str());
+  const std::string line = r.output.substr(at, end - at);
+  EXPECT_NE(line.find(" % on the shaft (learnt, std "), std::string::npos) << line;
+  EXPECT_NE(line.find("; plant.friction: per_drive)"), std::string::npos) << line;
+  return std::strtod(line.c_str() + key.size(), nullptr);
 }
 
 TEST(FrictionStructureRun, TheCalibratedEmulatorIsPerDrive) {
