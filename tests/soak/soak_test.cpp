@@ -61,13 +61,15 @@ class CheckingSink final : public RecordSink {
 // The CPU time of each whole tick (read, estimator, controller, write, log push) from the loop
 // thread's CPU clock: unlike the wall-clock solve_us it does not count time the thread was
 // preempted (the CI machine is shared), so a tick over Ts here is a real compute deadline miss.
+// A tick is the interval from one tick's report to the next: the time before a run's first report
+// is the run's setup (the estimator's and supervisor's design, the log's buffers), not a tick.
 class TickCpuClock final : public StatusListener {
  public:
   explicit TickCpuClock(double ts) : ts_ns_(static_cast<long>(ts * 1e9)) {}
-  void StartRun() noexcept { last_ns_ = Now(); }
+  void StartRun() noexcept { last_ns_ = -1; }
   void OnTick(long /*k*/, const TickRecord& /*r*/, long /*misses*/) noexcept override {
     const long now = Now();
-    const long dt = now - last_ns_;
+    const long dt = last_ns_ < 0 ? 0 : now - last_ns_;
     last_ns_ = now;
     max_ns_ = std::max(max_ns_, dt);
     if (dt > ts_ns_) ++misses_;
@@ -82,7 +84,7 @@ class TickCpuClock final : public StatusListener {
     return t.tv_sec * 1'000'000'000L + t.tv_nsec;
   }
   long ts_ns_;
-  long last_ns_{};
+  long last_ns_{-1};
 };
 
 struct Mix {
