@@ -70,9 +70,10 @@ double MpcController::Motion(const ControlInput& in) noexcept {
 }
 
 void MpcController::ApplyShaftFraction(double f) noexcept {
+  // The QP's box was built for the friction model's fraction (plant.friction) and follows it since.
+  const double before = friction_.shaft_fraction();
   friction_.set_shaft_fraction(f);
-  if (friction_.shaft_fraction() == shaft_fraction_ || !mpc_.config().friction_feedforward) return;
-  shaft_fraction_ = friction_.shaft_fraction();
+  if (friction_.shaft_fraction() == before || !mpc_.config().friction_feedforward) return;
   for (int i = 0; i < 2; ++i) {
     const auto [lo, hi] = friction_.EffectiveRange(i, limits_.u_min[i], limits_.u_max[i]);
     mpc_.set_input_range(i, lo, hi);

@@ -126,12 +126,12 @@ SpeedEstimator::SpeedEstimator(const PlantConfig& plant, const EstimatorConfig& 
   Reset(0.0, 0.0);
 }
 
-bool SpeedEstimator::InputUncertain(double u1, double u2, double v1, double v2) const noexcept {
+bool SpeedEstimator::InputUncertain(double u1, double u2, double v1, double v2, bool stepped) const noexcept {
   constexpr double kAtLimit = 1e-3;  // [V]
   const bool at_limit = u1 <= u_lo_[0] + kAtLimit || u1 >= u_hi_[0] - kAtLimit || u2 <= u_lo_[1] + kAtLimit ||
                         u2 >= u_hi_[1] - kAtLimit;
   const bool two_drives = cfg_.friction_model && v1 != 0.0 && v2 != 0.0;
-  return at_limit || two_drives || CommandStepped(u1, u2);
+  return at_limit || two_drives || stepped;
 }
 
 // A command step: an unstated tick of transport delay would still apply the last command.
@@ -223,8 +223,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     v2 = s * friction_.Effective(1, u2, Region::kPositive) + (1.0 - s) * friction_.Effective(1, u2, Region::kNegative);
     v1 -= friction_.MotionFriction(x_(kW));
   }
-  uncertain_now_ = InputUncertain(u1, u2, v1, v2);
   const bool stepped = CommandStepped(u1, u2);
+  uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
   last_applied_ = {u1, u2};
   const auto& gains = uncertain_now_ ? uncertain_ : regions_;
   const RegionData& pos = gains[0];

@@ -218,6 +218,18 @@ namespace {
 
 // The sparse MPC replayed on the recorded inputs: every tick in order (its warm start and gain
 // schedule follow the sequence), `passes` times, each tick keeping its fastest pass.
+// The distribution of the per-tick times and iteration counts into `out`.
+void SummarizeTimes(const std::vector<double>& best, const std::vector<double>& iterations, SolveTiming& out) {
+  out.median_us = Percentile(best, 0.5, 0.0);
+  out.p99_us = Percentile(best, 0.99, 0.0);
+  out.max_us = Percentile(best, 1.0, 0.0);
+  out.iterations_median = Percentile(iterations, 0.5, 0.0);
+  std::map<int, std::vector<double>> times;
+  for (std::size_t k = 0; k < best.size(); ++k) times[static_cast<int>(iterations[k])].push_back(best[k]);
+  for (const auto& [it, us] : times)
+    out.by_iterations.push_back({it, static_cast<int>(us.size()), Percentile(us, 0.5, 0.0)});
+}
+
 SolveTiming TimeSparseMpc(const QpSequence& seq, int passes) {
   using Clock = std::chrono::steady_clock;
   SolveTiming out;
@@ -257,14 +269,7 @@ SolveTiming TimeSparseMpc(const QpSequence& seq, int passes) {
       }
     }
   }
-  out.median_us = Percentile(best, 0.5, 0.0);
-  out.p99_us = Percentile(best, 0.99, 0.0);
-  out.max_us = Percentile(best, 1.0, 0.0);
-  out.iterations_median = Percentile(iterations, 0.5, 0.0);
-  std::map<int, std::vector<double>> times;
-  for (std::size_t k = 0; k < best.size(); ++k) times[static_cast<int>(iterations[k])].push_back(best[k]);
-  for (const auto& [it, us] : times)
-    out.by_iterations.push_back({it, static_cast<int>(us.size()), Percentile(us, 0.5, 0.0)});
+  SummarizeTimes(best, iterations, out);
   return out;
 }
 
@@ -347,14 +352,7 @@ SolveTiming TimeBackend(const QpSequence& seq, const std::string& backend, int p
     iterations.swap(its);
     out.ticks = static_cast<int>(best.size());
   }
-  out.median_us = Percentile(best, 0.5, 0.0);
-  out.p99_us = Percentile(best, 0.99, 0.0);
-  out.max_us = Percentile(best, 1.0, 0.0);
-  out.iterations_median = Percentile(iterations, 0.5, 0.0);
-  std::map<int, std::vector<double>> times;
-  for (std::size_t k = 0; k < best.size(); ++k) times[static_cast<int>(iterations[k])].push_back(best[k]);
-  for (const auto& [it, us] : times)
-    out.by_iterations.push_back({it, static_cast<int>(us.size()), Percentile(us, 0.5, 0.0)});
+  SummarizeTimes(best, iterations, out);
   return out;
 }
 

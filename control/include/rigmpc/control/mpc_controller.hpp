@@ -88,7 +88,6 @@ class MpcController final : public Controller {
   const MpcStep* last_step_{nullptr};
   int delay_{0};
   double friction_side_{1.0};   // the side of motor 1's inverse (+1 / -1), with hysteresis
-  double shaft_fraction_{-1.0};  // the friction model's, as last applied to the QP's box
   std::array<DiscreteScalarModel, 2> models_{};   // per region, for the prediction through the delay
   std::array<std::array<double, 2>, kMaxCommandDelayTicks> in_flight_{};  // effective commands, ring
   int in_flight_head_{0};                          // the oldest

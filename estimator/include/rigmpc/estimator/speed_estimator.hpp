@@ -197,7 +197,8 @@ class SpeedEstimator {
   };
 
   EstimatorEvent Step(const EstimatorSample& sample, double u1, double u2) noexcept;
-  bool InputUncertain(double u1, double u2, double v1, double v2) const noexcept;
+  // A drive at its limit, both drives pushing, or `stepped` (CommandStepped of this tick).
+  bool InputUncertain(double u1, double u2, double v1, double v2, bool stepped) const noexcept;
   bool CommandStepped(double u1, double u2) const noexcept;
   bool Braking(double u1, double u2, double w) const noexcept;
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
