@@ -233,6 +233,10 @@ int Run(RunOptions opt) {
     std::cout << "friction structure: " << Num(100.0 * est.shaft_fraction(), 0) << " % on the shaft (learnt, std "
               << Num(100.0 * est.shaft_fraction_std(), 0) << " %; plant.friction: "
               << (setup.plant.friction_on_shaft ? "shaft" : "per_drive") << ")\n";
+  if (const SpeedEstimator& est = loop.estimator(); est.config().command_delay_std > 0)
+    std::cout << "command delay: " << Num(est.command_delay(), 2) << " ticks (learnt, std "
+              << Num(est.unstated_delay_std(), 2) << "; plant.command_delay_ticks: " << setup.plant.command_delay_ticks
+              << ")\n";
   if (logger)
     std::cout << "log: " << opt.log << " (" << logger->written() << " rows, " << logger->dropped() << " dropped)\n";
 

@@ -32,7 +32,7 @@ const MpcConfig& MpcForm::config() const noexcept {
 
 MpcController::MpcController(const PlantConfig& plant, const MpcConfig& config)
     : mpc_(plant, config), friction_(plant, config.friction_smoothing) {
-  delay_ = std::clamp(plant.command_delay_ticks, 0, kMaxCommandDelayTicks);
+  stated_delay_ = delay_ = std::clamp(plant.command_delay_ticks, 0, kMaxCommandDelayTicks);
   for (Region r : {Region::kPositive, Region::kNegative})
     models_[static_cast<std::size_t>(r)] = Discretize(CombinedModel(plant, r), plant.ts);
   for (int i = 0; i < 2; ++i) {
@@ -45,27 +45,39 @@ void MpcController::Reset(double y0) noexcept {
   mpc_.Reset(y0);
   last_v_[0] = last_v_[1] = 0.0;
   friction_side_ = y0 < 0 ? -1.0 : 1.0;
-  for (auto& v : in_flight_) v = {0.0, 0.0};
-  in_flight_head_ = 0;
+  for (auto& v : written_) v = {0.0, 0.0};
+  written_head_ = 0;
+  delay_ = stated_delay_;
+}
+
+const std::array<double, 2>& MpcController::Written(int ago) const noexcept {
+  return written_[static_cast<std::size_t>((written_head_ - (ago - 1) + kHistory) % kHistory)];
 }
 
 double MpcController::PredictThroughDelay(double y_hat, double d) const noexcept {
+  // The drives apply the command written delay_ ticks ago over this tick, then the newer ones.
   double x = y_hat;
-  for (int j = 0; j < delay_; ++j) {
-    const auto& v = in_flight_[static_cast<std::size_t>((in_flight_head_ + j) % delay_)];
+  for (int ago = delay_; ago >= 1; --ago) {
+    const auto& v = Written(ago);
     const DiscreteScalarModel& m = models_[static_cast<std::size_t>(RegionOf(x))];
     x = m.Ad * x + m.Bd(0) * (v[0] + d) + m.Bd(1) * v[1];
   }
   return x;
 }
 
-double MpcController::Motion(const ControlInput& in) noexcept {
+void MpcController::FollowDelay(double estimate) noexcept {
+  const double lo = stated_delay_, hi = stated_delay_ + kMaxUnstatedDelayTicks;
+  const double e = std::clamp(estimate, lo, hi);
+  if (std::abs(e - delay_) > 0.5 + kDelayHysteresis) delay_ = static_cast<int>(std::lround(e));
+}
+
+double MpcController::Motion(const ControlInput& in, std::span<const double> preview) noexcept {
   // Near rest the estimate's sign is noise, and a friction taken against it would push the shaft
   // whichever way the noise points (positive feedback): there the friction opposes the motion that
   // the end of the preview asks for, or none for a standstill.
   constexpr double kRest = 3.0 * FrictionModel::kMotionSignBand;
   if (std::abs(in.y_hat) >= kRest) return in.y_hat;
-  const double goal = in.preview.empty() ? in.r : in.preview.back();
+  const double goal = preview.empty() ? in.r : preview.back();
   return std::abs(goal) >= kRest ? std::copysign(kRest, goal) : 0.0;
 }
 
@@ -82,19 +94,22 @@ void MpcController::ApplyShaftFraction(double f) noexcept {
 
 ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
   if (std::isfinite(in.shaft_fraction)) ApplyShaftFraction(in.shaft_fraction);
+  if (std::isfinite(in.command_delay)) FollowDelay(in.command_delay);
+  // The part of the preview the QP's stages see: delay_ ticks on, horizon long.
+  const std::size_t skip = std::min(static_cast<std::size_t>(delay_), in.preview.size() > 0 ? in.preview.size() - 1 : 0);
+  const std::span<const double> preview =
+      in.preview.subspan(skip, std::min(in.preview.size() - skip, static_cast<std::size_t>(mpc_.horizon())));
   // How much of the friction compensation to apply: all of it unless the target is a standstill.
   double engage = 1.0;
   if (const double band = mpc_.config().friction_standstill_band; band > 0) {
     double reach = std::abs(in.y_hat);
-    for (double r : in.preview) reach = std::max(reach, std::abs(r));
+    for (double r : preview) reach = std::max(reach, std::abs(r));
     engage = std::min(reach / band, 1.0);
   }
   // The shaft's part of the friction joins the disturbance (the QP works in the blended map).
-  const double d = in.d_hat - (mpc_.config().friction_feedforward ? engage * friction_.MotionFriction(Motion(in)) : 0.0);
+  const double d =
+      in.d_hat - (mpc_.config().friction_feedforward ? engage * friction_.MotionFriction(Motion(in, preview)) : 0.0);
   const double x0 = delay_ > 0 ? PredictThroughDelay(in.y_hat, d) : in.y_hat;
-  const std::span<const double> preview =
-      in.preview.size() > static_cast<std::size_t>(delay_) ? in.preview.subspan(static_cast<std::size_t>(delay_))
-                                                          : in.preview;
   const MpcStep& step = mpc_.Solve(x0, d, preview, last_v_);
   last_step_ = &step;
   // Motor 1's side: it changes once the push is past the band and the smoothing the other way, where
@@ -114,9 +129,11 @@ ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
     double u = mpc_.config().friction_feedforward ? v + engage * (friction_.Compensate(i, v, push, step.region) - v) : v;
     if (i == 1 && std::abs(v) < mpc_.config().motor2_threshold) u = 0.0;
     out.u[i] = std::clamp(u, limits_.u_min[i], limits_.u_max[i]);
-    if (delay_ > 0) in_flight_[static_cast<std::size_t>(in_flight_head_)][static_cast<std::size_t>(i)] = u == 0.0 ? 0.0 : v;
   }
-  if (delay_ > 0) in_flight_head_ = (in_flight_head_ + 1) % delay_;
+  written_head_ = (written_head_ + 1) % kHistory;
+  for (int i = 0; i < 2; ++i)
+    written_[static_cast<std::size_t>(written_head_)][static_cast<std::size_t>(i)] =
+        out.u[i] == 0.0 ? 0.0 : step.v[i];
   out.qp_status = static_cast<std::uint8_t>(step.qp.status);
   out.qp_iterations = step.qp.iterations;
   out.status = step.fallback ? ControlStatus::kFallback

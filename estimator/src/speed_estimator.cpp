@@ -33,6 +33,10 @@ void Validate(const EstimatorConfig& c) {
   Require(c.friction_structure_std >= 0 && c.friction_structure_std <= 1.0, "friction_structure_std must be in [0, 1]");
   Require(c.friction_structure_process_std >= 0 && c.friction_structure_process_std <= 0.1,
           "friction_structure_process_std must be in [0, 0.1]");
+  Require(c.command_delay_std >= 0 && c.command_delay_std <= kMaxUnstatedDelayTicks,
+          "command_delay_std must be in [0, 2]");
+  Require(c.command_delay_process_std >= 0 && c.command_delay_process_std <= 0.1,
+          "command_delay_process_std must be in [0, 0.1]");
   const PositionFusionConfig& p = c.position;
   Require(p.counts_per_volt_second > 0 && std::isfinite(p.counts_per_volt_second),
           "position.counts_per_volt_second must be > 0");
@@ -157,6 +161,31 @@ void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var
   shaft_fraction_var_ = std::max(shaft_fraction_var_ - k * h * shaft_fraction_var_, 0.0);
 }
 
+void SpeedEstimator::LearnUnstatedDelay(double innovation, double innovation_var) noexcept {
+  // Only from a command change made in a quiet tick: a change that answers a surprise (a brake step
+  // the model does not know yet) is followed by more of the same surprise, which the regression
+  // would read as delay.
+  const double h = unstated_delay_regressor_;
+  if (h == 0.0 || !last_quiet_) return;
+  const double k = unstated_delay_var_ * h / (h * h * unstated_delay_var_ + innovation_var);
+  unstated_delay_ = std::clamp(unstated_delay_ + k * innovation, 0.0, static_cast<double>(kMaxUnstatedDelayTicks));
+  unstated_delay_var_ = std::max(unstated_delay_var_ - k * h * unstated_delay_var_, 0.0);
+}
+
+const std::array<double, 2>& SpeedEstimator::Written(int ago) const noexcept {
+  return written_[static_cast<std::size_t>((written_head_ - ago % kHistory + kHistory) % kHistory)];
+}
+
+std::array<double, 2> SpeedEstimator::EffectiveOf(const std::array<double, 2>& u, double s) const noexcept {
+  if (!cfg_.friction_model) return u;
+  // The same blend as the model: a braking command acts with the rotation's gain.
+  std::array<double, 2> v{};
+  for (int i = 0; i < 2; ++i)
+    v[static_cast<std::size_t>(i)] = s * friction_.Effective(i, u[static_cast<std::size_t>(i)], Region::kPositive) +
+                                     (1.0 - s) * friction_.Effective(i, u[static_cast<std::size_t>(i)], Region::kNegative);
+  return v;
+}
+
 double SpeedEstimator::BlendWeight(double w) const noexcept {
   if (!(cfg_.region_blend > 0)) return w >= 0 ? 1.0 : 0.0;
   return std::clamp(0.5 + w / (2.0 * cfg_.region_blend), 0.0, 1.0);
@@ -174,8 +203,12 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   last_y_ = std::numeric_limits<double>::quiet_NaN();
   last_y_w_ = speed;
   uncertain_now_ = false;
-  for (auto& u : in_flight_) u = {0.0, 0.0};
-  in_flight_head_ = 0;
+  for (auto& u : written_) u = {0.0, 0.0};
+  written_head_ = 0;
+  unstated_delay_ = 0.0;
+  unstated_delay_var_ = cfg_.command_delay_std * cfg_.command_delay_std;
+  unstated_delay_regressor_ = 0.0;
+  last_quiet_ = false;
   have_position_ = false;
   last_raw_ = {};
   unwrapped_ = {};
@@ -208,21 +241,22 @@ EstimatorEvent SpeedEstimator::Update(const EstimatorSample& sample, double u1_p
 }
 
 EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_written, double u2_written) noexcept {
-  // 0. The command the drives applied over the last tick: the one written delay_ ticks before.
-  const int ring = delay_ + 1;
-  in_flight_[static_cast<std::size_t>(in_flight_head_)] = {u1_written, u2_written};
-  in_flight_head_ = (in_flight_head_ + 1) % ring;
-  const double u1 = in_flight_[static_cast<std::size_t>(in_flight_head_)][0];
-  const double u2 = in_flight_[static_cast<std::size_t>(in_flight_head_)][1];
+  // 0. The commands the drives applied over the last tick: the ones written delay_ + e ticks before
+  //    (e the learnt unstated delay, fractional: a mix of two consecutive commands).
+  written_head_ = (written_head_ + 1) % kHistory;
+  written_[static_cast<std::size_t>(written_head_)] = {u1_written, u2_written};
+  const double delay = delay_ + unstated_delay_;
+  const int newer = static_cast<int>(delay);
+  const double frac = delay - newer;
+  const std::array<double, 2>& ua = Written(newer);
+  const std::array<double, 2>& ub = Written(newer + 1);
+  const std::array<double, 2>& u = frac < 0.5 ? ua : ub;  // the one that mostly acts: the regime tests
+  const double u1 = u[0], u2 = u[1];
   // 1. Time update with the blended model of the current speed.
   const double s = BlendWeight(x_(kW));
-  double v1 = u1, v2 = u2;
-  if (cfg_.friction_model) {
-    // The same blend as the model: a braking command acts with the rotation's gain.
-    v1 = s * friction_.Effective(0, u1, Region::kPositive) + (1.0 - s) * friction_.Effective(0, u1, Region::kNegative);
-    v2 = s * friction_.Effective(1, u2, Region::kPositive) + (1.0 - s) * friction_.Effective(1, u2, Region::kNegative);
-    v1 -= friction_.MotionFriction(x_(kW));
-  }
+  const std::array<double, 2> va = EffectiveOf(ua, s), vb = EffectiveOf(ub, s);
+  const double v1 = (1.0 - frac) * va[0] + frac * vb[0] - (cfg_.friction_model ? friction_.MotionFriction(x_(kW)) : 0.0);
+  const double v2 = (1.0 - frac) * va[1] + frac * vb[1];
   const bool stepped = CommandStepped(u1, u2);
   uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
   last_applied_ = {u1, u2};
@@ -233,15 +267,21 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const Eigen::Matrix<double, 3, 2> Bu = s * pos.Bu + (1.0 - s) * neg.Bu;
   const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
   const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);
+  unstated_delay_regressor_ = 0.0;
+  if (cfg_.command_delay_std > 0) {
+    const double p = cfg_.command_delay_process_std;
+    unstated_delay_var_ = std::min(unstated_delay_var_ + p * p, cfg_.command_delay_std * cfg_.command_delay_std);
+    unstated_delay_regressor_ = Bu(kW, 0) * (vb[0] - va[0]) + Bu(kW, 1) * (vb[1] - va[1]);
+  }
   shaft_fraction_regressor_ = 0.0;
   if (cfg_.friction_model && cfg_.friction_structure_std > 0) {
     const double p = cfg_.friction_structure_process_std;
     shaft_fraction_var_ = std::min(shaft_fraction_var_ + p * p, cfg_.friction_structure_std * cfg_.friction_structure_std);
     // Only from ticks whose braking command is certain: not right after a step.
     if (Braking(u1, u2, x_(kW)) && !stepped) {
-      const auto per_f = [&](int i, double u) {
-        return s * friction_.EffectivePerShaftFraction(i, u, Region::kPositive) +
-               (1.0 - s) * friction_.EffectivePerShaftFraction(i, u, Region::kNegative);
+      const auto per_f = [&](int i, double c) {
+        return s * friction_.EffectivePerShaftFraction(i, c, Region::kPositive) +
+               (1.0 - s) * friction_.EffectivePerShaftFraction(i, c, Region::kNegative);
       };
       shaft_fraction_regressor_ = Bu(kW, 0) * (per_f(0, u1) - friction_.MotionFrictionPerShaftFraction(x_(kW))) +
                                   Bu(kW, 1) * per_f(1, u2);
@@ -324,6 +364,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
       reject_run_ = 0;
       consecutive_bad_ = 0;
       ++reacquired_;
+      last_quiet_ = false;
       return EstimatorEvent::kReacquired;
     }
     ++rejected_;
@@ -333,7 +374,9 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     consecutive_bad_ = 0;
     reject_run_ = 0;
     LearnShaftFraction(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
+    LearnUnstatedDelay(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
   }
+  last_quiet_ = have[0] && use[0] && std::abs(z(0) - x_pred(kW)) <= kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
 
   // 4. Measurement update: the steady-state gain when every channel passed, else the exact
   //    sequential update of the channels that did (also the time-varying filter).
@@ -376,7 +419,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
-               "friction_structure_process_std", "position"});
+               "friction_structure_process_std", "command_delay_std", "command_delay_process_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
   if (n.Has("speed_process_std")) c.speed_process_std = ReadNonNegative(n, "speed_process_std");
@@ -406,6 +449,8 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   c.friction_structure_std = ReadInRange(n, "friction_structure_std", 0.0, 1.0, c.friction_structure_std);
   c.friction_structure_process_std =
       ReadInRange(n, "friction_structure_process_std", 0.0, 0.1, c.friction_structure_process_std);
+  c.command_delay_std = ReadInRange(n, "command_delay_std", 0.0, kMaxUnstatedDelayTicks, c.command_delay_std);
+  c.command_delay_process_std = ReadInRange(n, "command_delay_process_std", 0.0, 0.1, c.command_delay_process_std);
   if (const auto p = n.Optional("position")) {
     p->CheckKeys({"enabled", "counts_per_volt_second", "signs", "noise_counts"});
     if (const auto e = p->Optional("enabled")) c.position.enabled = e->AsBool();

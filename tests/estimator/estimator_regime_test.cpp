@@ -139,6 +139,7 @@ TEST(EstimatorRegime, ACommandStepIsAnUncertainTick) {
   // a step of more than twice input_uncertainty_std makes that tick uncertain, a small change not.
   Holding h;
   EstimatorConfig c = test::ShippedEstimator();
+  c.command_delay_std = 0.0;  // the shaft here never answers: that would be learnt as delay
   SpeedEstimator est = h.Make(c);
   est.Update(3.0, true, h.u1, 0.0);
   EXPECT_FALSE(est.input_uncertain());

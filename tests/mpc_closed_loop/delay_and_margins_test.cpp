@@ -18,19 +18,33 @@ namespace {
 
 const std::string kDir = RIGMPC_SOURCE_DIR;
 
-RunMetrics RunOnDelayedEmulator(int plant_delay, int stated_delay, const std::string& scenario) {
-  const RigConfigFile rig =
-      LoadRigConfig(kDir + "/config/rig.yaml", {{"plant.command_delay_ticks", std::to_string(stated_delay)}});
+struct DelayedRun {
+  RunMetrics metrics;
+  int predicted_through{};  // the delay the MPC predicted through at the end [ticks]
+};
+
+// `learn`: the estimator learns the delay that is not stated (the shipped config); else it takes
+// plant.command_delay_ticks as the whole delay.
+DelayedRun RunOnDelayedEmulator(int plant_delay, int stated_delay, const std::string& scenario, bool learn = true) {
+  const RigConfigFile rig = LoadRigConfig(
+      kDir + "/config/rig.yaml", {{"plant.command_delay_ticks", std::to_string(stated_delay)},
+                                  {"estimator.command_delay_std", learn ? "0.5" : "0"}});
   SimulationSetup setup = LoadSimulationSetup(rig, kDir + "/config/emulator.yaml");
   setup.emulator.command_delay_ticks = plant_delay;
   MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
-  EXPECT_EQ(mpc.preview_length(), 20 + stated_delay);
+  EXPECT_EQ(mpc.preview_length(), 20 + stated_delay + kMaxUnstatedDelayTicks);
   const Scenario s = LoadScenario(kDir + "/config/scenarios/" + scenario);
   const SimulationRun run = Simulate(mpc, setup, s);
   EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd) << run.loop.message;
   MetricsOptions mo;
   mo.ts = setup.plant.ts;
-  return ComputeMetrics(run.records, s, mo);
+  return {ComputeMetrics(run.records, s, mo), mpc.delay()};
+}
+
+double WorstOvershootV(const RunMetrics& m) {
+  double worst = 0.0;
+  for (const StepMetric& s : m.steps) worst = std::max(worst, s.overshoot_pct / 100.0 * std::abs(s.to - s.from));
+  return worst;
 }
 
 double WorstSettling(const RunMetrics& m) {
@@ -40,8 +54,8 @@ double WorstSettling(const RunMetrics& m) {
 }
 
 TEST(StatedDelay, TwoTicksPredictedThroughMeetTheSettlingAndNoiseBounds) {
-  const RunMetrics stated = RunOnDelayedEmulator(2, 2, "steps_small.yaml");
-  const RunMetrics unstated = RunOnDelayedEmulator(2, 0, "steps_small.yaml");
+  const RunMetrics stated = RunOnDelayedEmulator(2, 2, "steps_small.yaml").metrics;
+  const RunMetrics unstated = RunOnDelayedEmulator(2, 0, "steps_small.yaml", false).metrics;
   std::printf("2 ticks of delay on steps_small: settling %.3f s, rms %.4f V stated; %.3f s, %.4f V unstated\n",
               WorstSettling(stated), stated.rms_error_steady, WorstSettling(unstated), unstated.rms_error_steady);
   EXPECT_LT(WorstSettling(stated), 0.5);
@@ -49,8 +63,31 @@ TEST(StatedDelay, TwoTicksPredictedThroughMeetTheSettlingAndNoiseBounds) {
   EXPECT_LT(WorstSettling(stated), 0.5 * WorstSettling(unstated));   // predicted through, not only tolerated
 }
 
+TEST(UnstatedDelay, IsLearntAndPredictedThrough) {
+  for (int plant_delay : {1, 2}) {
+    const DelayedRun learnt = RunOnDelayedEmulator(plant_delay, 0, "steps_small.yaml");
+    const DelayedRun fixed = RunOnDelayedEmulator(plant_delay, 0, "steps_small.yaml", false);
+    std::printf("%d ticks late, not stated: predicted through %d; settling %.3f s, overshoot %.4f V, rms %.4f V "
+                "(not learnt: %.3f s, %.4f V, %.4f V)\n",
+                plant_delay, learnt.predicted_through, WorstSettling(learnt.metrics), WorstOvershootV(learnt.metrics),
+                learnt.metrics.rms_error_steady, WorstSettling(fixed.metrics), WorstOvershootV(fixed.metrics),
+                fixed.metrics.rms_error_steady);
+    EXPECT_EQ(learnt.predicted_through, plant_delay);
+    EXPECT_LT(WorstSettling(learnt.metrics), 0.5);
+    EXPECT_LT(learnt.metrics.rms_error_steady, 1.5 * 0.01);
+    EXPECT_LT(WorstOvershootV(learnt.metrics), 0.5 * WorstOvershootV(fixed.metrics));
+  }
+}
+
+TEST(UnstatedDelay, BrakesAndSinesOnAnUndelayedPlantAreNotDelay) {
+  for (const char* scenario : {"brake_steps.yaml", "sine_4hz_pos3.yaml", "steps_large.yaml"}) {
+    const DelayedRun run = RunOnDelayedEmulator(0, 0, scenario);
+    EXPECT_EQ(run.predicted_through, 0) << scenario;
+  }
+}
+
 TEST(StatedDelay, NoDelayStatedIsTheUndelayedController) {
-  const RunMetrics a = RunOnDelayedEmulator(0, 0, "sine_4hz_pos3.yaml");
+  const RunMetrics a = RunOnDelayedEmulator(0, 0, "sine_4hz_pos3.yaml").metrics;
   ASSERT_EQ(a.sines.size(), 1u);
   EXPECT_LT(std::abs(a.sines[0].gain_db), 1.0);
   EXPECT_LT(std::abs(a.sines[0].phase_deg), 10.0);

@@ -86,7 +86,7 @@ TEST(MpcController, BackendSparseRunsTheSparseFormulation) {
   EXPECT_EQ(sparse.mpc().condensed(), nullptr);
   EXPECT_FALSE(dense.mpc().is_sparse());
   ASSERT_NE(dense.mpc().condensed(), nullptr);
-  EXPECT_EQ(sparse.preview_length(), 20);
+  EXPECT_EQ(sparse.preview_length(), 20 + kMaxUnstatedDelayTicks);
   // The same commands tick after tick (the two forms of one MPC).
   std::vector<double> r(20);
   sparse.Reset(0.0);

@@ -11,7 +11,9 @@
 // A stated command delay (plant.command_delay_ticks = D) is predicted through, as MATLAB's MPC does
 // by augmenting the model with the delay: the QP starts from the speed the estimate reaches once the
 // D commands already written have been applied (the model of the speed's sign at each step, with
-// the disturbance estimate), and reads the preview D ticks further on.
+// the disturbance estimate), and reads the preview D ticks further on. D is the stated delay plus
+// the estimator's learnt unstated delay (ControlInput::command_delay) rounded, with a hysteresis
+// of kDelayHysteresis ticks so that an estimate near a half tick does not switch it every tick.
 //
 // Motor 1's dead-zone inverse keeps its side until v1 passes mpc.friction_uncertainty of the dead
 // zone the other way (model/friction.hpp, mpc_config.hpp):
@@ -62,7 +64,7 @@ class MpcController final : public Controller {
   MpcController(const PlantConfig& plant, const MpcConfig& config);
 
   std::string_view name() const noexcept override { return "mpc"; }
-  int preview_length() const noexcept override { return mpc_.horizon() + delay_; }
+  int preview_length() const noexcept override { return mpc_.horizon() + delay_ + kMaxUnstatedDelayTicks; }
   bool uses_friction_model() const noexcept override { return mpc_.config().friction_feedforward; }
   void Reset(double y0) noexcept override;
   ControlOutput Compute(const ControlInput& in) noexcept override;
@@ -74,23 +76,34 @@ class MpcController final : public Controller {
   const double* v_prev() const noexcept { return last_v_; }
   /// The speed the estimate y_hat reaches after the commands in flight, with disturbance d.
   double PredictThroughDelay(double y_hat, double d) const noexcept;
+  /// The command delay predicted through [ticks]: the stated one and the learnt one, rounded.
+  int delay() const noexcept { return delay_; }
+
+  static constexpr double kDelayHysteresis = 0.1;  // [ticks] past the half tick before D changes
 
  private:
   // The friction model at shaft fraction f, and the QP's box with it.
   void ApplyShaftFraction(double f) noexcept;
   // The speed whose sign the shaft's friction opposes.
-  static double Motion(const ControlInput& in) noexcept;
+  static double Motion(const ControlInput& in, std::span<const double> preview) noexcept;
 
   MpcForm mpc_;
   FrictionModel friction_;
   ControlLimits limits_;
   double last_v_[2]{};
   const MpcStep* last_step_{nullptr};
-  int delay_{0};
+  // The delay predicted through from the estimate of the whole delay (stated + learnt).
+  void FollowDelay(double estimate) noexcept;
+  // The effective command written `ago` ticks before this one (1: the last tick's).
+  const std::array<double, 2>& Written(int ago) const noexcept;
+
+  int stated_delay_{0};         // plant.command_delay_ticks
+  int delay_{0};                // predicted through: stated_delay_ .. stated_delay_ + kMaxUnstatedDelayTicks
   double friction_side_{1.0};   // the side of motor 1's inverse (+1 / -1), with hysteresis
   std::array<DiscreteScalarModel, 2> models_{};   // per region, for the prediction through the delay
-  std::array<std::array<double, 2>, kMaxCommandDelayTicks> in_flight_{};  // effective commands, ring
-  int in_flight_head_{0};                          // the oldest
+  static constexpr int kHistory = kMaxCommandDelayTicks + kMaxUnstatedDelayTicks;
+  std::array<std::array<double, 2>, kHistory> written_{};  // effective commands, ring
+  int written_head_{0};                                    // the slot of the newest
 };
 
 }  // namespace rigmpc

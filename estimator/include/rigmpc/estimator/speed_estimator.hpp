@@ -41,7 +41,14 @@
 //
 // Command delay: with plant.command_delay_ticks = D the command passed to Update() is the one
 // written last tick, and the drives apply the one written D ticks before it; the filter keeps the
-// commands in flight and predicts with the applied one.
+// commands in flight and predicts with the applied one. On top of D it learns the delay that the
+// config does not state, e in [0, kMaxUnstatedDelayTicks] ticks, fractional: the shaft sees
+// (1 - frac e) of the command written D + floor(e) ticks before and frac e of the one before that.
+// A scalar Kalman filter on the tachometer's innovation with the regressor B (dv/de), which is not
+// zero only where the command changed: a tick late, a command step shows in the speed one tick
+// later, and nothing else that the model misses (a gain, a friction, a brake) is in step with the
+// command's change. It starts at 0 with command_delay_std and walks by command_delay_process_std;
+// the controller reads it (command_delay()) and predicts through it.
 //
 // Region switching: the two regions' models and steady-state gains are blended linearly over
 // |w^| < region_blend, so the filter is a continuous function of its state and the estimate never
@@ -96,6 +103,8 @@ struct EstimatorConfig {
   double input_uncertainty_std{0.5};       // the effective command's uncertainty in the uncertain regime [V]
   double friction_structure_std{0.5};      // std of the shaft fraction at Reset; 0: fixed at plant.friction
   double friction_structure_process_std{0.002};  // its random-walk step per tick
+  double command_delay_std{0.5};           // std of the unstated command delay at Reset [ticks]; 0: none learnt
+  double command_delay_process_std{0.002}; // its random-walk step per tick [ticks]
   PositionFusionConfig position{};
 };
 
@@ -172,6 +181,10 @@ class SpeedEstimator {
   /// The learnt fraction of the friction on the shaft (0 per drive, 1 on the shaft) and its std.
   double shaft_fraction() const noexcept { return friction_.shaft_fraction(); }
   double shaft_fraction_std() const noexcept { return std::sqrt(shaft_fraction_var_); }
+  /// The command delay the filter predicts with: plant.command_delay_ticks plus the learnt
+  /// unstated part [ticks, fractional], and the unstated part's std.
+  double command_delay() const noexcept { return delay_ + unstated_delay_; }
+  double unstated_delay_std() const noexcept { return std::sqrt(unstated_delay_var_); }
   /// Whether the last Update ran in the uncertain-input regime.
   bool input_uncertain() const noexcept { return uncertain_now_; }
   /// The innovation standard deviation sqrt(C P C' + V) of the tachometer, per region.
@@ -202,6 +215,11 @@ class SpeedEstimator {
   bool CommandStepped(double u1, double u2) const noexcept;
   bool Braking(double u1, double u2, double w) const noexcept;
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
+  void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
+  // The command written `ago` ticks before the one passed to this Update.
+  const std::array<double, 2>& Written(int ago) const noexcept;
+  // The effective commands of `u` (the friction map blended over the regions with weight s).
+  std::array<double, 2> EffectiveOf(const std::array<double, 2>& u, double s) const noexcept;
   static RegionData MakeRegion(const PlantConfig& plant, const EstimatorConfig& config, Region r, int n);
   double BlendWeight(double w) const noexcept;  // 1: positive region, 0: negative
 
@@ -213,8 +231,14 @@ class SpeedEstimator {
   Mat3 W_uncertain_{Mat3::Zero()};
   bool uncertain_now_{false};
   int delay_{0};                                   // plant.command_delay_ticks
-  std::array<std::array<double, 2>, kMaxCommandDelayTicks + 1> in_flight_{};  // written commands, ring
-  int in_flight_head_{0};
+  static constexpr int kHistory = kMaxCommandDelayTicks + kMaxUnstatedDelayTicks + 2;
+  std::array<std::array<double, 2>, kHistory> written_{};  // written commands, ring
+  int written_head_{0};                            // the slot of the newest
+  double unstated_delay_{0.0};                     // learnt [ticks]
+  double unstated_delay_var_{0.0};
+  double unstated_delay_regressor_{0.0};           // d x_pred(w) / d e of the last prediction
+  static constexpr double kQuietSigmas = 3.0;      // a quiet tick's innovation is within this [std]
+  bool last_quiet_{false};                         // the last tick's sample was used and its innovation quiet
   std::array<double, 2> last_applied_{};  // the commands of the last prediction
   double shaft_fraction_prior_{0.0};
   double shaft_fraction_var_{0.0};

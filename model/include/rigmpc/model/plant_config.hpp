@@ -70,6 +70,8 @@ struct PlantConfig {
 };
 /// The largest command delay a controller predicts through [ticks].
 inline constexpr int kMaxCommandDelayTicks = 8;
+/// The most command delay beyond plant.command_delay_ticks that the estimator learns [ticks].
+inline constexpr int kMaxUnstatedDelayTicks = 2;
 
 /// Reads the `plant` section; every error names file, line, column and key path. The command
 /// limits keep within the drive rating and the speed limit within the feasible speed (hard limits,
