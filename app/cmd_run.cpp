@@ -237,6 +237,8 @@ int Run(RunOptions opt) {
     std::cout << "command delay: " << Num(est.command_delay(), 2) << " ticks (learnt, std "
               << Num(est.unstated_delay_std(), 2) << "; plant.command_delay_ticks: " << setup.plant.command_delay_ticks
               << ")\n";
+  if (const SpeedEstimator& est = loop.estimator(); est.config().change_threshold > 0)
+    std::cout << "disturbance changes detected: " << est.changes() << "\n";
   if (logger)
     std::cout << "log: " << opt.log << " (" << logger->written() << " rows, " << logger->dropped() << " dropped)\n";
 

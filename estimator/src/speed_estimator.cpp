@@ -33,6 +33,8 @@ void Validate(const EstimatorConfig& c) {
   Require(c.friction_structure_std >= 0 && c.friction_structure_std <= 1.0, "friction_structure_std must be in [0, 1]");
   Require(c.friction_structure_process_std >= 0 && c.friction_structure_process_std <= 0.1,
           "friction_structure_process_std must be in [0, 0.1]");
+  Require(c.change_threshold >= 0 && c.change_threshold <= 1000.0, "change_threshold must be in [0, 1000]");
+  Require(c.change_window >= 1 && c.change_window <= 16, "change_window must be in [1, 16]");
   Require(c.command_delay_std >= 0 && c.command_delay_std <= kMaxUnstatedDelayTicks,
           "command_delay_std must be in [0, 2]");
   Require(c.command_delay_process_std >= 0 && c.command_delay_process_std <= 0.1,
@@ -95,6 +97,18 @@ SpeedEstimator::RegionData SpeedEstimator::MakeRegion(const PlantConfig& plant, 
   rd.P_post.bottomRightCorner(n, n) = 0.5 * (P_post + P_post.transpose());
   rd.tach_gain << rd.L(kW, 0), rd.L(kD, 0);
   rd.tach_innovation_std = k.innovation_std(0);
+  if (n == 2) {
+    // A unit step of d, then the filter's predictions and updates: what each innovation is and what
+    // error it leaves (the step detector's signature).
+    Eigen::Vector2d e(0.0, 1.0);
+    for (std::size_t j = 0; j < kMaxChangeWindow; ++j) {
+      e = k.A * e;
+      const double g = e(0);
+      e -= k.L.col(0) * g;
+      rd.step.innovation[j] = g;
+      rd.step.error[j] = {e(0), e(1)};
+    }
+  }
   return rd;
 }
 
@@ -165,8 +179,10 @@ void SpeedEstimator::LearnUnstatedDelay(double innovation, double innovation_var
   // Only from a command change made in a quiet tick: a change that answers a surprise (a brake step
   // the model does not know yet) is followed by more of the same surprise, which the regression
   // would read as delay.
+  // And only from a change that moves the prediction by more than the noise: small changes
+  // are the loop's answers to its own estimate's errors, in step with them.
   const double h = unstated_delay_regressor_;
-  if (h == 0.0 || !last_quiet_) return;
+  if (!last_quiet_ || std::abs(h) < std::sqrt(innovation_var)) return;
   const double k = unstated_delay_var_ * h / (h * h * unstated_delay_var_ + innovation_var);
   unstated_delay_ = std::clamp(unstated_delay_ + k * innovation, 0.0, static_cast<double>(kMaxUnstatedDelayTicks));
   unstated_delay_var_ = std::max(unstated_delay_var_ - k * h * unstated_delay_var_, 0.0);
@@ -184,6 +200,62 @@ std::array<double, 2> SpeedEstimator::EffectiveOf(const std::array<double, 2>& u
     v[static_cast<std::size_t>(i)] = s * friction_.Effective(i, u[static_cast<std::size_t>(i)], Region::kPositive) +
                                      (1.0 - s) * friction_.Effective(i, u[static_cast<std::size_t>(i)], Region::kNegative);
   return v;
+}
+
+void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept {
+  if (!(cfg_.change_threshold > 0) || cfg_.position.enabled || cfg_.gain != KalmanGainMode::kSteadyState) return;
+  constexpr double kNoiseTicks = 200.0;  // the EWMA's memory of the innovation variance [ticks]
+  innovation_var_ = std::max(innovation_var_, S);
+  for (std::size_t i = kMaxChangeWindow - 1; i > 0; --i) {
+    innovations_[i] = innovations_[i - 1];
+    quiet_before_[i] = quiet_before_[i - 1];
+  }
+  innovations_[0] = innovation;
+  quiet_before_[0] = quiet_run_;
+  quiet_run_ = std::abs(innovation) < 3.0 * std::sqrt(innovation_var_) ? quiet_run_ + 1 : 0;
+  innovations_held_ = std::min(innovations_held_ + 1, cfg_.change_window);
+  const StepSignature& pos = regions_[0].step;
+  const StepSignature& neg = regions_[1].step;
+  // The step n ticks ago that explains the last n innovations best, and its likelihood ratio.
+  double best = 0.0, best_size = 0.0;
+  int best_n = 0;
+  double S1 = 0.0, S2 = 0.0;
+  // From two ticks on: on one tick alone the step's onset is ambiguous by a tick, and its size by
+  // a factor of two.
+  for (int n = 2; n <= innovations_held_; ++n) {
+    // A step onto a settled estimate: after a transient the estimate's own error is no step.
+    if (quiet_before_[static_cast<std::size_t>(n - 1)] < kSettledTicks) continue;
+    // Going one tick further back adds the oldest innovation as the step's first.
+    S1 = 0.0;
+    S2 = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const auto ju = static_cast<std::size_t>(j);
+      const double g = s * pos.innovation[ju] + (1.0 - s) * neg.innovation[ju];
+      S1 += g * innovations_[static_cast<std::size_t>(n - 1 - j)];
+      S2 += g * g;
+    }
+    const double llr = S1 * S1 / (S2 * innovation_var_);
+    if (llr > best) {
+      best = llr;
+      best_size = S1 / S2;
+      best_n = n;
+    }
+  }
+  if (best < cfg_.change_threshold) {
+    if (std::abs(innovation) < 3.0 * std::sqrt(innovation_var_))
+      innovation_var_ += (innovation * innovation - innovation_var_) / kNoiseTicks;
+    return;
+  }
+  const auto last = static_cast<std::size_t>(best_n - 1);
+  x_(kW) += best_size * (s * pos.error[last][0] + (1.0 - s) * neg.error[last][0]);
+  x_(kD) += best_size * (s * pos.error[last][1] + (1.0 - s) * neg.error[last][1]);
+  // The corrected estimate is settled: what the step's estimate missed is found as a step again.
+  // The tick was a surprise: the command change that answers it teaches no delay.
+  last_quiet_ = false;
+  innovations_held_ = 0;
+  quiet_run_ = kSettledTicks;
+  ++changes_;
+  last_change_ = best_size;
 }
 
 double SpeedEstimator::BlendWeight(double w) const noexcept {
@@ -209,6 +281,10 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   unstated_delay_var_ = cfg_.command_delay_std * cfg_.command_delay_std;
   unstated_delay_regressor_ = 0.0;
   last_quiet_ = false;
+  innovations_held_ = quiet_run_ = 0;
+  innovation_var_ = 0.0;
+  changes_ = 0;
+  last_change_ = 0.0;
   have_position_ = false;
   last_raw_ = {};
   unwrapped_ = {};
@@ -258,6 +334,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const double v1 = (1.0 - frac) * va[0] + frac * vb[0] - (cfg_.friction_model ? friction_.MotionFriction(x_(kW)) : 0.0);
   const double v2 = (1.0 - frac) * va[1] + frac * vb[1];
   const bool stepped = CommandStepped(u1, u2);
+  // The step detector looks at a turning shaft only: at rest stiction holds it whatever d is.
+  constexpr double kTurning = 0.2;  // [V]
   uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
   last_applied_ = {u1, u2};
   const auto& gains = uncertain_now_ ? uncertain_ : regions_;
@@ -266,6 +344,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
   const Eigen::Matrix<double, 3, 2> Bu = s * pos.Bu + (1.0 - s) * neg.Bu;
   const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
+  const bool turning = std::abs(x_(kW)) >= kTurning;
   const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);
   unstated_delay_regressor_ = 0.0;
   if (cfg_.command_delay_std > 0) {
@@ -395,10 +474,13 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
       }
     }
     x_ = x_pred + dx;
+    if (uncertain_now_ || !turning) innovations_held_ = quiet_run_ = 0;
+    else DetectStep(nu(0), P_pred(kW, kW) + r2_(0), s);
     last_y_ = z(0);
     last_y_w_ = x_(kW);
     return event;
   }
+  innovations_held_ = quiet_run_ = 0;  // a gap: the step detector starts again
   for (int j = 0; j < channels; ++j) {
     if (!use[static_cast<std::size_t>(j)]) continue;
     const Vec3 PC = P_.col(rows[j]);
@@ -419,7 +501,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
-               "friction_structure_process_std", "command_delay_std", "command_delay_process_std", "position"});
+               "friction_structure_process_std", "change_threshold", "change_window", "command_delay_std", "command_delay_process_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
   if (n.Has("speed_process_std")) c.speed_process_std = ReadNonNegative(n, "speed_process_std");
@@ -449,6 +531,12 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   c.friction_structure_std = ReadInRange(n, "friction_structure_std", 0.0, 1.0, c.friction_structure_std);
   c.friction_structure_process_std =
       ReadInRange(n, "friction_structure_process_std", 0.0, 0.1, c.friction_structure_process_std);
+  c.change_threshold = ReadInRange(n, "change_threshold", 0.0, 1000.0, c.change_threshold);
+  if (const auto f = n.Optional("change_window")) {
+    const long v = f->AsInt();
+    if (v < 1 || v > kMaxChangeWindow) f->Fail("must be an integer in [1, 16], got " + std::to_string(v));
+    c.change_window = static_cast<int>(v);
+  }
   c.command_delay_std = ReadInRange(n, "command_delay_std", 0.0, kMaxUnstatedDelayTicks, c.command_delay_std);
   c.command_delay_process_std = ReadInRange(n, "command_delay_process_std", 0.0, 0.1, c.command_delay_process_std);
   if (const auto p = n.Optional("position")) {

@@ -32,6 +32,7 @@ TEST(EstimatorRegime, ADriftFarFromThePredictionIsUsedNotRejected) {
   for (const bool jump_test : {true, false}) {
     EstimatorConfig c = test::ShippedEstimator();
     c.reacquire_after = 0;
+    c.change_threshold = 0.0;  // the gate alone: the step detector would take the drift as a step
     SpeedEstimator est = h.Make(c);
     double worst = 0.0;
     for (int k = 1; k <= 15; ++k) {

@@ -80,6 +80,9 @@ struct PositionFusionConfig {
   double noise_counts{0.577};              // per sensor: sqrt(0.5^2 + 1/12) (noise + 1-count rounding)
 };
 
+/// The longest window of the step detector [ticks].
+inline constexpr int kMaxChangeWindow = 16;
+
 /// Defaults derived from config/emulator.yaml's sensors (docs/estimator.md, "Tuning").
 struct EstimatorConfig {
   double measurement_std{0.0100};          // tachometer: sqrt(0.01^2 + 0.001^2/12) [V]
@@ -103,6 +106,12 @@ struct EstimatorConfig {
   double input_uncertainty_std{0.5};       // the effective command's uncertainty in the uncertain regime [V]
   double friction_structure_std{0.5};      // std of the shaft fraction at Reset; 0: fixed at plant.friction
   double friction_structure_process_std{0.002};  // its random-walk step per tick
+  // Step detection (a step of d, e.g. a brake): the generalized likelihood ratio of a step of d in
+  // the last change_window ticks' tachometer innovations, in units of the innovation variance
+  // (measured online in the quiet ticks, at least the design's). Past change_threshold the state
+  // takes the estimated step at once. 0: off (also with position fusion or the time-varying gain).
+  double change_threshold{40.0};           // [chi-square, 1 degree of freedom]
+  int change_window{10};                   // [ticks], at most kMaxChangeWindow
   double command_delay_std{0.5};           // std of the unstated command delay at Reset [ticks]; 0: none learnt
   double command_delay_process_std{0.002}; // its random-walk step per tick [ticks]
   PositionFusionConfig position{};
@@ -185,6 +194,9 @@ class SpeedEstimator {
   /// unstated part [ticks, fractional], and the unstated part's std.
   double command_delay() const noexcept { return delay_ + unstated_delay_; }
   double unstated_delay_std() const noexcept { return std::sqrt(unstated_delay_var_); }
+  /// The steps of d detected since Reset, and the last one's size [motor-1 command V].
+  long changes() const noexcept { return changes_; }
+  double last_change() const noexcept { return last_change_; }
   /// Whether the last Update ran in the uncertain-input regime.
   bool input_uncertain() const noexcept { return uncertain_now_; }
   /// The innovation standard deviation sqrt(C P C' + V) of the tachometer, per region.
@@ -199,6 +211,12 @@ class SpeedEstimator {
   using Mat3 = Eigen::Matrix3d;
   static constexpr std::size_t Index(Region r) noexcept { return static_cast<std::size_t>(r); }
 
+  // The filter's response to a unit step of d n ticks ago (n = 1 .. kMaxChangeWindow): the
+  // tachometer innovations it made, and the error left in [w, d] after the n-th update.
+  struct StepSignature {
+    std::array<double, kMaxChangeWindow> innovation{};
+    std::array<std::array<double, 2>, kMaxChangeWindow> error{};
+  };
   struct RegionData {
     DiscreteScalarModel model;
     Mat3 A{Mat3::Identity()};
@@ -207,6 +225,7 @@ class SpeedEstimator {
     Mat3 P_post{Mat3::Zero()};   // steady-state posterior covariance
     Eigen::Vector2d tach_gain{Eigen::Vector2d::Zero()};
     double tach_innovation_std{};
+    StepSignature step;
   };
 
   EstimatorEvent Step(const EstimatorSample& sample, double u1, double u2) noexcept;
@@ -216,6 +235,9 @@ class SpeedEstimator {
   bool Braking(double u1, double u2, double w) const noexcept;
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
   void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
+  // Takes this tick's innovation into the step detector (after the update) and, on a detection,
+  // moves the state by the estimated step.
+  void DetectStep(double innovation, double S, double s) noexcept;
   // The command written `ago` ticks before the one passed to this Update.
   const std::array<double, 2>& Written(int ago) const noexcept;
   // The effective commands of `u` (the friction map blended over the regions with weight s).
@@ -229,6 +251,14 @@ class SpeedEstimator {
   std::array<RegionData, 2> uncertain_;  // the same designed for the uncertain input
   std::array<double, 2> u_lo_{}, u_hi_{};  // command limits per motor
   Mat3 W_uncertain_{Mat3::Zero()};
+  std::array<double, kMaxChangeWindow> innovations_{};  // the step detector's, newest first
+  int innovations_held_{0};
+  static constexpr int kSettledTicks = 20;  // quiet ticks before a step's onset
+  std::array<int, kMaxChangeWindow> quiet_before_{};  // the quiet run before each held innovation
+  int quiet_run_{0};   // consecutive steady ticks with the innovation within 3 std
+  double innovation_var_{0.0};  // measured in the quiet ticks (EWMA), at least the design's
+  long changes_{0};
+  double last_change_{0.0};
   bool uncertain_now_{false};
   int delay_{0};                                   // plant.command_delay_ticks
   static constexpr int kHistory = kMaxCommandDelayTicks + kMaxUnstatedDelayTicks + 2;

@@ -1,0 +1,111 @@
+// The step detector (estimator/speed_estimator.hpp, "Step detection"): a brake step on a turning
+// shaft moves d by the step's size within a few ticks; noise alone, a shaft at rest and the
+// transient after a breakaway are not steps.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <vector>
+
+#include "estimator_test_util.hpp"
+#include "rigmpc/model/plant_family.hpp"
+
+namespace rigmpc {
+namespace {
+
+EstimatorConfig Shipped(double threshold) {
+  EstimatorConfig c = test::ShippedEstimator();
+  c.friction_model = true;
+  c.change_threshold = threshold;
+  return c;
+}
+
+struct BrakeRun {
+  double settle_s{};     // from the brake step until |d^ - d_true| stays within 10 % of the step
+  long changes_before{}; // detections before the brake step
+  long changes{};        // ... and in all
+  double last_change{};
+  double effect{};       // d^'s change over the brake step
+};
+
+// At 3 V under a proportional loop on the estimate with d fed forward: 2 s steady, then a brake
+// step of b V for 1 s.
+BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double b) {
+  const PlantConfig plant = test::ShippedPlant();
+  RigEmulator emu(ec, plant.ts);
+  emu.SetSpeed(3.0);
+  const double hold = test::HoldingCommand(emu, 3.0);
+  SpeedEstimator est(plant, c);
+  est.Reset(3.0);
+  constexpr int kBrake = 400, kTicks = 600;
+  std::vector<double> d_hat;
+  BrakeRun out;
+  RigCommand cmd{hold, 0.0, 0.0, true};
+  for (int k = 0; k < kTicks; ++k) {
+    if (k >= kBrake) cmd.brake = b;
+    emu.Step(cmd);
+    est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
+    d_hat.push_back(est.disturbance());
+    if (k == kBrake - 1) out.changes_before = est.changes();
+    cmd.u1 = std::clamp(hold - est.disturbance() + 5.0 * (3.0 - est.speed()), -2.5, 2.5);
+  }
+  // Settled: d^ within 10 % of the brake's effect of where it ends (its change over the step).
+  const auto before = static_cast<std::size_t>(kBrake - 1);
+  out.effect = d_hat.back() - d_hat[before];
+  int last_bad = kBrake - 1;
+  for (int k = kBrake; k < kTicks; ++k)
+    if (std::abs(d_hat[static_cast<std::size_t>(k)] - d_hat.back()) > 0.1 * std::abs(out.effect)) last_bad = k;
+  out.settle_s = (last_bad + 1 - kBrake) * plant.ts;
+  out.changes = est.changes();
+  out.last_change = est.last_change();
+  return out;
+}
+
+TEST(StepDetector, ABrakeStepMovesDAtOnce) {
+  // The step is estimated from two or three ticks of innovations (about 0.07 V of d at the
+  // tachometer's 0.01 V); the filter learns the rest.
+  double with_sum = 0.0, without_sum = 0.0;
+  for (double b : {0.3, 0.5, 0.8}) {
+    const BrakeRun with = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), b);
+    const BrakeRun without = RunBrakeStep(test::ShippedEmulator(), Shipped(0.0), b);
+    std::printf("brake step %.1f V at 3 V: d (%.3f) within 10 %% after %.3f s with the detector (its step %.3f), "
+                "%.3f s without\n", b, with.effect, with.settle_s, with.last_change, without.settle_s);
+    EXPECT_EQ(with.changes_before, 0);
+    EXPECT_GE(with.changes, 1);
+    EXPECT_NEAR(with.last_change, with.effect, 0.35 * std::abs(with.effect));
+    EXPECT_LT(with.settle_s, without.settle_s);
+    with_sum += with.settle_s;
+    without_sum += without.settle_s;
+  }
+  EXPECT_LT(with_sum, 0.5 * without_sum);
+}
+
+TEST(StepDetector, NoiseAloneIsNoStep) {
+  // Twice the tachometer noise the filter was designed for: the detector's variance is measured.
+  const EmulatorConfig noisy = ApplyKnobs(test::ShippedEmulator(), {{"noise", 2.0}});
+  for (const EmulatorConfig& ec : {test::ShippedEmulator(), noisy}) {
+    const BrakeRun run = RunBrakeStep(ec, Shipped(40.0), 0.0);
+    EXPECT_EQ(run.changes, 0);
+  }
+}
+
+TEST(StepDetector, NotAtRestNorInTheStartAfterABreakaway) {
+  // From rest, motor 1 at a command that breaks the shaft away slowly on a plant with 25 % less
+  // friction than the model: d is off from the first motion on, which is no step.
+  const EmulatorConfig light = ApplyKnobs(test::ShippedEmulator(), {{"friction", 0.75}});
+  const PlantConfig plant = test::ShippedPlant();
+  RigEmulator emu(light, plant.ts);
+  SpeedEstimator est(plant, Shipped(40.0));
+  est.Reset(0.0);
+  for (int k = 0; k < 400; ++k) {
+    const RigCommand cmd{k < 100 ? 0.5 : 1.3, 0.0, 0.0, true};
+    emu.Step(cmd);
+    est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
+  }
+  std::printf("breakaway on a lighter plant: %.2f V after 2 s, %ld steps detected\n", emu.speed(), est.changes());
+  EXPECT_GT(emu.speed(), 1.0);
+  EXPECT_EQ(est.changes(), 0);
+}
+
+}  // namespace
+}  // namespace rigmpc
