@@ -103,40 +103,51 @@ TEST(RobustnessSubset, AStalledOrLimitCyclingPlantIsCaught) {
   EXPECT_LT(Subset().summary.at("lqi").pass_rate.at("R5"), 0.5);
 }
 
-// Measured: R1 96 %, no limit cycle 79 %, R3 84 %, R4 95 %, R5 100 % (rigmpc robustness).
+// Measured: R1 96 %, no limit cycle 84 %, R3 96 %, R4 96 %, R5 100 % (rigmpc robustness).
 TEST(RobustnessFull, DISABLED_TheWholeFamily) {
   const FamilyRun run = RunFamily(-1);
   ExpectFamilyClaims(run);
   const auto& mpc = run.summary.at("mpc").pass_rate;
   EXPECT_GE(mpc.at("R1"), 0.9) << Failures(run, "mpc", "R1");
   EXPECT_GE(mpc.at("no_limit_cycle"), 0.7) << Failures(run, "mpc", "no_limit_cycle");
-  EXPECT_GE(mpc.at("R3"), 0.75) << Failures(run, "mpc", "R3");
+  EXPECT_GE(mpc.at("R3"), 0.9) << Failures(run, "mpc", "R3");
   EXPECT_GE(mpc.at("R4"), 0.9) << Failures(run, "mpc", "R4");
 }
 
 // Two more ticks of delay on every plant of the family: stated in the config (the estimator and the
-// MPC predict through it) against the same plants with the delay unstated.
-TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {
-  const FamilyRun stated = RunFamily(-1, 2);
-  FamilyRun unstated;
-  unstated.family = LoadPlantFamily(kSource + "/config/plants/family.yaml", -1);
-  for (FamilyPlant& p : unstated.family.plants) p.emulator.command_delay_ticks += 2;
+// MPC predict through it), unstated and learnt (the shipped estimator), and unstated with the
+// learning off (the loop only tolerates it).
+FamilyRun RunUnstated(bool learn) {
+  FamilyRun run;
+  run.family = LoadPlantFamily(kSource + "/config/plants/family.yaml", -1);
+  for (FamilyPlant& p : run.family.plants) p.emulator.command_delay_ticks += 2;
   RobustnessOptions o;
   o.rig_config = kSource + "/config/rig.yaml";
   o.scenarios = ScenarioFiles(o.rig_config, "test", true);
   o.controllers = {"mpc"};
   o.jobs = 2;
-  unstated.result = RunRobustness(unstated.family, o);
-  unstated.summary = Summarize(unstated.result);
+  if (!learn) o.overrides.push_back({"estimator.command_delay_std", "0"});
+  run.result = RunRobustness(run.family, o);
+  run.summary = Summarize(run.result);
+  return run;
+}
+
+TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {
+  const FamilyRun stated = RunFamily(-1, 2);
+  const FamilyRun learnt = RunUnstated(true);
+  const FamilyRun unstated = RunUnstated(false);
   for (const RobustnessVerdict& v : stated.result.verdicts)
     EXPECT_TRUE(v.stop.empty()) << stated.family.plants[v.plant].name << " " << v.controller << ": " << v.stop;
   const auto& with = stated.summary.at("mpc").pass_rate;
   const auto& without = unstated.summary.at("mpc").pass_rate;
-  std::printf("2 more ticks of delay, MPC pass rates stated / unstated: R1 %.2f / %.2f, no limit cycle %.2f / %.2f, "
-              "R3 %.2f / %.2f, R5 %.2f / %.2f\n",
-              with.at("R1"), without.at("R1"), with.at("no_limit_cycle"), without.at("no_limit_cycle"), with.at("R3"),
-              without.at("R3"), with.at("R5"), without.at("R5"));
-  EXPECT_GE(with.at("R1"), 0.85);  // measured 93 %
+  const auto& found = learnt.summary.at("mpc").pass_rate;
+  std::printf("2 more ticks of delay, MPC pass rates stated / learnt / unstated and not learnt: R1 %.2f / %.2f / %.2f, "
+              "no limit cycle %.2f / %.2f / %.2f, R3 %.2f / %.2f / %.2f, R5 %.2f / %.2f / %.2f\n",
+              with.at("R1"), found.at("R1"), without.at("R1"), with.at("no_limit_cycle"), found.at("no_limit_cycle"),
+              without.at("no_limit_cycle"), with.at("R3"), found.at("R3"), without.at("R3"), with.at("R5"),
+              found.at("R5"), without.at("R5"));
+  EXPECT_GE(with.at("R1"), 0.9);   // measured 95 %
+  EXPECT_GE(found.at("R1"), 0.85);  // measured 93 %
   EXPECT_GT(with.at("R1"), without.at("R1") + 0.1);
   EXPECT_GT(with.at("no_limit_cycle"), without.at("no_limit_cycle") + 0.1);
   EXPECT_GE(with.at("R5"), 0.95);
