@@ -4,7 +4,8 @@
 # without RIGMPC_NATIVE, the default, it runs on any x86-64).
 install(TARGETS rigmpc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rigmpc)
-install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/CHANGELOG.md ${PROJECT_SOURCE_DIR}/docs/commissioning.md
+install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/CHANGELOG.md ${PROJECT_SOURCE_DIR}/LICENSE
+              ${PROJECT_SOURCE_DIR}/docs/commissioning.md
               ${PROJECT_SOURCE_DIR}/docs/design.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
@@ -12,6 +13,7 @@ set(CPACK_PACKAGE_NAME rigmpc)
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Model-predictive control of the DC motor and brake lab rig")
 set(CPACK_PACKAGE_CONTACT "rigmpc maintainers <rigmpc@localhost>")
+set(CPACK_RESOURCE_FILE_LICENSE ${PROJECT_SOURCE_DIR}/LICENSE)
 set(CPACK_GENERATOR DEB)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)          # the shared libraries' packages, from dpkg-shlibdeps
