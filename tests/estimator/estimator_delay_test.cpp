@@ -11,12 +11,6 @@
 namespace rigmpc {
 namespace {
 
-EstimatorConfig WithFrictionModel() {
-  EstimatorConfig c = test::ShippedEstimator();
-  c.friction_model = true;
-  return c;
-}
-
 // Motor 1 holds 3 V for 1 s (d settles), then adds 0.3 V for 10 ticks every 40 ticks, `pulses`
 // times (five: the shaft climbs to about 4 V).
 double LearntDelay(int plant_delay, int stated_delay, int pulses = 5) {
@@ -27,7 +21,7 @@ double LearntDelay(int plant_delay, int stated_delay, int pulses = 5) {
   RigEmulator emu(ec, plant.ts);
   emu.SetSpeed(3.0);
   const double lo = test::HoldingCommand(emu, 3.0), hi = lo + 0.3;
-  SpeedEstimator est(plant, WithFrictionModel());
+  SpeedEstimator est(plant, test::ShippedEstimatorWithFrictionModel());
   est.Reset(3.0);
   RigCommand cmd{lo, 0.0, 0.0, true};
   for (int k = 0; k < 200 + 40 * pulses; ++k) {
@@ -70,7 +64,7 @@ TEST(CommandDelay, ABrakeThatTheCommandsAnswerIsNotDelay) {
   RigEmulator emu(test::ShippedEmulator(), plant.ts);
   emu.SetSpeed(3.0);
   const double hold = test::HoldingCommand(emu, 3.0);
-  SpeedEstimator est(plant, WithFrictionModel());
+  SpeedEstimator est(plant, test::ShippedEstimatorWithFrictionModel());
   est.Reset(3.0);
   RigCommand cmd{hold, 0.0, 0.0, true};
   for (int k = 0; k < 400; ++k) {

@@ -12,18 +12,12 @@
 namespace rigmpc {
 namespace {
 
-EstimatorConfig WithFrictionModel() {
-  EstimatorConfig c = test::ShippedEstimator();
-  c.friction_model = true;
-  return c;
-}
-
 // Three times: motor 1 spins the shaft up from rest to about 2.5 V in 0.3 s, then brakes at -1.5 V
 // for 0.1 s (or keeps pushing), then lets go.
 double LearntShaftFraction(const EmulatorConfig& ec, bool brake) {
   const PlantConfig plant = test::ShippedPlant();
   RigEmulator emu(ec, plant.ts);
-  SpeedEstimator est(plant, WithFrictionModel());
+  SpeedEstimator est(plant, test::ShippedEstimatorWithFrictionModel());
   est.Reset(0.0);
   RigCommand cmd{0.0, 0.0, 0.0, true};
   for (int pulse = 0; pulse < 3; ++pulse) {
@@ -67,7 +61,7 @@ TEST(FrictionStructure, WithoutBrakingNothingIsLearnt) {
 
 TEST(FrictionStructure, AZeroStdFixesItAtTheConfigsStructure) {
   const PlantConfig plant = test::ShippedPlant();
-  EstimatorConfig c = WithFrictionModel();
+  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
   c.friction_structure_std = 0.0;
   const EmulatorConfig shaft = ApplyKnobs(test::ShippedEmulator(), {{"friction_on_shaft", 1.0}});
   RigEmulator emu(shaft, plant.ts);

@@ -14,8 +14,7 @@ namespace rigmpc {
 namespace {
 
 EstimatorConfig Shipped(double threshold) {
-  EstimatorConfig c = test::ShippedEstimator();
-  c.friction_model = true;
+  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
   c.change_threshold = threshold;
   return c;
 }

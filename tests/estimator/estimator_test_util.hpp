@@ -16,6 +16,12 @@ inline PlantConfig ShippedPlant() { return LoadRigConfig(RIGMPC_SOURCE_DIR "/con
 inline EstimatorConfig ShippedEstimator() {
   return ParseEstimatorConfig(LoadRigConfig(RIGMPC_SOURCE_DIR "/config/rig.yaml").root["estimator"]);
 }
+/// The shipped estimator as the MPC runs it: commands through the friction model.
+inline EstimatorConfig ShippedEstimatorWithFrictionModel() {
+  EstimatorConfig c = ShippedEstimator();
+  c.friction_model = true;
+  return c;
+}
 inline EmulatorConfig ShippedEmulator() { return LoadEmulatorConfig(RIGMPC_SOURCE_DIR "/config/emulator.yaml"); }
 
 /// The motor-1 command that holds speed w on the emulator with motor 2 off (bisection on its
