@@ -5,16 +5,11 @@
 #include <limits>
 #include <stdexcept>
 
-#include "rigmpc/model/friction.hpp"
-#include "rigmpc/model/riccati.hpp"
 
 namespace rigmpc {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// Keeps the L1 split's Hessian positive definite along p + n (where the cost is linear) and the
-// slack's; small against every other curvature of the problem.
-constexpr double kSplitCurvature = 1e-6;
 
 }  // namespace
 
@@ -29,12 +24,7 @@ CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config) : 
   m_ = N_ * stage_rows_;
   ts_ = plant.ts;
   speed_limit_ = plant.speed_limit;
-  for (std::size_t i = 0; i < 2; ++i) {
-    std::tie(box_.lo[i], box_.hi[i]) = EffectiveCommandRange(plant.motors[i], cfg_.friction_feedforward && !plant.friction_on_shaft);
-    if (!(box_.lo[i] < 0 && box_.hi[i] > 0))
-      throw std::invalid_argument("mpc: the dead zone of motor " + std::to_string(i + 1) +
-                                  " leaves no command range inside the limits");
-  }
+  box_ = EffectiveInputBox(plant, cfg_);
   for (Region r : {Region::kPositive, Region::kNegative}) BuildRegion(plant, r, regions_[Index(r)]);
 
   g_v_.setZero(2 * N_);
@@ -58,15 +48,7 @@ void CondensedMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out
   const double R[2] = {cfg_.input_weights[0], cfg_.input_weights[1]};
   const double S[2] = {cfg_.move_weights[0], cfg_.move_weights[1]};
 
-  out.terminal = q;
-  if (cfg_.terminal_cost) {
-    Eigen::MatrixXd Am(1, 1), Bm(1, 2), Qm(1, 1), Rm = Eigen::MatrixXd::Zero(2, 2);
-    Am << A;
-    Bm << b[0], b[1];
-    Qm << q;
-    Rm.diagonal() << R[0], R[1];
-    out.terminal = SolveDare(Am, Bm, Qm, Rm).P(0, 0);
-  }
+  out.terminal = TerminalWeight(out.model, cfg_);
   const int N = N_;
   out.qx = Eigen::VectorXd::Constant(N, q);
   out.qx(N - 1) = out.terminal;

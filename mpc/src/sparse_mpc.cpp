@@ -9,16 +9,11 @@
 
 #include <Eigen/SparseCore>
 
-#include "rigmpc/model/friction.hpp"
-#include "rigmpc/model/riccati.hpp"
 
 namespace rigmpc {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// The value of condensed_mpc.cpp's kSplitCurvature: both forms must carry the same curvature on
-// the L1 split and the slack to have the same minimizer.
-constexpr double kSplitCurvature = 1e-6;
 
 }  // namespace
 
@@ -33,12 +28,7 @@ SparseMpc::SparseMpc(const PlantConfig& plant, const MpcConfig& config) : cfg_(c
   m_ = N_ * stage_rows_;
   ts_ = plant.ts;
   speed_limit_ = plant.speed_limit;
-  for (std::size_t i = 0; i < 2; ++i) {
-    std::tie(box_.lo[i], box_.hi[i]) = EffectiveCommandRange(plant.motors[i], cfg_.friction_feedforward && !plant.friction_on_shaft);
-    if (!(box_.lo[i] < 0 && box_.hi[i] > 0))
-      throw std::invalid_argument("mpc: the dead zone of motor " + std::to_string(i + 1) +
-                                  " leaves no command range inside the limits");
-  }
+  box_ = EffectiveInputBox(plant, cfg_);
   QpSettings settings;
   settings.max_iterations = cfg_.max_iterations;
   for (Region r : {Region::kPositive, Region::kNegative}) {
@@ -59,15 +49,7 @@ void SparseMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out) {
   const double q = cfg_.tracking_weight;
   const double R[2] = {cfg_.input_weights[0], cfg_.input_weights[1]};
   const double S[2] = {cfg_.move_weights[0], cfg_.move_weights[1]};
-  out.terminal = q;
-  if (cfg_.terminal_cost) {
-    Eigen::MatrixXd Am(1, 1), Bm(1, 2), Qm(1, 1), Rm = Eigen::MatrixXd::Zero(2, 2);
-    Am << A;
-    Bm << b[0], b[1];
-    Qm << q;
-    Rm.diagonal() << R[0], R[1];
-    out.terminal = SolveDare(Am, Bm, Qm, Rm).P(0, 0);
-  }
+  out.terminal = TerminalWeight(out.model, cfg_);
   const int N = N_;
   auto qx = [&](int j) { return j == N - 1 ? out.terminal : q; };
 

@@ -9,8 +9,14 @@
 
 #include "rigmpc/model/linear_model.hpp"
 #include "rigmpc/model/plant_config.hpp"
+#include "rigmpc/mpc/mpc_config.hpp"
 
 namespace rigmpc {
+
+/// Keeps the L1 split's Hessian positive definite along p + n (where the cost is linear) and the
+/// slack's; small against every other curvature of the problem. Both forms carry it, so that they
+/// have the same minimizer.
+inline constexpr double kSplitCurvature = 1e-6;
 
 /// Motor i's effective command in [lo[i], hi[i]], lo < 0 < hi.
 struct InputBox {
@@ -19,6 +25,15 @@ struct InputBox {
     return std::clamp(v, lo[static_cast<std::size_t>(i)], hi[static_cast<std::size_t>(i)]);
   }
 };
+
+/// The box of the effective commands: each motor's command limits less its dead zone when the
+/// feedforward inverts a dead band per drive. Throws std::invalid_argument when a dead zone leaves
+/// no range.
+InputBox EffectiveInputBox(const PlantConfig& plant, const MpcConfig& config);
+
+/// The weight on the last stage's tracking error: the Riccati solution of the unconstrained
+/// problem (config.terminal_cost) or the stage weight.
+double TerminalWeight(const DiscreteScalarModel& m, const MpcConfig& config);
 
 /// The box of one stage's decision variables: v1 at k, then v2 at k + 1, or v2 split into its
 /// positive and negative parts at k + 1 and k + 2 (the L1 penalty on motor 2).
