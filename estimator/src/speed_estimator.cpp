@@ -176,11 +176,10 @@ void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var
 }
 
 void SpeedEstimator::LearnUnstatedDelay(double innovation, double innovation_var) noexcept {
-  // Only from a command change made in a quiet tick: a change that answers a surprise (a brake step
-  // the model does not know yet) is followed by more of the same surprise, which the regression
-  // would read as delay.
-  // And only from a change that moves the prediction by more than the noise: small changes
-  // are the loop's answers to its own estimate's errors, in step with them.
+  // Only from a command change made in a quiet tick, since a change that answers a surprise (a
+  // brake step the model does not know yet) is followed by more of the same surprise, which the
+  // regression would read as delay; and only from a change that moves the prediction by more than
+  // the noise, since small changes are the loop's answers to its own estimate's errors.
   const double h = unstated_delay_regressor_;
   if (!last_quiet_ || std::abs(h) < std::sqrt(innovation_var)) return;
   const double k = unstated_delay_var_ * h / (h * h * unstated_delay_var_ + innovation_var);
@@ -219,15 +218,13 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   // The step n ticks ago that explains the last n innovations best, and its likelihood ratio.
   double best = 0.0, best_size = 0.0;
   int best_n = 0;
-  double S1 = 0.0, S2 = 0.0;
   // From two ticks on: on one tick alone the step's onset is ambiguous by a tick, and its size by
   // a factor of two.
   for (int n = 2; n <= innovations_held_; ++n) {
     // A step onto a settled estimate: after a transient the estimate's own error is no step.
     if (quiet_before_[static_cast<std::size_t>(n - 1)] < kSettledTicks) continue;
-    // Going one tick further back adds the oldest innovation as the step's first.
-    S1 = 0.0;
-    S2 = 0.0;
+    // The innovation of tick j after the onset is innovations_[n - 1 - j] (newest first).
+    double S1 = 0.0, S2 = 0.0;
     for (int j = 0; j < n; ++j) {
       const auto ju = static_cast<std::size_t>(j);
       const double g = s * pos.innovation[ju] + (1.0 - s) * neg.innovation[ju];
@@ -334,8 +331,6 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const double v1 = (1.0 - frac) * va[0] + frac * vb[0] - (cfg_.friction_model ? friction_.MotionFriction(x_(kW)) : 0.0);
   const double v2 = (1.0 - frac) * va[1] + frac * vb[1];
   const bool stepped = CommandStepped(u1, u2);
-  // The step detector looks at a turning shaft only: at rest stiction holds it whatever d is.
-  constexpr double kTurning = 0.2;  // [V]
   uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
   last_applied_ = {u1, u2};
   const auto& gains = uncertain_now_ ? uncertain_ : regions_;
@@ -344,6 +339,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
   const Eigen::Matrix<double, 3, 2> Bu = s * pos.Bu + (1.0 - s) * neg.Bu;
   const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
+  // The step detector looks at a turning shaft only: at rest stiction holds it whatever d is.
+  constexpr double kTurning = 0.2;  // [V]
   const bool turning = std::abs(x_(kW)) >= kTurning;
   const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);
   unstated_delay_regressor_ = 0.0;
@@ -501,7 +498,8 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
-               "friction_structure_process_std", "change_threshold", "change_window", "command_delay_std", "command_delay_process_std", "position"});
+               "friction_structure_process_std", "change_threshold", "change_window", "command_delay_std",
+               "command_delay_process_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
   if (n.Has("speed_process_std")) c.speed_process_std = ReadNonNegative(n, "speed_process_std");
