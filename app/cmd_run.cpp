@@ -229,16 +229,16 @@ int Run(RunOptions opt) {
             << Num(med, 1) << " us, p99 " << Num(p99, 1) << " us, max " << Num(mx, 1) << " us; "
             << "stopped: " << result.message << "\n";
   PrintIoCounters(*plant, std::cout);
-  if (const SpeedEstimator& est = loop.estimator(); est.config().friction_model && est.config().friction_structure_std > 0)
+  const SpeedEstimator& est = loop.estimator();
+  if (est.config().friction_model && est.config().friction_structure_std > 0)
     std::cout << "friction structure: " << Num(100.0 * est.shaft_fraction(), 0) << " % on the shaft (learnt, std "
               << Num(100.0 * est.shaft_fraction_std(), 0) << " %; plant.friction: "
               << (setup.plant.friction_on_shaft ? "shaft" : "per_drive") << ")\n";
-  if (const SpeedEstimator& est = loop.estimator(); est.config().command_delay_std > 0)
+  if (est.config().command_delay_std > 0)
     std::cout << "command delay: " << Num(est.command_delay(), 2) << " ticks (learnt, std "
               << Num(est.unstated_delay_std(), 2) << "; plant.command_delay_ticks: " << setup.plant.command_delay_ticks
               << ")\n";
-  if (const SpeedEstimator& est = loop.estimator(); est.config().change_threshold > 0)
-    std::cout << "disturbance changes detected: " << est.changes() << "\n";
+  if (est.config().change_threshold > 0) std::cout << "disturbance changes detected: " << est.changes() << "\n";
   if (logger)
     std::cout << "log: " << opt.log << " (" << logger->written() << " rows, " << logger->dropped() << " dropped)\n";
 

@@ -211,26 +211,29 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   }
   innovations_[0] = innovation;
   quiet_before_[0] = quiet_run_;
-  quiet_run_ = std::abs(innovation) < 3.0 * std::sqrt(innovation_var_) ? quiet_run_ + 1 : 0;
+  const bool quiet = std::abs(innovation) < kQuietSigmas * std::sqrt(innovation_var_);
+  quiet_run_ = quiet ? quiet_run_ + 1 : 0;
   innovations_held_ = std::min(innovations_held_ + 1, cfg_.change_window);
   const StepSignature& pos = regions_[0].step;
   const StepSignature& neg = regions_[1].step;
+  // The signature of this speed's blend of the regions, once for every hypothesis.
+  std::array<double, kMaxChangeWindow> g{};
+  for (std::size_t j = 0; j < static_cast<std::size_t>(innovations_held_); ++j)
+    g[j] = s * pos.innovation[j] + (1.0 - s) * neg.innovation[j];
   // The step n ticks ago that explains the last n innovations best, and its likelihood ratio.
   double best = 0.0, best_size = 0.0;
   int best_n = 0;
+  double S2 = g[0] * g[0];  // sum of g_j^2 over the hypothesis' n ticks
   // From two ticks on: on one tick alone the step's onset is ambiguous by a tick, and its size by
   // a factor of two.
   for (int n = 2; n <= innovations_held_; ++n) {
+    const auto nu = static_cast<std::size_t>(n);
+    S2 += g[nu - 1] * g[nu - 1];
     // A step onto a settled estimate: after a transient the estimate's own error is no step.
-    if (quiet_before_[static_cast<std::size_t>(n - 1)] < kSettledTicks) continue;
+    if (quiet_before_[nu - 1] < kSettledTicks) continue;
     // The innovation of tick j after the onset is innovations_[n - 1 - j] (newest first).
-    double S1 = 0.0, S2 = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const auto ju = static_cast<std::size_t>(j);
-      const double g = s * pos.innovation[ju] + (1.0 - s) * neg.innovation[ju];
-      S1 += g * innovations_[static_cast<std::size_t>(n - 1 - j)];
-      S2 += g * g;
-    }
+    double S1 = 0.0;
+    for (std::size_t j = 0; j < nu; ++j) S1 += g[j] * innovations_[nu - 1 - j];
     const double llr = S1 * S1 / (S2 * innovation_var_);
     if (llr > best) {
       best = llr;
@@ -239,8 +242,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     }
   }
   if (best < cfg_.change_threshold) {
-    if (std::abs(innovation) < 3.0 * std::sqrt(innovation_var_))
-      innovation_var_ += (innovation * innovation - innovation_var_) / kNoiseTicks;
+    if (quiet) innovation_var_ += (innovation * innovation - innovation_var_) / kNoiseTicks;
     return;
   }
   const auto last = static_cast<std::size_t>(best_n - 1);

@@ -86,17 +86,16 @@ class MpcController final : public Controller {
   void ApplyShaftFraction(double f) noexcept;
   // The speed whose sign the shaft's friction opposes.
   static double Motion(const ControlInput& in, std::span<const double> preview) noexcept;
+  // The delay predicted through from the estimate of the whole delay (stated + learnt).
+  void FollowDelay(double estimate) noexcept;
+  // The effective command written `ago` ticks before this one (1: the last tick's).
+  const std::array<double, 2>& Written(int ago) const noexcept;
 
   MpcForm mpc_;
   FrictionModel friction_;
   ControlLimits limits_;
   double last_v_[2]{};
   const MpcStep* last_step_{nullptr};
-  // The delay predicted through from the estimate of the whole delay (stated + learnt).
-  void FollowDelay(double estimate) noexcept;
-  // The effective command written `ago` ticks before this one (1: the last tick's).
-  const std::array<double, 2>& Written(int ago) const noexcept;
-
   int stated_delay_{0};         // plant.command_delay_ticks
   int delay_{0};                // predicted through: stated_delay_ .. stated_delay_ + kMaxUnstatedDelayTicks
   double friction_side_{1.0};   // the side of motor 1's inverse (+1 / -1), with hysteresis
