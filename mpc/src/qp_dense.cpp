@@ -10,34 +10,6 @@ namespace {
 
 // A new row whose Schur pivot is below this fraction of its diagonal depends on the working set.
 constexpr double kDependentTolerance = 1e-11;
-// Time budget of one solve and upper bounds on the cost of its parts (qp_dense.hpp):
-//   fixed part (z_unc = -H^-1 g, the first scan, the outputs): t0(n) = 0.3 us + 0.0002 us * n^2
-//   one working-set change at working-set size w: t(n, w) = 0.3 us + 0.012 us * n + 0.00025 us * n * w
-// (the budget itself: DenseQpOptions::time_budget_us)
-constexpr double kFixedUs0 = 0.3, kFixedUsPerN2 = 0.0002;
-constexpr double kIterationUs0 = 0.3, kIterationUsPerVar = 0.012, kIterationUsPerNW = 0.00025;
-constexpr int kMinCap = 8;
-constexpr int kMaxCap = 20000;
-
-// General rows: each change scans them (a call per row, nnz(A) multiply-adds) and their Schur
-// entries cost a sparse dot each.
-constexpr double kUsPerRow = 0.02, kUsPerNnz = 0.0006;
-
-// Safety factor on the fits: with it, measured time / charged bound stays below 1 on the
-// closed-loop QPs whose bound is >= 100 us (qp_bench DenseClosedLoop, time_over_bound_max_100us;
-// it reached 1.13 at N = 200 with 1.25, 1.02 at N = 100 with 1.45 once deletes replaced more
-// rebuilds; 0.93 with 1.6); solves charged less can exceed their (small) bound.
-constexpr double kMargin = 1.6;
-// Factor updates: at least 2 multiply-adds per ns (measured 3 on block appends at n = 400).
-constexpr double kNsPerFma = 0.5;
-
-double FixedUs(int n, int m, int nnz) noexcept {
-  return kMargin * (kFixedUs0 + kFixedUsPerN2 * n * static_cast<double>(n) + kUsPerRow * m + kUsPerNnz * nnz);
-}
-double IterationUs(int n, int m, int w, int nnz) noexcept {
-  return kMargin * (kIterationUs0 + kIterationUsPerVar * n + kIterationUsPerNW * n * static_cast<double>(w) +
-                    kUsPerRow * m + kUsPerNnz * nnz);
-}
 // want_[c] of a constraint the warm set does not hold.
 constexpr std::int8_t kNotWanted = 2;
 
@@ -62,32 +34,12 @@ constexpr double kFreeLeaveFraction = 0.35;
 }  // namespace
 
 int DenseQpSolver::DefaultIterationCap(int n, int m) noexcept {
-  (void)m;  // the rows enter through the working-set size, bounded by n
-  n = std::max(n, 1);
-  // Worst case: every change at the largest working set, w = n.
   // nnz(A) is not known here: two per row (the rate-limit rows); Setup() uses the actual count.
   return WorstCaseCap(n, m, 2 * m);
 }
 
 int DenseQpSolver::WorstCaseCap(int n, int m, int nnz, double budget_us) noexcept {
-  n = std::max(n, 1);
-  return std::clamp(static_cast<int>((budget_us - FixedUs(n, m, nnz)) / IterationUs(n, m, n, nnz)), kMinCap,
-                    kMaxCap);
-}
-
-int DenseQpSolver::Affordable(int iterations, int want) noexcept {
-  // How many of `want` further working-set changes fit: an explicit cap counts iterations; the
-  // default charges each change its bound t(n, w) at the working-set size it reaches, against the
-  // budget left (never fewer than kMinCap changes per solve in all).
-  if (explicit_cap_) return std::clamp(cap_ - iterations, 0, want);
-  int k = 0;
-  while (k < want) {
-    const double cost = IterationUs(n_, m_, std::min(n_, w_size_ + k + 1), nnz_);
-    if (cost > budget_left_us_ && iterations + k >= kMinCap) break;
-    budget_left_us_ -= cost;
-    ++k;
-  }
-  return k;
+  return DenseWorkBudget::WorstCaseCap(n, m, nnz, budget_us);
 }
 
 void DenseQpSolver::Setup(const QpData& qp) {
@@ -152,9 +104,7 @@ void DenseQpSolver::Setup(const QpData& qp) {
   warm_requested_ = false;
   out_index_.assign(static_cast<std::size_t>(n_), -1);
   out_count_ = 0;
-  explicit_cap_ = settings_.max_iterations > 0;
-  nnz_ = static_cast<int>(val_.size());
-  cap_ = explicit_cap_ ? settings_.max_iterations : WorstCaseCap(n_, m_, nnz_, opt_.time_budget_us);
+  budget_.Configure(n_, m_, static_cast<int>(val_.size()), opt_.time_budget_us, settings_.max_iterations);
   free_chol_.Reserve(n_);
   f_index_.assign(static_cast<std::size_t>(n_), -1);
   f_position_.assign(static_cast<std::size_t>(n_), -1);
@@ -466,7 +416,7 @@ bool DenseQpSolver::SwitchToFree() noexcept {
     return false;
   }
   const double f = f_size_;
-  budget_left_us_ -= kMargin * kNsPerFma * 1e-3 * (f * f * f / 6.0 + f * f);
+  budget_.ChargeFactorWork(f * f * f / 6.0 + f * f, 0.0, w_size_);
   return true;
 }
 
@@ -745,7 +695,7 @@ void DenseQpSolver::ChargeWarmStart() noexcept {
   // The warm start's changes are charged too (not limited: at most n appends).
   // The warm start's factor work: growing the factor from `kept` to w rows is (w^3 - kept^3) / 6
   // multiply-adds (block or single appends alike) plus the gathered Schur entries; a deletion
-  // about 2 w^2; at kNsPerFma each. The first subproblem and the kept rows' forward substitution
+  // about 2 w^2. The first subproblem and the kept rows' forward substitution
   // are two more changes.
   // In the free form the factor is H_FF's: a rebuild is f^3 / 6 (SwitchToFree charged its own),
   // each delete or append about 2 f^2.
@@ -756,7 +706,7 @@ void DenseQpSolver::ChargeWarmStart() noexcept {
                                         2.0 * w * w * stats_.warm_removals
                       : stats_.rebuilds > 0 ? f * f * f / 6.0 + f * f
                                             : changes * 2.0 * (f + 1.0) * (f + 1.0);
-  budget_left_us_ -= kMargin * kNsPerFma * 1e-3 * fmas + 2.0 * IterationUs(n_, m_, w_size_, nnz_);
+  budget_.ChargeFactorWork(fmas, 2.0, w_size_);
 }
 
 DenseQpSolver::SubproblemStep DenseQpSolver::StepToSubproblem(int iterations) noexcept {
@@ -782,7 +732,7 @@ DenseQpSolver::SubproblemStep DenseQpSolver::StepToSubproblem(int iterations) no
     }
   }
   if (block >= 0) {
-    if (Affordable(iterations, 1) < 1) return SubproblemStep::kCapped;
+    if (budget_.Afford(iterations, 1, w_size_) < 1) return SubproblemStep::kCapped;
     y_.head(w) += alpha * (y_star_.head(w) - y_.head(w));
     RemoveFromWorkingSet(block);
     ++stats_.removals;
@@ -802,11 +752,11 @@ int DenseQpSolver::AppendBatch(int iterations) noexcept {
   // Several violated constraints at once (a bounded number of rounds, then one at a time, so the
   // usual termination argument applies from there on).
   const int count = CollectViolated(z_, n_ - w_size_);
-  const int afford = count > 1 ? Affordable(iterations, count) : 0;
+  const int afford = count > 1 ? budget_.Afford(iterations, count, w_size_) : 0;
   const int added = afford > 1 ? AppendList(afford) : 0;
   // Refund what was charged and not appended (dependent rows, or a single one that the
   // one-at-a-time path charges again), at the smallest cost it was charged at.
-  if (!explicit_cap_ && afford > added) budget_left_us_ += (afford - added) * IterationUs(n_, m_, w_size_ + 1, nnz_);
+  budget_.Refund(afford - added, w_size_ + 1);
   if (added > 0) {
     ++stats_.batch_rounds;
     stats_.appends += added;
@@ -850,6 +800,7 @@ QpResult DenseQpSolver::Solve() noexcept {
   QpResult result;
   stats_ = DenseSolveStats{};
   if (!set_up_) return result;
+  budget_.Start(opt_.time_budget_us);
   breakdown_ = false;
   const bool warm = warm_requested_;
   warm_requested_ = false;
@@ -859,61 +810,64 @@ QpResult DenseQpSolver::Solve() noexcept {
   z_ = z_unc_;
   double violation = 0.0;
   std::int8_t sign = 0;
-  int k = MostViolated(/*skip_working_set=*/false, &violation, &sign);
+  const int k = MostViolated(/*skip_working_set=*/false, &violation, &sign);
   if (k < 0) {
     ClearWorkingSet();
     FinishOutputs(QpStatus::kSolved, &result);
     return result;
   }
-
-  budget_left_us_ = opt_.time_budget_us - FixedUs(n_, m_, nnz_);
   if (warm) MoveToWarmSet();
-  // Batches pay off on box QPs; with general rows (rate limits, soft limits: many rows depend on
-  // the bounds) they were measured to add changes (tests/qp random family): one at a time there.
-  const bool batches = m_ == 0;
   if (stage_vars_ > 0 && w_size_ == 0 && SolvedSaturated()) {
     max_violation_ = 0.0;  // z is on the bounds
     FinishOutputs(QpStatus::kSolved, &result);
     return result;
   }
-  if (batches && opt_.seed_violated && (opt_.seed_always || w_size_ == 0)) SeedViolated();
+  if (m_ == 0 && opt_.seed_violated && (opt_.seed_always || w_size_ == 0)) SeedViolated();
   ChargeWarmStart();
-  bool need_subproblem = false;
-  if (warm || w_size_ > 0) {
-    need_subproblem = w_size_ > 0;
-    if (!need_subproblem) MostViolated(/*skip_working_set=*/true, &violation, &sign);
-  }
+  // With a working set the first step is its subproblem; without one, k is the first append.
+  const bool seeded = w_size_ > 0;
+  if (warm && !seeded) MostViolated(/*skip_working_set=*/true, &violation, &sign);
 
   int iterations = 0;
+  const QpStatus status = Iterate(k, sign, seeded, &iterations);
+  result.iterations = iterations;
+  if (status == QpStatus::kSolved) {
+    FinishOutputs(status, &result);
+    return result;
+  }
+  // At the cap: the current primal iterate, clipped to the box.
+  if (status == QpStatus::kMaxIterations) ComputePrimal();
+  FallbackOutputs(status, &result);
+  return result;
+}
+
+QpStatus DenseQpSolver::Iterate(int k, std::int8_t sign, bool need_subproblem, int* iterations) noexcept {
+  // Batches pay off on box QPs; with general rows (rate limits, soft limits: many rows depend on
+  // the bounds) they were measured to add changes (tests/qp random family): one at a time there.
+  const bool batches = m_ == 0 && opt_.batch_rounds > 0;
+  int& done = *iterations;
+  double violation = 0.0;
   for (;;) {
-    if (breakdown_) {
-      result.iterations = iterations;
-      FallbackOutputs(QpStatus::kNumericalError, &result);
-      return result;
-    }
+    if (breakdown_) return QpStatus::kNumericalError;
     if (need_subproblem) {
-      const SubproblemStep step = StepToSubproblem(iterations);
-      if (step == SubproblemStep::kCapped) break;
+      const SubproblemStep step = StepToSubproblem(done);
+      if (step == SubproblemStep::kCapped) return QpStatus::kMaxIterations;
       if (step == SubproblemStep::kRemoved) {
-        ++iterations;
+        ++done;
         continue;
       }
       k = MostViolated(/*skip_working_set=*/true, &violation, &sign);
-      if (k < 0) {
-        result.iterations = iterations;
-        FinishOutputs(QpStatus::kSolved, &result);
-        return result;
-      }
-      if (batches && opt_.batch_rounds > 0 && stats_.batch_rounds < opt_.batch_rounds) {
-        if (const int added = AppendBatch(iterations); added > 0) {
-          iterations += added;
+      if (k < 0) return QpStatus::kSolved;
+      if (batches && stats_.batch_rounds < opt_.batch_rounds) {
+        if (const int added = AppendBatch(done); added > 0) {
+          done += added;
           continue;
         }
       }
     }
-    if (Affordable(iterations, 1) < 1) break;
+    if (budget_.Afford(done, 1, w_size_) < 1) return QpStatus::kMaxIterations;
     need_subproblem = true;
-    ++iterations;
+    ++done;
     if (TryAppend(k, sign)) {
       ++stats_.appends;
       continue;
@@ -923,17 +877,8 @@ QpResult DenseQpSolver::Solve() noexcept {
       breakdown_ = true;
       continue;
     }
-    if (QpStatus failure{}; !RayStep(k, sign, &failure)) {
-      result.iterations = iterations;
-      FallbackOutputs(failure, &result);
-      return result;
-    }
+    if (QpStatus failure{}; !RayStep(k, sign, &failure)) return failure;
   }
-  // Iteration cap: the current primal iterate, clipped to the box.
-  ComputePrimal();
-  result.iterations = iterations;
-  FallbackOutputs(QpStatus::kMaxIterations, &result);
-  return result;
 }
 
 void DenseQpSolver::FinishOutputs(QpStatus status, QpResult* result) noexcept {

@@ -64,7 +64,8 @@
 //   warm-start factor (w^3 - kept^3) / 6 + (w - kept)(w + n) + 2 w^2 per deletion multiply-adds at
 //                     0.5 ns (x 1.6), plus two changes (first subproblem, forward substitution)
 // (fits to the measured cost, bench/qp_bench.cpp BM_DenseHardTicks and DenseClosedLoop's
-// time_over_bound_max_100us, with a 1.6 margin; never fewer than 8 changes). iteration_cap() and
+// time_over_bound_max_100us, with a 1.6 margin; never fewer than 8 changes; qp_dense_budget.hpp
+// keeps the account). iteration_cap() and
 // DefaultIterationCap() give the worst case in changes, every one at w = n:
 // (1 ms - t0) / t(n, n), e.g. 529 at n = 40 (box), 13 at n = 400 (box); the budget allows more
 // changes when W is smaller. QpSettings::max_iterations > 0 overrides it with a plain count.
@@ -82,6 +83,7 @@
 #include <vector>
 
 #include "rigmpc/mpc/qp_cholesky.hpp"
+#include "rigmpc/mpc/qp_dense_budget.hpp"
 #include "rigmpc/mpc/qp_solver.hpp"
 
 namespace rigmpc {
@@ -147,12 +149,12 @@ class DenseQpSolver final : public QpSolver {
   void ClearWarmStart() noexcept override { warm_requested_ = false; }
   QpResult Solve() noexcept override;
 
-  int iteration_cap() const noexcept { return cap_; }
+  int iteration_cap() const noexcept { return budget_.cap(); }
   /// The options from the next Setup (the budget sets the cap there) or Solve on.
   void set_options(const DenseQpOptions& options) noexcept { opt_ = options; }
   const DenseQpOptions& options() const noexcept { return opt_; }
   /// The cost bound the last Solve() charged against the budget [us] (fixed part included).
-  double charged_us() const noexcept { return opt_.time_budget_us - budget_left_us_; }
+  double charged_us() const noexcept { return budget_.charged_us(); }
   const DenseSolveStats& last_stats() const noexcept { return stats_; }
   /// The unconstrained minimizer -H^-1 g of the current vectors (the floor of Solve()).
   void SolveUnconstrained(Eigen::Ref<Eigen::VectorXd> z) const noexcept;
@@ -172,7 +174,6 @@ class DenseQpSolver final : public QpSolver {
   void SeedViolated() noexcept;
   int CollectViolated(const Eigen::VectorXd& z, int limit) noexcept;  // into list_, the count
   int AppendList(int count) noexcept;  // appends list_[0..count), returns the count
-  int Affordable(int iterations, int want) noexcept;  // changes that fit the cap (charges them)
   void RemoveFromWorkingSet(int position) noexcept;
   // The free-variable form (box QPs).
   void set_free_thresholds(double enter, double leave) noexcept {  // kAuto's switch points, fractions of n
@@ -199,11 +200,14 @@ class DenseQpSolver final : public QpSolver {
   SubproblemStep StepToSubproblem(int iterations) noexcept;
   int AppendBatch(int iterations) noexcept;
   bool RayStep(int k, std::int8_t sign, QpStatus* failure) noexcept;
+  // The iterations from the first violated row k (or the working set's subproblem): kSolved, the
+  // cap (kMaxIterations) or the failure that ends them; *iterations counts the changes.
+  QpStatus Iterate(int k, std::int8_t sign, bool need_subproblem, int* iterations) noexcept;
   void FinishOutputs(QpStatus status, QpResult* result) noexcept;
   void FallbackOutputs(QpStatus status, QpResult* result) noexcept;
 
   bool set_up_{false};
-  int n_{0}, m_{0}, cap_{0};
+  int n_{0}, m_{0};
   Eigen::MatrixXd H_;       // for the objective of a capped iterate
   Eigen::MatrixXd G_;       // n x (n + m): [H^-1, H^-1 A']
   std::vector<int> row_start_;  // CSR of A
@@ -233,9 +237,7 @@ class DenseQpSolver final : public QpSolver {
   double max_violation_{0.0};
   DenseSolveStats stats_;
   DenseQpOptions opt_;
-  bool explicit_cap_{false};
-  int nnz_{0};  // nonzeros of A
-  double budget_left_us_{0.0};
+  DenseWorkBudget budget_;
 
   bool free_form_{false};          // W's factor is free_chol_ (H_FF), not chol_ (M_W)
   bool breakdown_{false};          // a non-positive pivot in the free factor
