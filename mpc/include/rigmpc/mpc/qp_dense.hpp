@@ -175,7 +175,7 @@ class DenseQpSolver final : public QpSolver {
   int CollectViolated(const Eigen::VectorXd& z, int limit) noexcept;  // into list_, the count
   int AppendList(int count) noexcept;  // appends list_[0..count), returns the count
   void RemoveFromWorkingSet(int position) noexcept;
-  // The free-variable form (box QPs).
+  // The free-variable form (box QPs; qp_dense_free.cpp).
   void set_free_thresholds(double enter, double leave) noexcept {  // kAuto's switch points, fractions of n
     free_enter_ = static_cast<int>(enter * n_);
     free_leave_ = static_cast<int>(leave * n_);
