@@ -6,7 +6,7 @@
 namespace rigmpc {
 
 MpcForm::MpcForm(const PlantConfig& plant, const MpcConfig& config)
-    : form_(config.backend == "sparse"
+    : form_(config.formulation == MpcFormulation::kSparse
                 ? std::variant<CondensedMpc, SparseMpc>(std::in_place_type<SparseMpc>, plant, config)
                 : std::variant<CondensedMpc, SparseMpc>(std::in_place_type<CondensedMpc>, plant, config)) {}
 

@@ -111,7 +111,9 @@ void ShiftActiveSetInto(const QpSolver& from, QpSolver& to, int stage_vars, int 
 
 QpSequence RecordQpSequence(const SimulationSetup& setup, MpcConfig mpc, const std::vector<Scenario>& scenarios) {
   QpSequence seq;
-  if (mpc.backend == "sparse") mpc.backend = "dense";  // the condensed QPs are what is recorded
+  // The condensed QPs are what is recorded (on the real-time solver).
+  mpc.formulation = MpcFormulation::kCondensed;
+  mpc.backend = "dense";
   MpcController controller(setup.plant, mpc);
   const CondensedMpc& condensed = *controller.mpc().condensed();
   seq.plant = setup.plant;
@@ -239,6 +241,7 @@ SolveTiming TimeSparseMpc(const QpSequence& seq, int passes) {
   out.ticks = static_cast<int>(seq.ticks.size());
   MpcConfig cfg = seq.mpc;
   cfg.horizon = seq.horizon;
+  cfg.formulation = MpcFormulation::kSparse;
   cfg.backend = "sparse";
   SparseMpc mpc(seq.plant, cfg);
   std::vector<double> best(seq.ticks.size(), std::numeric_limits<double>::infinity());

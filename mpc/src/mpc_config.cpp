@@ -11,16 +11,34 @@ std::array<double, 2> ReadPair(const YamlNode& map, const std::string& key) {
   return {v[0], v[1]};
 }
 
+// The QP's formulation and its solver. The sparse formulation has one solver, "sparse" (the
+// default there); the condensed one takes any backend (dense by default).
+void ReadFormulationAndBackend(const YamlNode& n, MpcConfig& c) {
+  if (const auto f = n.Optional("formulation")) {
+    const std::string v = f->AsString();
+    if (v == "condensed") c.formulation = MpcFormulation::kCondensed;
+    else if (v == "sparse") c.formulation = MpcFormulation::kSparse;
+    else f->Fail("must be condensed or sparse, got '" + v + "'");
+  }
+  const bool sparse = c.formulation == MpcFormulation::kSparse;
+  c.backend = sparse ? "sparse" : "dense";
+  if (const auto b = n.Optional("backend")) {
+    c.backend = b->AsString();
+    if (sparse && c.backend != "sparse")
+      b->Fail("the sparse formulation solves with the sparse backend, got '" + c.backend + "'");
+  }
+}
+
 }  // namespace
 
 MpcConfig ParseMpcConfig(const YamlNode& n) {
-  n.CheckKeys({"horizon", "backend", "tracking_weight", "input_weights", "move_weights", "motor2_penalty",
+  n.CheckKeys({"horizon", "formulation", "backend", "tracking_weight", "input_weights", "move_weights", "motor2_penalty",
                "l1_weight", "rate_limit", "soft_speed_limit", "soft_limit_penalty", "terminal_cost",
                "friction_feedforward", "friction_smoothing", "friction_uncertainty", "friction_standstill_band", "motor2_threshold", "region_hysteresis", "max_iterations"});
   MpcConfig c;
   c.horizon = static_cast<int>(n["horizon"].AsInt());
   if (c.horizon < 1 || c.horizon > 2000) n["horizon"].Fail("must be in [1, 2000], got " + std::to_string(c.horizon));
-  c.backend = n["backend"].AsString();
+  ReadFormulationAndBackend(n, c);
   c.tracking_weight = ReadPositive(n, "tracking_weight");
   c.input_weights = ReadPair(n, "input_weights");
   if (!(c.input_weights[0] > 0 && c.input_weights[1] > 0))

@@ -49,6 +49,24 @@ TEST(ConfigOverride, ReplacesScalarsListsAndSequenceElements) {
   EXPECT_EQ(ParseMpcConfig(base.root["mpc"]).horizon, 20);
 }
 
+TEST(ConfigOverride, FormulationAndSolverPairings) {
+  const auto mpc = [](const std::vector<ConfigOverride>& o) { return ParseMpcConfig(LoadRigConfig(kRig, o).root["mpc"]); };
+  EXPECT_EQ(mpc({}).formulation, MpcFormulation::kCondensed);
+  EXPECT_EQ(mpc({}).backend, "dense");
+  const MpcConfig condensed_ip = mpc({{"mpc.backend", "sparse"}});
+  EXPECT_EQ(condensed_ip.formulation, MpcFormulation::kCondensed);
+  EXPECT_EQ(condensed_ip.backend, "sparse");
+  EXPECT_EQ(mpc({{"mpc.backend", "ipopt"}}).backend, "ipopt");
+  const MpcConfig sparse = mpc({{"mpc.formulation", "sparse"}, {"mpc.backend", "sparse"}});
+  EXPECT_EQ(sparse.formulation, MpcFormulation::kSparse);
+  EXPECT_EQ(sparse.backend, "sparse");
+  EXPECT_THAT(ErrorOf({{"mpc.formulation", "sparse"}}),
+              HasSubstr("mpc.backend: the sparse formulation solves with the sparse backend, got 'dense'"));
+  EXPECT_THAT(ErrorOf({{"mpc.formulation", "sparse"}, {"mpc.backend", "ipopt"}}), HasSubstr("got 'ipopt'"));
+  EXPECT_THAT(ErrorOf({{"mpc.formulation", "banded"}}),
+              HasSubstr("mpc.formulation: must be condensed or sparse, got 'banded'"));
+}
+
 TEST(ConfigOverride, LaterOverridesWin) {
   const RigConfigFile rig = LoadRigConfig(kRig, {{"mpc.horizon", "50"}, {"mpc.horizon", "30"}});
   EXPECT_EQ(ParseMpcConfig(rig.root["mpc"]).horizon, 30);

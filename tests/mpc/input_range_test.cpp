@@ -32,6 +32,7 @@ TEST(MpcInputRange, FollowsTheLearntShaftFraction) {
   for (const char* backend : {"dense", "sparse"}) {
     MpcConfig c = ParseMpcConfig(rig.root["mpc"]);
     c.backend = backend;
+    if (c.backend == std::string("sparse")) c.formulation = MpcFormulation::kSparse;
     MpcController mpc(rig.plant, c);
     FrictionModel friction(rig.plant, c.friction_smoothing);
     const double per_drive_hi = friction.Effective(0, 2.5);

@@ -1,7 +1,7 @@
 // The MPC on the emulator against the rig's requirements (R1-R5, docs/design.md "Requirements"),
 // on the requirement scenarios of config/scenarios/, with the metrics of docs/design.md; each one
 // for both forms of the MPC: the shipped condensed one (backend dense) and the sparse one
-// (mpc.backend: sparse, SparseMpc; docs/sparse.md), with the same bounds.
+// (mpc.formulation: sparse, SparseMpc; docs/sparse.md), with the same bounds.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -50,14 +50,16 @@ RunMetrics RunScenario(Controller& c, const std::string& scenario_file) {
 
 RunMetrics RunMpc(const std::string& scenario_file, MpcConfig cfg) {
   MpcController c(F().setup.plant, cfg);
-  EXPECT_EQ(c.mpc().is_sparse(), cfg.backend == "sparse");
+  EXPECT_EQ(c.mpc().is_sparse(), cfg.formulation == MpcFormulation::kSparse);
   return RunScenario(c, scenario_file);
 }
 
-// The shipped settings, on the given backend ("dense": CondensedMpc, "sparse": SparseMpc).
+// The shipped settings in the given form ("dense": CondensedMpc on the dense solver, "sparse":
+// SparseMpc).
 MpcConfig ShippedMpc(const std::string& backend) {
   MpcConfig c = ParseMpcConfig(F().rig.root["mpc"]);
   c.backend = backend;
+  if (backend == "sparse") c.formulation = MpcFormulation::kSparse;
   return c;
 }
 

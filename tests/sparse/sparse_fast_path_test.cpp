@@ -1,7 +1,8 @@
 // What makes the sparse MPC fast (docs/sparse.md) must not change its answers: the LDL'
 // factorization replayed on the pattern recorded at Setup equals SuiteSparse's ldl_numeric; the
-// shifted warm start gives the cold start's solution in fewer iterations; and `mpc.backend:
-// sparse` puts SparseMpc (not the condensed QP) behind the controller.
+// shifted warm start gives the cold start's solution in fewer iterations; and `mpc.formulation:
+// sparse` puts SparseMpc (not the condensed QP) behind the controller, while the condensed
+// formulation takes the sparse solver too.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -17,6 +18,7 @@ namespace {
 MpcConfig Config(int horizon, Motor2Penalty penalty, double rate, bool soft) {
   MpcConfig c;
   c.horizon = horizon;
+  c.formulation = MpcFormulation::kSparse;
   c.backend = "sparse";
   c.motor2_penalty = penalty;
   c.rate_limit = rate;
@@ -75,10 +77,23 @@ TEST(SparseMpc, WarmStartGivesTheColdSolutionInFewerIterations) {
   }
 }
 
-TEST(MpcController, BackendSparseRunsTheSparseFormulation) {
+TEST(MpcController, TheFormulationPicksTheFormAndTheBackendItsSolver) {
+  const PlantConfig plant = ReportPlantConfig();
+  MpcConfig c = Config(20, Motor2Penalty::kQuadratic, 0.0, false);
+  c.formulation = MpcFormulation::kCondensed;
+  const MpcController condensed_ip(plant, c);
+  ASSERT_NE(condensed_ip.mpc().condensed(), nullptr);
+  EXPECT_EQ(condensed_ip.mpc().condensed()->solver(Region::kPositive).name(), "sparse");
+  c.backend = "dense";
+  const MpcController condensed_dense(plant, c);
+  EXPECT_EQ(condensed_dense.mpc().condensed()->solver(Region::kPositive).name(), "dense");
+}
+
+TEST(MpcController, FormulationSparseRunsTheSparseMpc) {
   const PlantConfig plant = ReportPlantConfig();
   MpcConfig c = Config(20, Motor2Penalty::kQuadratic, 0.0, false);
   MpcController sparse(plant, c);
+  c.formulation = MpcFormulation::kCondensed;
   c.backend = "dense";
   MpcController dense(plant, c);
   ASSERT_TRUE(sparse.mpc().is_sparse());

@@ -1,8 +1,8 @@
 #pragma once
 // The MPC behind the controller interface: the MPC of mpc/ on the estimate, with the friction
-// feedforward outside the QP (model/friction.hpp). The form follows mpc.backend: "sparse" runs
+// feedforward outside the QP (model/friction.hpp). The form follows mpc.formulation: "sparse" runs
 // SparseMpc (states as variables, banded KKT, SuiteSparse interior point: O(N) per iteration),
-// every other backend the condensed CondensedMpc on that QP backend (dense by default).
+// "condensed" CondensedMpc on the QP backend mpc.backend (dense by default; sparse and ipopt too).
 //
 // QP outcomes: solved -> its first move; iteration cap -> the solver's best box-feasible iterate
 // (status kIterationCap); infeasible or numerical failure -> the previous plan shifted by one
@@ -34,7 +34,7 @@
 namespace rigmpc {
 
 /// One of the two MPC forms behind their common calls (same constructor arguments, Reset, Solve,
-/// MpcStep): SparseMpc for config.backend == "sparse", CondensedMpc otherwise. Solve and Reset
+/// MpcStep): SparseMpc for config.formulation kSparse, CondensedMpc otherwise. Solve and Reset
 /// dispatch through std::visit: no allocation, no exception.
 class MpcForm {
  public:

@@ -71,6 +71,7 @@ class CondensedMpc {
   /// --export-qp: H and A are fixed, g, lb, ub, lbA, ubA change each tick).
   const QpData& qp(Region r) const noexcept { return regions_[Index(r)].qp; }
   QpSolver& solver(Region r) noexcept { return *regions_[Index(r)].solver; }
+  const QpSolver& solver(Region r) const noexcept { return *regions_[Index(r)].solver; }
   /// The effective commands v (size 2N) of a decision vector z.
   void DecisionToCommands(const Eigen::VectorXd& z, Eigen::VectorXd& v) const noexcept;
   const DiscreteScalarModel& model(Region r) const noexcept { return regions_[Index(r)].model; }

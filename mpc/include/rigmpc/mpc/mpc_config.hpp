@@ -10,9 +10,14 @@ namespace rigmpc {
 
 enum class Motor2Penalty { kQuadratic, kL1 };
 
+/// How the MPC's QP is written: condensed (the inputs only, dense H; condensed_mpc.hpp) or sparse
+/// (states and inputs, banded; sparse_mpc.hpp, which always solves with the "sparse" backend).
+enum class MpcFormulation { kCondensed, kSparse };
+
 struct MpcConfig {
   int horizon{20};                                // N [ticks]
-  std::string backend{"dense"};                   // QP backend (mpc/qp_solver.hpp)
+  MpcFormulation formulation{MpcFormulation::kCondensed};
+  std::string backend{"dense"};                   // QP solver (mpc/qp_solver.hpp): dense, sparse, ipopt
   double tracking_weight{1.0};                    // q on (y - r)^2 per stage
   std::array<double, 2> input_weights{0.002, 0.04};  // R on (u - u_s)^2 (the report's 1 : 20)
   std::array<double, 2> move_weights{0.001, 0.001};  // S on (u_k - u_k-1)^2 (smoothness, R2)

@@ -16,7 +16,7 @@
 //
 // The solver is always SparseQpSolver ("sparse", qp_sparse.hpp); config.backend is not read.
 // How it plugs in: SparseMpc has the constructor, Reset() and Solve() of CondensedMpc and returns
-// the same MpcStep; MpcController (control/mpc_controller.hpp) runs it when mpc.backend is
+// the same MpcStep; MpcController (control/mpc_controller.hpp) runs it when mpc.formulation is
 // "sparse". CondensedMpc with backend "sparse" also works (the interior point on the dense
 // condensed QP) but gains nothing: the banded structure lives only in this form.
 //
