@@ -152,10 +152,12 @@ bool SpeedEstimator::InputUncertain(double u1, double u2, double v1, double v2, 
   return at_limit || two_drives || stepped;
 }
 
-// A command step: an unstated tick of transport delay would still apply the last command.
+// A command step whose effect the delay makes uncertain: a delay off by e ticks applies e of the
+// last command instead. Off by up to one tick until the delay is learnt (then by its std).
 bool SpeedEstimator::CommandStepped(double u1, double u2) const noexcept {
-  return std::abs(u1 - last_applied_[0]) > 2.0 * cfg_.input_uncertainty_std ||
-         std::abs(u2 - last_applied_[1]) > 2.0 * cfg_.input_uncertainty_std;
+  const double e = cfg_.command_delay_std > 0 ? std::min(0.5, std::sqrt(unstated_delay_var_)) : 0.5;
+  return e * std::abs(u1 - last_applied_[0]) > cfg_.input_uncertainty_std ||
+         e * std::abs(u2 - last_applied_[1]) > cfg_.input_uncertainty_std;
 }
 
 // A drive pushes against the rotation (outside the band where the rotation's sign is not known).
@@ -208,9 +210,11 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   for (std::size_t i = kMaxChangeWindow - 1; i > 0; --i) {
     innovations_[i] = innovations_[i - 1];
     quiet_before_[i] = quiet_before_[i - 1];
+    command_moves_[i] = command_moves_[i - 1];
   }
   innovations_[0] = innovation;
   quiet_before_[0] = quiet_run_;
+  command_moves_[0] = command_move_;
   const bool quiet = std::abs(innovation) < kQuietSigmas * std::sqrt(innovation_var_);
   quiet_run_ = quiet ? quiet_run_ + 1 : 0;
   innovations_held_ = std::min(innovations_held_ + 1, cfg_.change_window);
@@ -224,6 +228,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   double best = 0.0, best_size = 0.0;
   int best_n = 0;
   double S2 = g[0] * g[0];  // sum of g_j^2 over the hypothesis' n ticks
+  const double noise = std::sqrt(innovation_var_);
   // From two ticks on: on one tick alone the step's onset is ambiguous by a tick, and its size by
   // a factor of two.
   for (int n = 2; n <= innovations_held_; ++n) {
@@ -231,6 +236,9 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     S2 += g[nu - 1] * g[nu - 1];
     // A step onto a settled estimate: after a transient the estimate's own error is no step.
     if (quiet_before_[nu - 1] < kSettledTicks) continue;
+    // Nor one whose onset is a command change beyond the noise: an error in the change's effect
+    // (a gain, a dead band, a delay not quite the model's) has that onset too.
+    if (command_moves_[nu - 1] > noise) continue;
     // The innovation of tick j after the onset is innovations_[n - 1 - j] (newest first).
     double S1 = 0.0;
     for (std::size_t j = 0; j < nu; ++j) S1 += g[j] * innovations_[nu - 1 - j];
@@ -297,6 +305,9 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   position_rejected_ = 0;
   friction_.set_shaft_fraction(shaft_fraction_prior_);
   last_applied_ = {0.0, 0.0};
+  last_effective_ = {0.0, 0.0};
+  command_move_ = 0.0;
+  rest_run_ = 0;
   shaft_fraction_var_ = cfg_.friction_structure_std * cfg_.friction_structure_std;
   shaft_fraction_regressor_ = 0.0;
 }
@@ -341,6 +352,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
   const Eigen::Matrix<double, 3, 2> Bu = s * pos.Bu + (1.0 - s) * neg.Bu;
   const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
+  command_move_ = std::abs(Bu(kW, 0) * (v1 - last_effective_[0]) + Bu(kW, 1) * (v2 - last_effective_[1]));
+  last_effective_ = {v1, v2};
   // The step detector looks at a turning shaft only: at rest stiction holds it whatever d is.
   constexpr double kTurning = 0.2;  // [V]
   const bool turning = std::abs(x_(kW)) >= kTurning;
@@ -465,13 +478,18 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     P_ = s * pos.P_post + (1.0 - s) * neg.P_post;
     if (uncertain_now_) {
       // The uncertain input slows d only where it grows: a d that returns towards zero (a brake
-      // released while the drives are still saturated) takes the certain gain, up to zero.
-      Vec3 certain = (s * regions_[0].L + (1.0 - s) * regions_[1].L) * nu;
-      if (certain(kD) * x_pred(kD) < 0.0) {
-        if (std::abs(certain(kD)) > std::abs(x_pred(kD))) certain(kD) = -x_pred(kD);
-        dx = certain;
-      }
+      // released while the drives are still saturated) takes the certain gain's step, up to zero.
+      // The speed keeps the uncertain gain: the input's effect on it is what is uncertain.
+      const double certain = (s * regions_[0].L.row(kD) + (1.0 - s) * regions_[1].L.row(kD)) * nu;
+      if (certain * x_pred(kD) < 0.0) dx(kD) = std::abs(certain) > std::abs(x_pred(kD)) ? -x_pred(kD) : certain;
     }
+    // At rest stiction holds the shaft against any torque below breakaway: d is not observable
+    // there and keeps its value (it would wind up against a push that does not move the shaft).
+    // Rest is two samples in a row inside the motion-sign band (whatever the model predicts: it
+    // knows no stiction): a reversal at more than 20 V/s (a 4 Hz sine of 1 V: 25 V/s) passes the
+    // band within one tick, and d follows it through.
+    rest_run_ = std::abs(z(0)) < FrictionModel::kMotionSignBand ? rest_run_ + 1 : 0;
+    if (rest_run_ >= 2) dx(kD) = 0.0;
     x_ = x_pred + dx;
     if (uncertain_now_ || !turning) innovations_held_ = quiet_run_ = 0;
     else DetectStep(nu(0), P_pred(kW, kW) + r2_(0), s);

@@ -36,6 +36,7 @@ SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, con
   SimulationRun run;
   run.loop = loop.Run(plant, scenario, opt, sink);
   run.records = sink.records();
+  run.disturbance_changes = loop.estimator().changes();
   return run;
 }
 

@@ -152,5 +152,67 @@ TEST(EstimatorRegime, ACommandStepIsAnUncertainTick) {
   EXPECT_FALSE(est.input_uncertain());
 }
 
+TEST(EstimatorRegime, AnUncertainTickKeepsTheUncertainSpeedGainWhileDReturns) {
+  // d at about -0.5 (the shaft holds 3 V on more command than the model needs), then a command step
+  // (an uncertain tick) whose sample lies above the prediction: d steps towards zero at the certain
+  // gain, the speed at the uncertain one (the input's effect on it is what is uncertain).
+  Holding h;
+  EstimatorConfig c = test::ShippedEstimator();
+  c.command_delay_std = 0.0;
+  c.change_threshold = 0.0;
+  SpeedEstimator est = h.Make(c);
+  for (int k = 0; k < 2000; ++k) est.Update(3.0, true, h.u1 + 0.5, 0.0);
+  ASSERT_LT(est.disturbance(), -0.4);
+  const double u1 = h.u1 + 0.5 - 2.0 * c.input_uncertainty_std - 0.2;
+  SpeedEstimator predicted = est;
+  predicted.Update(NAN, false, u1, 0.0);
+  const double y = predicted.speed() + 0.05;
+  est.Update(y, true, u1, 0.0);
+  ASSERT_TRUE(est.input_uncertain());
+  const double nu = y - predicted.speed();
+  EXPECT_NEAR((est.speed() - predicted.speed()) / nu, est.uncertain_gain(Region::kPositive)(0), 1e-6);
+  EXPECT_NEAR((est.disturbance() - predicted.disturbance()) / nu, est.gain(Region::kPositive)(1), 1e-6);
+}
+
+TEST(EstimatorRegime, TheDisturbanceHoldsWhileStictionHoldsTheShaft) {
+  // At rest a push past the model's dead zone that does not move the shaft (stiction) teaches d
+  // nothing: d is not observable there. It would wind up to the push otherwise (to about -0.26 V).
+  // The speed estimate leans towards the model's motion by what the speed gain leaves of it.
+  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
+  SpeedEstimator est(test::ShippedPlant(), c);
+  est.Reset(0.0);
+  double worst = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    est.Update(0.0, true, 1.3, 0.0);
+    worst = std::max(worst, std::abs(est.speed()));
+  }
+  std::printf("a 1.3 V push for 1 s on a shaft held by stiction: d %.4f, |w^| up to %.3f V\n", est.disturbance(),
+              worst);
+  EXPECT_LT(std::abs(est.disturbance()), 0.02);
+  EXPECT_LT(worst, 0.1);
+}
+
+TEST(EstimatorRegime, AGainErrorAtACommandChangeIsNoStepOfD) {
+  // Drives 25 % stronger than the model: a command change at 2 V makes the innovations of a step
+  // of d at that tick. The step detector does not take it (a brake step finds the command steady).
+  EmulatorConfig strong = test::ShippedEmulator();
+  for (DriveParams& d : strong.drives) {
+    d.gain_positive *= 1.25;
+    d.gain_negative *= 1.25;
+  }
+  const PlantConfig plant = test::ShippedPlant();
+  RigEmulator emu(strong, plant.ts);
+  emu.SetSpeed(2.0);
+  const double hold = test::HoldingCommand(emu, 2.0);
+  SpeedEstimator est(plant, test::ShippedEstimatorWithFrictionModel());
+  est.Reset(2.0);
+  for (int k = 0; k < 600; ++k) {
+    const double u1 = k >= 400 && k < 400 + 10 ? hold + 0.6 : hold;
+    emu.Step({u1, 0.0, 0.0, true});
+    est.Update(emu.Measure().speed, true, u1, 0.0);
+  }
+  EXPECT_EQ(est.changes(), 0);
+}
+
 }  // namespace
 }  // namespace rigmpc

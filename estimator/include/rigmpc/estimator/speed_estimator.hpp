@@ -255,6 +255,11 @@ class SpeedEstimator {
   int innovations_held_{0};
   static constexpr int kSettledTicks = 20;  // quiet ticks before a step's onset
   std::array<int, kMaxChangeWindow> quiet_before_{};  // the quiet run before each held innovation
+  // What the change of the applied command moved each held innovation's prediction by [V].
+  std::array<double, kMaxChangeWindow> command_moves_{};
+  double command_move_{0.0};              // ... of this tick's prediction
+  int rest_run_{0};                       // consecutive samples at rest (d is held)
+  std::array<double, 2> last_effective_{};  // the applied effective commands of the last prediction
   int quiet_run_{0};   // consecutive steady ticks with the innovation within 3 std
   double innovation_var_{0.0};  // measured in the quiet ticks (EWMA), at least the design's
   long changes_{0};

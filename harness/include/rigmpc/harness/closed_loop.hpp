@@ -33,6 +33,7 @@ SimulationSetup LoadSimulationSetup(const RigConfigFile& rig, const EmulatorConf
 struct SimulationRun {
   std::vector<TickRecord> records;
   LoopResult loop;
+  long disturbance_changes{0};  // steps of d the estimator's step detector took
 };
 
 /// Runs `controller` on `scenario` against a fresh emulator (fast clock). The estimator's friction
