@@ -18,15 +18,20 @@
 // and every other offset of the linear model: a static inverse u1 = u1_model(r) - d is offset-free.
 //
 // Uncertain input: while a drive is at its command limit or both drives push (with the friction
-// model), and on the tick after a command step of more than 2 input_uncertainty_std, the effective
-// command that reaches the shaft is known only roughly: at full command the drives run into their
-// back-EMF headroom, two drives may lose two dead zones or one friction on the shaft, and a tick of
-// transport delay that the config does not state still applies the command before the step. Then the filter uses a second gain, designed with the speed's process noise raised by
-// B1 * input_uncertainty_std per tick: it follows the tachometer closely and d learns little, so that
-// d does not wind up on a model error that holds only in that regime (the disturbance state is the
-// controller's integrator; this is its anti-windup). A correction that takes d back towards zero
-// uses the certain gain (up to zero): a brake released while the drives are saturated is unlearned
-// at once instead of at the slow rate.
+// model), and on the tick after a command step whose effect the delay makes uncertain by more than
+// input_uncertainty_std (a delay off by e ticks applies e of the old command; e is half a tick until
+// the delay is learnt, then its std), the effective command that reaches the shaft is known only
+// roughly: at full command the drives run into their back-EMF headroom, two drives may lose two
+// dead zones or one friction on the shaft. Then the filter uses a second gain, designed with the
+// speed's process noise raised by B1 * input_uncertainty_std per tick: it follows the tachometer
+// closely and d learns little, so that d does not wind up on a model error that holds only in that
+// regime (the disturbance state is the controller's integrator; this is its anti-windup). A
+// correction that takes d back towards zero moves d by the certain gain's step (up to zero): a
+// brake released while the drives are saturated is unlearned at once instead of at the slow rate.
+//
+// At rest (two samples in a row inside FrictionModel::kMotionSignBand) stiction holds the shaft
+// against any torque below breakaway; the model knows no stiction, d is not observable and keeps
+// its value.
 //
 // Friction structure: with the friction model the filter also learns the shaft fraction f of the
 // friction (model/friction.hpp: 0 a dead band per drive, 1 one Coulomb friction on the shaft),
@@ -109,7 +114,9 @@ struct EstimatorConfig {
   // Step detection (a step of d, e.g. a brake): the generalized likelihood ratio of a step of d in
   // the last change_window ticks' tachometer innovations, in units of the innovation variance
   // (measured online in the quiet ticks, at least the design's). Past change_threshold the state
-  // takes the estimated step at once. 0: off (also with position fusion or the time-varying gain).
+  // takes the estimated step at once. Onsets only onto a settled estimate and where the applied
+  // command was steady (a command change meets every gain or friction error of the model at its
+  // onset). 0: off (also with position fusion or the time-varying gain).
   double change_threshold{40.0};           // [chi-square, 1 degree of freedom]
   int change_window{10};                   // [ticks], at most kMaxChangeWindow
   double command_delay_std{0.5};           // std of the unstated command delay at Reset [ticks]; 0: none learnt
