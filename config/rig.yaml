@@ -70,7 +70,7 @@ supervisor:                 # safety supervisor (control/supervisor.hpp)
 mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
   horizon: 20               # N [ticks] = 0.1 s of preview
   formulation: condensed    # condensed (the inputs only, dense H) or sparse (states too, banded: long horizons)
-  backend: dense            # the QP solver: dense (real-time active set), sparse (interior point, SuiteSparse LDL), ipopt (reference); sparse only with the sparse formulation
+  backend: dense            # the QP solver: dense (real-time active set), sparse (interior point, SuiteSparse LDL), ipopt (reference); the sparse formulation takes only the sparse backend
   tracking_weight: 1.0      # q on (y - r)^2
   input_weights: [0.002, 0.04]   # R on (u - u_s)^2: the report's 1 : 20 ratio
   move_weights: [0.001, 0.001]   # S on the change of u per tick (smoothness, R2)

@@ -153,7 +153,7 @@ bool SpeedEstimator::InputUncertain(double u1, double u2, double v1, double v2, 
 }
 
 // A command step whose effect the delay makes uncertain: a delay off by e ticks applies e of the
-// last command instead. Off by up to one tick until the delay is learnt (then by its std).
+// last command instead. e is half a tick until the delay is learnt (then its std).
 bool SpeedEstimator::CommandStepped(double u1, double u2) const noexcept {
   const double e = cfg_.command_delay_std > 0 ? std::min(0.5, std::sqrt(unstated_delay_var_)) : 0.5;
   return e * std::abs(u1 - last_applied_[0]) > cfg_.input_uncertainty_std ||
@@ -237,8 +237,9 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     // A step onto a settled estimate: after a transient the estimate's own error is no step.
     if (quiet_before_[nu - 1] < kSettledTicks) continue;
     // Nor one whose onset is a command change beyond the noise: an error in the change's effect
-    // (a gain, a dead band, a delay not quite the model's) has that onset too.
-    if (command_moves_[nu - 1] > noise) continue;
+    // (a gain, a dead band, a delay not quite the model's) has that onset too. A fractional delay
+    // spreads a change over two ticks: both count.
+    if (command_moves_[nu - 1] + command_moves_[nu - 2] > noise) continue;
     // The innovation of tick j after the onset is innovations_[n - 1 - j] (newest first).
     double S1 = 0.0;
     for (std::size_t j = 0; j < nu; ++j) S1 += g[j] * innovations_[nu - 1 - j];
@@ -464,9 +465,13 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   } else {
     consecutive_bad_ = 0;
     reject_run_ = 0;
+    // Rest: two samples in a row inside the motion-sign band (below, 4.).
+    rest_run_ = std::abs(z(0)) < FrictionModel::kMotionSignBand ? rest_run_ + 1 : 0;
     LearnShaftFraction(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
-    LearnUnstatedDelay(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
+    // A shaft that stiction holds does not answer a command change: no delay to learn from it.
+    if (rest_run_ < 2) LearnUnstatedDelay(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
   }
+  if (!have[0] || !use[0]) rest_run_ = 0;
   last_quiet_ = have[0] && use[0] && std::abs(z(0) - x_pred(kW)) <= kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
 
   // 4. Measurement update: the steady-state gain when every channel passed, else the exact
@@ -487,8 +492,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     // there and keeps its value (it would wind up against a push that does not move the shaft).
     // Rest is two samples in a row inside the motion-sign band (whatever the model predicts: it
     // knows no stiction): a reversal at more than 20 V/s (a 4 Hz sine of 1 V: 25 V/s) passes the
-    // band within one tick, and d follows it through.
-    rest_run_ = std::abs(z(0)) < FrictionModel::kMotionSignBand ? rest_run_ + 1 : 0;
+    // band within one tick, and d follows it through. (Steady-state gain only: the time-varying
+    // filter and the ticks with a channel rejected update d as usual.)
     if (rest_run_ >= 2) dx(kD) = 0.0;
     x_ = x_pred + dx;
     if (uncertain_now_ || !turning) innovations_held_ = quiet_run_ = 0;

@@ -1,5 +1,7 @@
 #include "rigmpc/mpc/mpc_config.hpp"
 
+#include "rigmpc/mpc/qp_solver.hpp"
+
 namespace rigmpc {
 namespace {
 
@@ -26,6 +28,11 @@ void ReadFormulationAndBackend(const YamlNode& n, MpcConfig& c) {
     c.backend = b->AsString();
     if (sparse && c.backend != "sparse")
       b->Fail("the sparse formulation solves with the sparse backend, got '" + c.backend + "'");
+    if (!QpBackendAvailable(c.backend)) {
+      std::string known;
+      for (const std::string& name : QpBackendNames()) known += (known.empty() ? "" : ", ") + name;
+      b->Fail("unknown or unavailable QP backend '" + c.backend + "' (known: " + known + ")");
+    }
   }
 }
 

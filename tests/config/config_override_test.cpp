@@ -63,6 +63,7 @@ TEST(ConfigOverride, FormulationAndSolverPairings) {
   EXPECT_THAT(ErrorOf({{"mpc.formulation", "sparse"}}),
               HasSubstr("mpc.backend: the sparse formulation solves with the sparse backend, got 'dense'"));
   EXPECT_THAT(ErrorOf({{"mpc.formulation", "sparse"}, {"mpc.backend", "ipopt"}}), HasSubstr("got 'ipopt'"));
+  EXPECT_THAT(ErrorOf({{"mpc.backend", "osqp"}}), HasSubstr("mpc.backend: unknown or unavailable QP backend 'osqp'"));
   EXPECT_THAT(ErrorOf({{"mpc.formulation", "banded"}}),
               HasSubstr("mpc.formulation: must be condensed or sparse, got 'banded'"));
 }

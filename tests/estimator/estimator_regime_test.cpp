@@ -192,9 +192,35 @@ TEST(EstimatorRegime, TheDisturbanceHoldsWhileStictionHoldsTheShaft) {
   EXPECT_LT(worst, 0.1);
 }
 
+TEST(EstimatorRegime, ACommandStepIsCertainOnceTheDelayIsLearnt) {
+  // The tick after a command step is uncertain because the delay might apply the old command; once
+  // command changes have taught the delay, a 1.2 V step is not (it still is with no delay learnt).
+  const PlantConfig plant = test::ShippedPlant();
+  for (const bool learn : {true, false}) {
+    EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
+    if (!learn) c.command_delay_std = 0.0;
+    RigEmulator emu(test::ShippedEmulator(), plant.ts);
+    emu.SetSpeed(3.0);
+    const double hold = test::HoldingCommand(emu, 3.0);
+    SpeedEstimator est(plant, c);
+    est.Reset(3.0);
+    auto tick = [&](double u1) {
+      emu.Step({u1, 0.0, 0.0, true});
+      est.Update(emu.Measure().speed, true, u1, 0.0);
+    };
+    for (int k = 0; k < 400; ++k) tick(hold + ((k / 20) % 2 == 0 ? 0.3 : -0.3));
+    tick(hold);
+    if (learn) EXPECT_LT(est.unstated_delay_std(), 0.2);
+    tick(hold + 1.2);
+    EXPECT_EQ(est.input_uncertain(), !learn) << (learn ? "learnt" : "not learnt");
+  }
+}
+
 TEST(EstimatorRegime, AGainErrorAtACommandChangeIsNoStepOfD) {
-  // Drives 25 % stronger than the model: a command change at 2 V makes the innovations of a step
-  // of d at that tick. The step detector does not take it (a brake step finds the command steady).
+  // Drives 25 % stronger than the model: a 50 ms command pulse at 2 V (a loop's move) leaves
+  // innovations that a step of d at its onset would also leave. The step detector does not take
+  // it; a brake step later in the same run, onto a steady command, it takes. (The closed-loop
+  // case, the loop's answer to a brake taken as a second step: step_detector_loop_test.cpp.)
   EmulatorConfig strong = test::ShippedEmulator();
   for (DriveParams& d : strong.drives) {
     d.gain_positive *= 1.25;
@@ -212,6 +238,11 @@ TEST(EstimatorRegime, AGainErrorAtACommandChangeIsNoStepOfD) {
     est.Update(emu.Measure().speed, true, u1, 0.0);
   }
   EXPECT_EQ(est.changes(), 0);
+  for (int k = 0; k < 200; ++k) {
+    emu.Step({hold, 0.0, 0.5, true});
+    est.Update(emu.Measure().speed, true, hold, 0.0);
+  }
+  EXPECT_EQ(est.changes(), 1);
 }
 
 }  // namespace

@@ -31,7 +31,7 @@
 //
 // At rest (two samples in a row inside FrictionModel::kMotionSignBand) stiction holds the shaft
 // against any torque below breakaway; the model knows no stiction, d is not observable and keeps
-// its value.
+// its value (steady-state gain), and no command delay is learnt.
 //
 // Friction structure: with the friction model the filter also learns the shaft fraction f of the
 // friction (model/friction.hpp: 0 a dead band per drive, 1 one Coulomb friction on the shaft),
@@ -51,8 +51,9 @@
 // (1 - frac e) of the command written D + floor(e) ticks before and frac e of the one before that.
 // A scalar Kalman filter on the tachometer's innovation with the regressor B (dv/de), which is not
 // zero only where the command changed: a tick late, a command step shows in the speed one tick
-// later, and nothing else that the model misses (a gain, a friction, a brake) is in step with the
-// command's change. It starts at 0 with command_delay_std and walks by command_delay_process_std;
+// later; what else the model misses (a gain, a friction) is in step with the change itself, and is
+// kept out by learning only from changes made in quiet ticks that move the prediction beyond the
+// noise. It starts at 0 with command_delay_std and walks by command_delay_process_std;
 // the controller reads it (command_delay()) and predicts through it.
 //
 // Region switching: the two regions' models and steady-state gains are blended linearly over

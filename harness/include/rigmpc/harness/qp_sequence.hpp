@@ -44,8 +44,9 @@ struct QpSequence {
   std::vector<QpSequenceTick> ticks;
 };
 
-/// Runs the condensed MPC (config `mpc` with `horizon` overriding; backend "sparse" records with
-/// "dense") on each scenario against the emulator and records every tick's QP and inputs.
+/// Runs the condensed MPC on the dense solver (config `mpc` with `horizon` overriding; its
+/// formulation and backend are not read) on each scenario against the emulator and records every
+/// tick's QP and inputs.
 QpSequence RecordQpSequence(const SimulationSetup& setup, MpcConfig mpc, const std::vector<Scenario>& scenarios);
 
 void WriteQpSequence(const QpSequence& seq, const std::string& path);

@@ -28,7 +28,8 @@ class DenseWorkBudget {
   /// Factor work of `fmas` multiply-adds plus `changes` changes at working-set size w.
   void ChargeFactorWork(double fmas, double changes, int w) noexcept;
 
-  /// What the current solve has charged so far [us] (fixed part included).
+  /// What the current solve has charged so far [us] (fixed part included; under an explicit cap
+  /// the changes are counted, not charged, and only the factor work and the fixed part show).
   double charged_us() const noexcept { return budget_us_ - left_us_; }
 
  private:
