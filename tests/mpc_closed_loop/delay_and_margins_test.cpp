@@ -80,7 +80,9 @@ TEST(UnstatedDelay, IsLearntAndPredictedThrough) {
     // 0.134 against 0.164 V at two. What the learnt delay buys at two ticks is the settling of the
     // steps after it: 0.070 against 0.195 s.
     EXPECT_LT(WorstOvershootV(learnt.metrics), (plant_delay == 1 ? 0.75 : 1.0) * WorstOvershootV(fixed.metrics));
-    if (plant_delay == 2) EXPECT_LT(WorstSettling(learnt.metrics), 0.5 * WorstSettling(fixed.metrics));
+    if (plant_delay == 2) {
+      EXPECT_LT(WorstSettling(learnt.metrics), 0.5 * WorstSettling(fixed.metrics));
+    }
   }
 }
 
