@@ -210,7 +210,9 @@ TEST(EstimatorRegime, ACommandStepIsCertainOnceTheDelayIsLearnt) {
     };
     for (int k = 0; k < 400; ++k) tick(hold + ((k / 20) % 2 == 0 ? 0.3 : -0.3));
     tick(hold);
-    if (learn) EXPECT_LT(est.unstated_delay_std(), 0.2);
+    if (learn) {
+      EXPECT_LT(est.unstated_delay_std(), 0.2);
+    }
     tick(hold + 1.2);
     EXPECT_EQ(est.input_uncertain(), !learn) << (learn ? "learnt" : "not learnt");
   }
