@@ -192,6 +192,16 @@ TEST(EstimatorRegime, TheDisturbanceHoldsWhileStictionHoldsTheShaft) {
   EXPECT_LT(worst, 0.1);
 }
 
+TEST(EstimatorRegime, AShaftHeldByStictionTeachesNoDelay) {
+  // Command changes that a held shaft does not answer look like a long delay; at rest none is learnt.
+  SpeedEstimator est(test::ShippedPlant(), test::ShippedEstimatorWithFrictionModel());
+  est.Reset(0.0);
+  for (int k = 0; k < 400; ++k) est.Update(0.0, true, (k / 10) % 2 == 0 ? 1.1 : 1.4, 0.0);
+  std::printf("commands a held shaft does not follow: delay %.3f ticks (std %.3f)\n", est.command_delay(),
+              est.unstated_delay_std());
+  EXPECT_LT(est.command_delay(), 0.05);
+}
+
 TEST(EstimatorRegime, ACommandStepIsCertainOnceTheDelayIsLearnt) {
   // The tick after a command step is uncertain because the delay might apply the old command; once
   // command changes have taught the delay, a 1.2 V step is not (it still is with no delay learnt).
