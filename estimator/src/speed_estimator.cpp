@@ -13,8 +13,8 @@
 namespace rigmpc {
 namespace {
 
-void Require(bool ok, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string("SpeedEstimator: ") + what);
+void Require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("SpeedEstimator: " + what);
 }
 
 void Validate(const EstimatorConfig& c) {
@@ -34,7 +34,8 @@ void Validate(const EstimatorConfig& c) {
   Require(c.friction_structure_process_std >= 0 && c.friction_structure_process_std <= 0.1,
           "friction_structure_process_std must be in [0, 0.1]");
   Require(c.change_threshold >= 0 && c.change_threshold <= 1000.0, "change_threshold must be in [0, 1000]");
-  Require(c.change_window >= 1 && c.change_window <= 16, "change_window must be in [1, 16]");
+  Require(c.change_window >= 1 && c.change_window <= kMaxChangeWindow,
+          "change_window must be in [1, " + std::to_string(kMaxChangeWindow) + "]");
   Require(c.command_delay_std >= 0 && c.command_delay_std <= kMaxUnstatedDelayTicks,
           "command_delay_std must be in [0, 2]");
   Require(c.command_delay_process_std >= 0 && c.command_delay_process_std <= 0.1,
@@ -439,6 +440,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
       if (j > 0) ++position_rejected_;
     }
   }
+  // Rest: two used samples in a row inside the motion-sign band (d held there, 4.).
+  rest_run_ = have[0] && use[0] && std::abs(z(0)) < FrictionModel::kMotionSignBand ? rest_run_ + 1 : 0;
   EstimatorEvent event = EstimatorEvent::kUpdated;
   if (!have[0]) {
     if (!stale) ++missing_;
@@ -465,13 +468,10 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   } else {
     consecutive_bad_ = 0;
     reject_run_ = 0;
-    // Rest: two samples in a row inside the motion-sign band (below, 4.).
-    rest_run_ = std::abs(z(0)) < FrictionModel::kMotionSignBand ? rest_run_ + 1 : 0;
     LearnShaftFraction(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
     // A shaft that stiction holds does not answer a command change: no delay to learn from it.
     if (rest_run_ < 2) LearnUnstatedDelay(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
   }
-  if (!have[0] || !use[0]) rest_run_ = 0;
   last_quiet_ = have[0] && use[0] && std::abs(z(0) - x_pred(kW)) <= kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
 
   // 4. Measurement update: the steady-state gain when every channel passed, else the exact
@@ -557,7 +557,8 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   c.change_threshold = ReadInRange(n, "change_threshold", 0.0, 1000.0, c.change_threshold);
   if (const auto f = n.Optional("change_window")) {
     const long v = f->AsInt();
-    if (v < 1 || v > kMaxChangeWindow) f->Fail("must be an integer in [1, 16], got " + std::to_string(v));
+    if (v < 1 || v > kMaxChangeWindow)
+      f->Fail("must be an integer in [1, " + std::to_string(kMaxChangeWindow) + "], got " + std::to_string(v));
     c.change_window = static_cast<int>(v);
   }
   c.command_delay_std = ReadInRange(n, "command_delay_std", 0.0, kMaxUnstatedDelayTicks, c.command_delay_std);

@@ -28,11 +28,7 @@ constexpr double kFreeLeaveFraction = 0.35;
 
 int DenseQpSolver::DefaultIterationCap(int n, int m) noexcept {
   // nnz(A) is not known here: two per row (the rate-limit rows); Setup() uses the actual count.
-  return WorstCaseCap(n, m, 2 * m);
-}
-
-int DenseQpSolver::WorstCaseCap(int n, int m, int nnz, double budget_us) noexcept {
-  return DenseWorkBudget::WorstCaseCap(n, m, nnz, budget_us);
+  return DenseWorkBudget::WorstCaseCap(n, m, 2 * m, kDefaultBudgetUs);
 }
 
 void DenseQpSolver::Setup(const QpData& qp) {

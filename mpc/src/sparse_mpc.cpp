@@ -9,7 +9,6 @@
 
 #include <Eigen/SparseCore>
 
-
 namespace rigmpc {
 namespace {
 

@@ -132,8 +132,6 @@ class DenseQpSolver final : public QpSolver {
   static bool available() noexcept { return true; }
   static int DefaultIterationCap(int n, int m) noexcept;
   static constexpr double kDefaultBudgetUs = DenseQpOptions{}.time_budget_us;
-  /// The changes that fit the budget when every one is at the largest working set (w = n).
-  static int WorstCaseCap(int n, int m, int nnz, double budget_us = kDefaultBudgetUs) noexcept;
 
   std::string_view name() const noexcept override { return kName; }
   bool allocation_free() const noexcept override { return true; }
