@@ -72,8 +72,8 @@ class FrictionModel {
     return v + (1.0 - shaft_fraction_) * map(i, v).Offset(std::abs(v)) * std::tanh(v / smoothing_);
   }
   /// ... with the shaft in `region`: Effective(i, Compensate(i, v, region), region) = v away from
-  /// the smoothing band and, with a shaft fraction f, past f dz (inside it the blend keeps the
-  /// dead band's slope f, and the inverse is approximate).
+  /// the smoothing band, and inside the dead band too where a shaft fraction f > 0 gives the blend
+  /// its slope f there (|v| < f dz: u = v / f).
   double Compensate(int i, double v, Region region) const noexcept {
     return Compensate(i, v, v, region);
   }
@@ -84,7 +84,8 @@ class FrictionModel {
   double Compensate(int i, double v, double push, Region region) const noexcept {
     const double ratio = Opposes(push, region) ? Blend(brake_ratio(i, region), 1.0) : 1.0;
     const double p = push / ratio;
-    return v / ratio + (1.0 - shaft_fraction_) * map(i, p).Offset(std::abs(p)) * std::tanh(p / smoothing_);
+    const double u = v / ratio + (1.0 - shaft_fraction_) * map(i, p).Offset(std::abs(p)) * std::tanh(p / smoothing_);
+    return InsideDeadBand(v, u);
   }
   /// The shaft's Coulomb friction f dz_1 against the speed w, in motor-1 command volts, its sign
   /// smoothed over kMotionSignBand (a speed inside the tachometer's noise has no known sign).
@@ -114,6 +115,14 @@ class FrictionModel {
  private:
   double Blend(double drive, double u) const noexcept {
     return shaft_fraction_ == 0.0 ? drive : (1.0 - shaft_fraction_) * drive + shaft_fraction_ * u;
+  }
+  // Inside the dead band the blend is f u (the drive delivers nothing, the shaft's part all): its
+  // inverse v / f is below the smoothed one there and above it past f dz, so the smaller of the two
+  // is exact on both sides. A smoothed inverse in the band delivered other than v, and a loop on it
+  // held its speed off the reference by that error over the loop gain (1-2 x the tachometer noise).
+  double InsideDeadBand(double v, double u) const noexcept {
+    if (shaft_fraction_ == 0.0 || (u < 0) != (v < 0)) return u;
+    return std::abs(v) < shaft_fraction_ * std::abs(u) ? v / shaft_fraction_ : u;
   }
   static bool Opposes(double u, Region region) noexcept {
     return region == Region::kPositive ? u < 0 : u > 0;

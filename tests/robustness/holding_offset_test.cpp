@@ -1,0 +1,52 @@
+// A held speed on plants whose holding command lies inside the model's dead band (less friction
+// than the config, part of it on the shaft): the friction model's inverse must deliver there what
+// the MPC asks for, or the loop holds the speed off its reference by that error over the loop gain.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "rigmpc/control/mpc_controller.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
+#include "rigmpc/model/plant_family.hpp"
+#include "rigmpc/model/rig_config.hpp"
+#include "rigmpc/model/scenario.hpp"
+#include "rigmpc/mpc/mpc_config.hpp"
+
+namespace rigmpc {
+namespace {
+
+const std::string kSource = RIGMPC_SOURCE_DIR;
+
+// The mean of the true speed's error over the hold before the sine (0.2-1.5 s, steady from 0.7 s).
+double HoldingOffset(const std::string& plant, const std::string& scenario) {
+  const PlantFamily family = LoadPlantFamily(kSource + "/config/plants/family.yaml");
+  const RigConfigFile rig = LoadRigConfig(kSource + "/config/rig.yaml");
+  for (const FamilyPlant& p : family.plants) {
+    if (p.name != plant) continue;
+    const SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
+    MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
+    const SimulationRun run = Simulate(mpc, setup, LoadScenario(kSource + "/config/scenarios/" + scenario));
+    EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd) << scenario;
+    double sum = 0.0;
+    int n = 0;
+    for (const TickRecord& rec : run.records)
+      if (rec.t >= 0.7 && rec.t < 1.4) {
+        sum += rec.y_true - rec.r;
+        ++n;
+      }
+    return n > 0 ? sum / n : NAN;
+  }
+  ADD_FAILURE() << "no " << plant << " in the family";
+  return NAN;
+}
+
+TEST(HoldingInsideTheDeadBand, TheLoopHoldsItsReference) {
+  // sample:16: 0.74 x the config's friction, half of it on the shaft, no delay; tachometer noise
+  // 0.0068 V. With the smoothed inverse inside the band the held 3 V sat 0.009 V high.
+  for (const char* scenario : {"sine_4hz_pos3.yaml", "sine_4hz_neg3.yaml"})
+    EXPECT_LT(std::abs(HoldingOffset("sample:16", scenario)), 0.003) << scenario;
+}
+
+}  // namespace
+}  // namespace rigmpc
