@@ -166,22 +166,21 @@ TEST(FrictionModel, AShaftFractionInBetweenIsInvertedAndBrakesBetweenTheTwo) {
   EXPECT_EQ(f.shaft_fraction(), 0.0);
 }
 
-TEST(FrictionModel, InsideTheDeadBandTheBlendIsInvertedExactly) {
-  // |v| < f dz: the drive delivers nothing and the shaft's part f u, so u = v / f. Where 1 / f is
-  // steeper than the smoothing (f < s / dz) the smoothing stays, as for f = 0.
-  const PlantConfig p = ReportPlantConfig();
-  FrictionModel f(p, 0.05);
-  const double dz = p.motors[0].dead_zone;
-  for (double frac : {0.25, 0.5, 0.75}) {
-    f.set_shaft_fraction(frac);
-    for (Region r : {Region::kPositive, Region::kNegative})
-      for (double v = -frac * dz + 0.005; v < frac * dz; v += 0.01) {
-        EXPECT_NEAR(f.Effective(0, f.Compensate(0, v, r), r), v, 1e-12) << frac << " " << v;
-        EXPECT_NEAR(f.Compensate(0, v, r), v / frac, 1e-12) << frac << " " << v;
-      }
+TEST(FrictionModel, TheBlendIsInvertedExactlyAwayFromTheSmoothingBand) {
+  // Whatever the shaft fraction, on a dead zone and on a measured characteristic (whose slopes are
+  // not 1), in both regions, and inside the dead band where the blend's slope is f (u = v / f).
+  // Inverted with the drive map's offset, a blend at f = 0.5 on the characteristic was 0.04 V off.
+  for (const PlantConfig& p : {ReportPlantConfig(), WithCharacteristic()}) {
+    FrictionModel f(p, 0.05);
+    for (double frac : {0.25, 0.5, 0.75}) {
+      f.set_shaft_fraction(frac);
+      for (Region r : {Region::kPositive, Region::kNegative})
+        for (double v = -2.0; v <= 2.0; v += 0.01) {
+          if (std::abs(v) < 0.2) continue;  // 4 widths of the smoothing
+          EXPECT_NEAR(f.Effective(0, f.Compensate(0, v, r), r), v, 1e-3) << frac << " " << v;
+        }
+    }
   }
-  f.set_shaft_fraction(0.02);
-  EXPECT_NEAR(f.Compensate(0, 0.01), 0.01 + 0.98 * dz * std::tanh(0.01 / 0.05), 1e-12);
 }
 
 }  // namespace

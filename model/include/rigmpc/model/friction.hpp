@@ -68,12 +68,10 @@ class FrictionModel {
     return DriveEffective(i, u) * (Opposes(u, region) ? brake_ratio(i, region) : 1.0);
   }
   /// The command that makes motor i deliver the effective command v (smoothed inverse) [V].
-  double Compensate(int i, double v) const noexcept {
-    return v + (1.0 - shaft_fraction_) * map(i, v).Offset(std::abs(v)) * std::tanh(v / smoothing_);
-  }
+  double Compensate(int i, double v) const noexcept { return Inverse(i, v, v, 1.0); }
   /// ... with the shaft in `region`: Effective(i, Compensate(i, v, region), region) = v away from
-  /// the smoothing band, and inside the dead band too where a shaft fraction f > 0 gives the blend
-  /// its slope f there (|v| < f dz: u = v / f).
+  /// the smoothing band, whatever the shaft fraction f (inside the dead band, where the blend has
+  /// the slope f, too).
   double Compensate(int i, double v, Region region) const noexcept {
     return Compensate(i, v, v, region);
   }
@@ -82,10 +80,7 @@ class FrictionModel {
   /// that the inverse does not jump by twice the dead zone each time v crosses zero near a steady
   /// state. At push = v it is Compensate(i, v, region).
   double Compensate(int i, double v, double push, Region region) const noexcept {
-    const double ratio = Opposes(push, region) ? Blend(brake_ratio(i, region), 1.0) : 1.0;
-    const double p = push / ratio;
-    const double u = v / ratio + (1.0 - shaft_fraction_) * map(i, p).Offset(std::abs(p)) * std::tanh(p / smoothing_);
-    return InsideDeadBand(v, u);
+    return Inverse(i, v, push, Opposes(push, region) ? brake_ratio(i, region) : 1.0);
   }
   /// The shaft's Coulomb friction f dz_1 against the speed w, in motor-1 command volts, its sign
   /// smoothed over kMotionSignBand (a speed inside the tachometer's noise has no known sign).
@@ -116,13 +111,17 @@ class FrictionModel {
   double Blend(double drive, double u) const noexcept {
     return shaft_fraction_ == 0.0 ? drive : (1.0 - shaft_fraction_) * drive + shaft_fraction_ * u;
   }
-  // Inside the dead band the blend is f u (the drive delivers nothing, the shaft's part all): its
-  // inverse v / f is below the smoothed one there and above it past f dz, so the smaller of the two
-  // is exact on both sides. A smoothed inverse in the band delivered other than v, and a loop on it
-  // held its speed off the reference by that error over the loop gain (1-2 x the tachometer noise).
-  double InsideDeadBand(double v, double u) const noexcept {
-    if (shaft_fraction_ == 0.0 || (u < 0) != (v < 0)) return u;
-    return std::abs(v) < shaft_fraction_ * std::abs(u) ? v / shaft_fraction_ : u;
+  // The blend's inverse at `push`, split into its slope past the dead band and the offset that the
+  // smoothing fades to zero at v = 0. It must be exact where the loop holds a speed: an inverse that
+  // delivers other than v there holds the speed off the reference by that error over the loop gain
+  // (a blend inverted with the drive map's offset was 0.04 V of effective command off at f = 0.5 on
+  // a measured characteristic, and the loop sat 1-2 x the tachometer noise off its reference).
+  double Inverse(int i, double v, double push, double drive_ratio) const noexcept {
+    const double f = shaft_fraction_;
+    const double ratio = Blend(drive_ratio, 1.0);
+    const double a = std::abs(push);
+    const double offset = map(i, push).BlendedOffset(a, (1.0 - f) * drive_ratio, f, ratio);
+    return v / ratio + offset * std::tanh(push / ratio / smoothing_);
   }
   static bool Opposes(double u, Region region) noexcept {
     return region == Region::kPositive ? u < 0 : u > 0;

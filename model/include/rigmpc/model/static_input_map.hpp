@@ -60,6 +60,26 @@ class StaticInputMap {
     const double a = a_[k] + (b - b_[k]) * (a_[k + 1] - a_[k]) / (b_[k + 1] - b_[k]);
     return a - b;
   }
+  /// A(b) - b / ratio, where A(b) is the magnitude a >= 0 at which the blend g(a) = drive V(a) +
+  /// shaft a delivers b >= 0 (drive: the friction model's drive share times a braking ratio; shaft:
+  /// its shaft fraction): g runs through the same knots and is strictly increasing once shaft > 0;
+  /// with shaft = 0, A(0) is the dead zone. Written per segment as a0 - g0 s + b (s - 1 / ratio),
+  /// so that a plain dead zone gives its dz exactly.
+  double BlendedOffset(double b, double drive, double shaft, double ratio) const noexcept {
+    if (b <= shaft * a_[0]) return shaft > 0.0 ? b * (1.0 / shaft - 1.0 / ratio) : a_[0] - b / ratio;
+    double a0 = a_[0], g0 = shaft * a_[0];
+    for (std::size_t k = 1; k < n_; ++k) {
+      const double g1 = drive * b_[k] + shaft * a_[k];
+      if (b <= g1) {
+        const double s = (a_[k] - a0) / (g1 - g0);
+        return a0 - g0 * s + b * (s - 1.0 / ratio);
+      }
+      a0 = a_[k];
+      g0 = g1;
+    }
+    const double s = 1.0 / (drive * slope_ + shaft);
+    return a0 - g0 * s + b * (s - 1.0 / ratio);
+  }
   double dead_zone() const noexcept { return a_[0]; }
   /// dV/da beyond the last knot (1 for a plain dead zone).
   double slope() const noexcept { return slope_; }
