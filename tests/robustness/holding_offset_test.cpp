@@ -48,5 +48,12 @@ TEST(HoldingInsideTheDeadBand, TheLoopHoldsItsReference) {
     EXPECT_LT(std::abs(HoldingOffset("sample:16", scenario)), 0.003) << scenario;
 }
 
+TEST(HoldingInsideTheDeadBand, TheBlendOfAMeasuredCharacteristicIsInvertedWhereTheLoopHolds) {
+  // sample:8: half of 0.93 x the friction on the shaft, f learnt near 0.5, motor 1 holding 3 V at
+  // 1.18 V, just past the model's dead zone, where the characteristic's slope is not 1. Inverted
+  // with the drive map's offset, the blend delivered 0.04 V more than asked and 3 V sat 0.006 V high.
+  EXPECT_LT(std::abs(HoldingOffset("sample:8", "sine_4hz_pos3.yaml")), 0.002);
+}
+
 }  // namespace
 }  // namespace rigmpc
