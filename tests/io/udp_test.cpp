@@ -42,6 +42,19 @@ brake:
 )", "step_and_brake.yaml"), "step_and_brake");
 }
 
+// The same, held for a minute: a run that a thread kills part-way must still be running when the
+// killer gets the processor on a loaded machine (a lockstep run of 1.5 s takes about 60 ms).
+Scenario StepAndBrakeHeld() {
+  return ParseScenario(YamlNode::LoadString(R"(duration: 60.0
+reference:
+  - {t: 0.0, hold: 0.0}
+  - {t: 0.1, hold: 3.0}
+brake:
+  - {t: 0.0, hold: 0.0}
+  - {t: 0.6, hold: 0.4}
+)", "step_and_brake_held.yaml"), "step_and_brake_held");
+}
+
 std::unique_ptr<CanProtocolPlant> ControllerPlant(const Ports& p, const IoConfig& io, double timeout = 0.05) {
   return std::make_unique<CanProtocolPlant>(std::make_unique<UdpTransport>(Loopback(p.controller), Loopback(p.rig)),
                                             io, 0.005, timeout);
@@ -271,7 +284,7 @@ TEST(UdpLockstep, RigNodeGoneMidRunStopsWithinBridgeTicks) {
     node.Kill();
   });
   auto plant = MakePlant(p.controller_spec(), rig, nullptr, ClockMode::kLockstep);
-  const LoopRun run = RunOver(*plant, s, StepAndBrake(), ClockMode::kLockstep);
+  const LoopRun run = RunOver(*plant, s, StepAndBrakeHeld(), ClockMode::kLockstep);
   killer.join();
   ExpectStopWithinBridgeTicks(run, s, 150);
 }
@@ -293,7 +306,7 @@ TEST(UdpProcess, EmulateKilledMidRunStopsWithinBridgeTicks) {
     while (plant->stats().fresh < 120 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(100us);
     emu.Kill(SIGKILL);
   });
-  const LoopRun run = RunOver(*plant, s, StepAndBrake(), ClockMode::kLockstep);
+  const LoopRun run = RunOver(*plant, s, StepAndBrakeHeld(), ClockMode::kLockstep);
   killer.join();
   EXPECT_EQ(emu.Wait(), 128 + SIGKILL);
   ExpectStopWithinBridgeTicks(run, s, 120);
