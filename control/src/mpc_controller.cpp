@@ -71,12 +71,12 @@ void MpcController::FollowDelay(double estimate) noexcept {
   if (std::abs(e - delay_) > 0.5 + kDelayHysteresis) delay_ = static_cast<int>(std::lround(e));
 }
 
-double MpcController::Motion(const ControlInput& in, std::span<const double> preview) noexcept {
+double MpcController::Motion(double w, const ControlInput& in, std::span<const double> preview) noexcept {
   // Near rest the estimate's sign is noise, and a friction taken against it would push the shaft
   // whichever way the noise points (positive feedback): there the friction opposes the motion that
   // the end of the preview asks for, or none for a standstill.
   constexpr double kRest = 3.0 * FrictionModel::kMotionSignBand;
-  if (std::abs(in.y_hat) >= kRest) return in.y_hat;
+  if (std::abs(w) >= kRest) return w;
   const double goal = preview.empty() ? in.r : preview.back();
   return std::abs(goal) >= kRest ? std::copysign(kRest, goal) : 0.0;
 }
@@ -107,9 +107,14 @@ ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
     engage = std::min(reach / band, 1.0);
   }
   // The shaft's part of the friction joins the disturbance (the QP works in the blended map).
-  const double d =
-      in.d_hat - (mpc_.config().friction_feedforward ? engage * friction_.MotionFriction(Motion(in, preview)) : 0.0);
-  const double x0 = delay_ > 0 ? PredictThroughDelay(in.y_hat, d) : in.y_hat;
+  // The friction acts against the motion of the ticks the command reaches: past the delay.
+  const bool ff = mpc_.config().friction_feedforward;
+  double d = in.d_hat - (ff ? engage * friction_.MotionFriction(Motion(in.y_hat, in, preview)) : 0.0);
+  double x0 = in.y_hat;
+  if (delay_ > 0) {
+    x0 = PredictThroughDelay(in.y_hat, d);
+    if (ff) d = in.d_hat - engage * friction_.MotionFriction(Motion(x0, in, preview));
+  }
   const MpcStep& step = mpc_.Solve(x0, d, preview, last_v_);
   last_step_ = &step;
   // Motor 1's side: it changes once the push is past the band and the smoothing the other way, where

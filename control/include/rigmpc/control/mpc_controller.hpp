@@ -85,7 +85,7 @@ class MpcController final : public Controller {
   // The friction model at shaft fraction f, and the QP's box with it.
   void ApplyShaftFraction(double f) noexcept;
   // The speed whose sign the shaft's friction opposes.
-  static double Motion(const ControlInput& in, std::span<const double> preview) noexcept;
+  static double Motion(double w, const ControlInput& in, std::span<const double> preview) noexcept;
   // The delay predicted through from the estimate of the whole delay (stated + learnt).
   void FollowDelay(double estimate) noexcept;
   // The effective command written `ago` ticks before this one (1: the last tick's).
