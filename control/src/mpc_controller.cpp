@@ -66,7 +66,7 @@ double MpcController::PredictThroughDelay(double y_hat, double d) const noexcept
 }
 
 void MpcController::FollowDelay(double estimate) noexcept {
-  const double lo = stated_delay_, hi = stated_delay_ + kMaxUnstatedDelayTicks;
+  const double lo = 0.0, hi = stated_delay_ + kMaxUnstatedDelayTicks;
   const double e = std::clamp(estimate, lo, hi);
   if (std::abs(e - delay_) > 0.5 + kDelayHysteresis) delay_ = static_cast<int>(std::lround(e));
 }

@@ -186,7 +186,8 @@ void SpeedEstimator::LearnUnstatedDelay(double innovation, double innovation_var
   const double h = unstated_delay_regressor_;
   if (!last_quiet_ || std::abs(h) < std::sqrt(innovation_var)) return;
   const double k = unstated_delay_var_ * h / (h * h * unstated_delay_var_ + innovation_var);
-  unstated_delay_ = std::clamp(unstated_delay_ + k * innovation, 0.0, static_cast<double>(kMaxUnstatedDelayTicks));
+  unstated_delay_ = std::clamp(unstated_delay_ + k * innovation, -static_cast<double>(delay_),
+                               static_cast<double>(kMaxUnstatedDelayTicks));
   unstated_delay_var_ = std::max(unstated_delay_var_ - k * h * unstated_delay_var_, 0.0);
 }
 

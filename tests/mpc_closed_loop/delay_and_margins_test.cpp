@@ -86,6 +86,18 @@ TEST(UnstatedDelay, IsLearntAndPredictedThrough) {
   }
 }
 
+TEST(StatedDelay, AnOverstatedDelayIsLearntBackDown) {
+  // Two ticks stated, none on the plant: the estimator learns the delay's error both ways, and the
+  // loop ends predicting through none, as good as the right statement. Learnt only upwards, the
+  // error ran the other way (3.6 ticks at the end, TV(u) 30.6 against 10.5 V/s).
+  const DelayedRun over = RunOnDelayedEmulator(0, 2, "steps_small.yaml");
+  const DelayedRun right = RunOnDelayedEmulator(0, 0, "steps_small.yaml");
+  EXPECT_EQ(over.predicted_through, 0);
+  EXPECT_LT(over.metrics.u_tv_per_s, 1.2 * right.metrics.u_tv_per_s);
+  EXPECT_LT(over.metrics.rms_error_steady, 1.2 * right.metrics.rms_error_steady);
+  EXPECT_LT(WorstSettling(over.metrics), 0.5);
+}
+
 TEST(UnstatedDelay, BrakesAndSinesOnAnUndelayedPlantAreNotDelay) {
   for (const char* scenario : {"brake_steps.yaml", "sine_4hz_pos3.yaml", "steps_large.yaml"}) {
     const DelayedRun run = RunOnDelayedEmulator(0, 0, scenario);

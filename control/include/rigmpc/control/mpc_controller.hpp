@@ -12,7 +12,7 @@
 // by augmenting the model with the delay: the QP starts from the speed the estimate reaches once the
 // D commands already written have been applied (the model of the speed's sign at each step, with
 // the disturbance estimate), and reads the preview D ticks further on. D is the stated delay plus
-// the estimator's learnt unstated delay (ControlInput::command_delay) rounded, with a hysteresis
+// the estimator's learnt error of it (ControlInput::command_delay) rounded, with a hysteresis
 // of kDelayHysteresis ticks so that an estimate near a half tick does not switch it every tick.
 //
 // Motor 1's dead-zone inverse keeps its side until v1 passes mpc.friction_uncertainty of the dead
@@ -97,7 +97,7 @@ class MpcController final : public Controller {
   double last_v_[2]{};
   const MpcStep* last_step_{nullptr};
   int stated_delay_{0};         // plant.command_delay_ticks
-  int delay_{0};                // predicted through: stated_delay_ .. stated_delay_ + kMaxUnstatedDelayTicks
+  int delay_{0};                // predicted through: 0 .. stated_delay_ + kMaxUnstatedDelayTicks
   double friction_side_{1.0};   // the side of motor 1's inverse (+1 / -1), with hysteresis
   std::array<DiscreteScalarModel, 2> models_{};   // per region, for the prediction through the delay
   static constexpr int kHistory = kMaxCommandDelayTicks + kMaxUnstatedDelayTicks;

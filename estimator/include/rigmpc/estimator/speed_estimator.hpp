@@ -46,9 +46,10 @@
 //
 // Command delay: with plant.command_delay_ticks = D the command passed to Update() is the one
 // written last tick, and the drives apply the one written D ticks before it; the filter keeps the
-// commands in flight and predicts with the applied one. On top of D it learns the delay that the
-// config does not state, e in [0, kMaxUnstatedDelayTicks] ticks, fractional: the shaft sees
-// (1 - frac e) of the command written D + floor(e) ticks before and frac e of the one before that.
+// commands in flight and predicts with the applied one. On top of D it learns the delay's error,
+// the part the config does not state, e in [-D, kMaxUnstatedDelayTicks] ticks (an overstated delay
+// is learnt back down), fractional: the shaft sees (1 - frac) of the command written floor(D + e)
+// ticks before and frac of the one before that.
 // A scalar Kalman filter on the tachometer's innovation with the regressor B (dv/de), which is not
 // zero only where the command changed: a tick late, a command step shows in the speed one tick
 // later; what else the model misses (a gain, a friction) is in step with the change itself, and is
