@@ -47,6 +47,14 @@ TEST(CommandDelay, TwoTicksNotStatedAreLearnt) {
 
 TEST(CommandDelay, TheUnstatedTickComesOnTopOfTheStatedOnes) { EXPECT_NEAR(LearntDelay(3, 2), 3.0, 0.2); }
 
+// The config can overstate the delay too: its error is learnt both ways, down to none. As upwards,
+// five pulses leave it short of a whole tick's error (0.68 for one tick too many) and fifteen reach it.
+TEST(CommandDelay, AnOverstatedDelayIsLearntDown) {
+  EXPECT_NEAR(LearntDelay(0, 2), 0.0, 0.2);
+  EXPECT_NEAR(LearntDelay(1, 2, 15), 1.0, 0.2);
+  EXPECT_NEAR(LearntDelay(2, 2, 15), 2.0, 0.2);  // and a right statement stays
+}
+
 TEST(CommandDelay, FixedWhenItsStdIsZero) {
   PlantConfig plant = test::ShippedPlant();
   EstimatorConfig c = test::ShippedEstimator();

@@ -54,7 +54,9 @@ double WorstSettling(const RunMetrics& m) {
 }
 
 TEST(StatedDelay, TwoTicksPredictedThroughMeetTheSettlingAndNoiseBounds) {
-  const RunMetrics stated = RunOnDelayedEmulator(2, 2, "steps_small.yaml").metrics;
+  const DelayedRun stated_run = RunOnDelayedEmulator(2, 2, "steps_small.yaml");
+  EXPECT_EQ(stated_run.predicted_through, 2);  // a right statement is not learnt down
+  const RunMetrics& stated = stated_run.metrics;
   const RunMetrics unstated = RunOnDelayedEmulator(2, 0, "steps_small.yaml", false).metrics;
   std::printf("2 ticks of delay on steps_small: settling %.3f s, rms %.4f V stated; %.3f s, %.4f V unstated\n",
               WorstSettling(stated), stated.rms_error_steady, WorstSettling(unstated), unstated.rms_error_steady);
@@ -89,7 +91,7 @@ TEST(UnstatedDelay, IsLearntAndPredictedThrough) {
 TEST(StatedDelay, AnOverstatedDelayIsLearntBackDown) {
   // Two ticks stated, none on the plant: the estimator learns the delay's error both ways, and the
   // loop ends predicting through none, as good as the right statement. Learnt only upwards, the
-  // error ran the other way (3.6 ticks at the end, TV(u) 30.6 against 10.5 V/s).
+  // error would run the other way (3.6 ticks at the end, TV(u) 30.6 against 10.5 V/s).
   const DelayedRun over = RunOnDelayedEmulator(0, 2, "steps_small.yaml");
   const DelayedRun right = RunOnDelayedEmulator(0, 0, "steps_small.yaml");
   EXPECT_EQ(over.predicted_through, 0);
@@ -102,6 +104,8 @@ TEST(UnstatedDelay, BrakesAndSinesOnAnUndelayedPlantAreNotDelay) {
   for (const char* scenario : {"brake_steps.yaml", "sine_4hz_pos3.yaml", "steps_large.yaml"}) {
     const DelayedRun run = RunOnDelayedEmulator(0, 0, scenario);
     EXPECT_EQ(run.predicted_through, 0) << scenario;
+    // ... nor, on a plant whose two ticks are stated, less delay.
+    EXPECT_EQ(RunOnDelayedEmulator(2, 2, scenario).predicted_through, 2) << scenario;
   }
 }
 

@@ -27,6 +27,8 @@ TEST(StatedDelayThroughZero, TheFrictionOpposesTheMotionTheCommandMeets) {
   for (FamilyPlant p : family.plants) {
     // sample:42: 0.88 x the friction, all on the shaft, one unstated tick (learnt) and two stated.
     if (p.name != "sample:42") continue;
+    EXPECT_EQ(p.knobs.at("friction_on_shaft"), 1.0);
+    EXPECT_EQ(p.knobs.at("command_delay_ticks"), 1.0);
     p.emulator.command_delay_ticks += 2;
     SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
     setup.plant.command_delay_ticks = 2;
@@ -41,8 +43,8 @@ TEST(StatedDelayThroughZero, TheFrictionOpposesTheMotionTheCommandMeets) {
     }
     double gain_db = 0.0, phase_deg = 0.0;
     GainPhase(FitSinusoid(t, y, 4.0, 1.0, 3.25), FitSinusoid(t, r, 4.0, 1.0, 3.25), gain_db, phase_deg);
-    // On the true speed: -0.51 dB, 0.0 deg with the estimate's motion (on the tachometer, a tick
-    // later, -7.2 deg); -0.14 dB, +4.1 deg now (-3.1 deg on the tachometer).
+    // On the true speed -0.14 dB, +4.1 deg (-3.1 deg on the tachometer, a tick later); with the
+    // estimate's motion, -0.51 dB. The phase bound guards against trading one for the other.
     EXPECT_LT(std::abs(gain_db), 0.3);
     EXPECT_LT(std::abs(phase_deg), 6.0);
     return;

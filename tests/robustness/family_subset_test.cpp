@@ -147,7 +147,7 @@ TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {
               without.at("no_limit_cycle"), with.at("R3"), found.at("R3"), without.at("R3"), with.at("R5"),
               found.at("R5"), without.at("R5"));
   EXPECT_GE(with.at("R1"), 0.9);   // measured 95 %
-  EXPECT_GE(with.at("no_limit_cycle"), 0.75);  // measured 82 %
+  EXPECT_GE(with.at("no_limit_cycle"), 0.75);  // measured 80 %
   EXPECT_GE(with.at("R3"), 0.7);   // measured 79 %: the brake ramps' tracking error, 2 ticks later
   // Measured 86 %: with 2 - 3 ticks to learn, the learnt delay's std falls before its mean has
   // arrived, and command steps stop counting as uncertain ticks early (docs/plant_family.md).

@@ -18,12 +18,16 @@ namespace {
 
 const std::string kSource = RIGMPC_SOURCE_DIR;
 
-// The mean of the true speed's error over the hold before the sine (0.2-1.5 s, steady from 0.7 s).
-double HoldingOffset(const std::string& plant, const std::string& scenario) {
+// The mean of the true speed's error over the hold before the sine (the hold is 0.2-1.5 s; the
+// mean is taken over 0.7-1.4 s). `friction` and `on_shaft`: the plant's knobs, checked, so that a
+// family file drawn otherwise fails here rather than testing another plant.
+double HoldingOffset(const std::string& plant, const std::string& scenario, double friction, double on_shaft) {
   const PlantFamily family = LoadPlantFamily(kSource + "/config/plants/family.yaml");
   const RigConfigFile rig = LoadRigConfig(kSource + "/config/rig.yaml");
   for (const FamilyPlant& p : family.plants) {
     if (p.name != plant) continue;
+    EXPECT_NEAR(p.knobs.at("friction"), friction, 0.01) << plant;
+    EXPECT_EQ(p.knobs.at("friction_on_shaft"), on_shaft) << plant;
     const SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
     MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
     const SimulationRun run = Simulate(mpc, setup, LoadScenario(kSource + "/config/scenarios/" + scenario));
@@ -43,16 +47,16 @@ double HoldingOffset(const std::string& plant, const std::string& scenario) {
 
 TEST(HoldingInsideTheDeadBand, TheLoopHoldsItsReference) {
   // sample:16: 0.74 x the config's friction, half of it on the shaft, no delay; tachometer noise
-  // 0.0068 V. With the smoothed inverse inside the band the held 3 V sat 0.009 V high.
+  // 0.0068 V. A smoothed inverse inside the band would hold 3 V 0.009 V high.
   for (const char* scenario : {"sine_4hz_pos3.yaml", "sine_4hz_neg3.yaml"})
-    EXPECT_LT(std::abs(HoldingOffset("sample:16", scenario)), 0.003) << scenario;
+    EXPECT_LT(std::abs(HoldingOffset("sample:16", scenario, 0.74, 0.5)), 0.003) << scenario;
 }
 
 TEST(HoldingInsideTheDeadBand, TheBlendOfAMeasuredCharacteristicIsInvertedWhereTheLoopHolds) {
   // sample:8: half of 0.93 x the friction on the shaft, f learnt near 0.5, motor 1 holding 3 V at
   // 1.18 V, just past the model's dead zone, where the characteristic's slope is not 1. Inverted
-  // with the drive map's offset, the blend delivered 0.04 V more than asked and 3 V sat 0.006 V high.
-  EXPECT_LT(std::abs(HoldingOffset("sample:8", "sine_4hz_pos3.yaml")), 0.002);
+  // with the drive map's offset, the blend would deliver 0.04 V more than asked, 3 V 0.006 V high.
+  EXPECT_LT(std::abs(HoldingOffset("sample:8", "sine_4hz_pos3.yaml", 0.93, 0.5)), 0.002);
 }
 
 }  // namespace

@@ -199,8 +199,8 @@ class SpeedEstimator {
   /// The learnt fraction of the friction on the shaft (0 per drive, 1 on the shaft) and its std.
   double shaft_fraction() const noexcept { return friction_.shaft_fraction(); }
   double shaft_fraction_std() const noexcept { return std::sqrt(shaft_fraction_var_); }
-  /// The command delay the filter predicts with: plant.command_delay_ticks plus the learnt
-  /// unstated part [ticks, fractional], and the unstated part's std.
+  /// The command delay the filter predicts with: plant.command_delay_ticks plus its learnt error
+  /// (more or, down to none, less) [ticks, fractional], and the error's std.
   double command_delay() const noexcept { return delay_ + unstated_delay_; }
   double unstated_delay_std() const noexcept { return std::sqrt(unstated_delay_var_); }
   /// The steps of d detected since Reset, and the last one's size [motor-1 command V].

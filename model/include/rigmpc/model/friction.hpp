@@ -5,9 +5,9 @@
 // identified static characteristic (plant.motors[i].static_characteristic, per direction) it is the
 // Hammerstein inverse of the measured characteristic, so that the linear model's steady state is the
 // measured speed at every command of the sweep.
-// The MPC works in effective commands v and sends Compensate(v) = v + D(|v|) tanh(v / smoothing),
-// D = U - identity the map's offset (dz for the dead zone): the inverse, smoothed near zero so that a
-// command that hovers around zero does not chatter between +D and -D. Away from the smoothing band
+// The MPC works in effective commands v and sends Compensate(v) = v + D(|v|) tanh(v / smoothing)
+// (at f = 0 below), D = U - identity the map's offset (dz for the dead zone): the inverse, smoothed
+// near zero so that a command that hovers around zero does not chatter between +D and -D. Away from the smoothing band
 // Effective(Compensate(v)) = v. The estimator turns the applied commands back into effective ones,
 // so that its disturbance estimate carries only the brake and what the linear model misses.
 // Each map is measured with the shaft turning the way the command pushes. A command against the
@@ -113,9 +113,8 @@ class FrictionModel {
   }
   // The blend's inverse at `push`, split into its slope past the dead band and the offset that the
   // smoothing fades to zero at v = 0. It must be exact where the loop holds a speed: an inverse that
-  // delivers other than v there holds the speed off the reference by that error over the loop gain
-  // (a blend inverted with the drive map's offset was 0.04 V of effective command off at f = 0.5 on
-  // a measured characteristic, and the loop sat 1-2 x the tachometer noise off its reference).
+  // delivers other than v there holds the speed off the reference by that error over the loop gain,
+  // and the estimator, which inverts nothing, does not see it (docs/plant_family.md, 7.).
   double Inverse(int i, double v, double push, double drive_ratio) const noexcept {
     const double f = shaft_fraction_;
     const double ratio = Blend(drive_ratio, 1.0);
