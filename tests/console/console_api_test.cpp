@@ -29,6 +29,12 @@
 namespace rigmpc {
 namespace {
 
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
 using namespace std::chrono_literals;
 
 const std::string kDir = RIGMPC_SOURCE_DIR;
@@ -208,7 +214,10 @@ TEST(ConsoleApi, ManyClientsAndOneThatNeverReadsLeaveTheDeadlines) {
   std::printf("console under load: %ld ticks, %ld deadline misses (SCHED_FIFO %s), %ld streams refused\n",
               run.result().ticks, run.result().deadline_misses, run.realtime() ? "granted" : "refused",
               run.server().streams_refused());
-  if (run.realtime()) {
+  // The deadlines are the Release build's to keep: under AddressSanitizer every tick runs several
+  // times slower and the 220 client threads' shadow memory faults in beside it (3 of 885 ticks
+  // late once in a -j2 run), which says nothing of the console.
+  if (run.realtime() && !kSanitized) {
     EXPECT_EQ(run.result().deadline_misses, 0);
   }
 }
