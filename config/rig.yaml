@@ -46,7 +46,7 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
   friction_structure_process_std: 0.002  # its random-walk step per tick
   change_threshold: 40.0    # step detector: likelihood ratio of a step of d (brake) that moves the estimate at once; 0 = off
   change_window: 10         # ticks back the step's onset is looked for (at most 16)
-  command_delay_std: 0.5    # std of the command delay beyond plant.command_delay_ticks at start [ticks]; 0 = none learnt
+  command_delay_std: 0.5    # std of the learnt error of plant.command_delay_ticks at start [ticks]; 0 = none learnt
   command_delay_process_std: 0.002  # its random-walk step per tick [ticks]
   position:                 # fusion of the two position sensors (raw int16 counts, unwrapped)
     enabled: false          # measured: no gain in speed noise or d speed on the emulator (docs/estimator.md)

@@ -107,13 +107,16 @@ ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
     engage = std::min(reach / band, 1.0);
   }
   // The shaft's part of the friction joins the disturbance (the QP works in the blended map).
-  // The friction acts against the motion of the ticks the command reaches: past the delay.
-  const bool ff = mpc_.config().friction_feedforward;
-  double d = in.d_hat - (ff ? engage * friction_.MotionFriction(Motion(in.y_hat, in, preview)) : 0.0);
+  // It acts against the motion of the ticks the command reaches: past the delay.
+  const auto disturbance_at = [&](double w) {
+    const bool ff = mpc_.config().friction_feedforward;
+    return in.d_hat - (ff ? engage * friction_.MotionFriction(Motion(w, in, preview)) : 0.0);
+  };
+  double d = disturbance_at(in.y_hat);
   double x0 = in.y_hat;
   if (delay_ > 0) {
     x0 = PredictThroughDelay(in.y_hat, d);
-    if (ff) d = in.d_hat - engage * friction_.MotionFriction(Motion(x0, in, preview));
+    d = disturbance_at(x0);
   }
   const MpcStep& step = mpc_.Solve(x0, d, preview, last_v_);
   last_step_ = &step;

@@ -37,7 +37,7 @@ void Validate(const EstimatorConfig& c) {
   Require(c.change_window >= 1 && c.change_window <= kMaxChangeWindow,
           "change_window must be in [1, " + std::to_string(kMaxChangeWindow) + "]");
   Require(c.command_delay_std >= 0 && c.command_delay_std <= kMaxUnstatedDelayTicks,
-          "command_delay_std must be in [0, 2]");
+          "command_delay_std must be in [0, " + std::to_string(kMaxUnstatedDelayTicks) + "]");
   Require(c.command_delay_process_std >= 0 && c.command_delay_process_std <= 0.1,
           "command_delay_process_std must be in [0, 0.1]");
   const PositionFusionConfig& p = c.position;

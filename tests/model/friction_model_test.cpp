@@ -72,9 +72,9 @@ TEST(FrictionModel, EffectiveInvertsCompensateAwayFromTheSmoothingBand) {
   const FrictionModel f(p, s);
   for (double v = -1.4; v <= 1.4; v += 0.001) {
     const StaticInputMap m = MakeStaticInputMap(p.motors[0], v < 0 ? -1 : +1);
-    // The unsmoothed inverse U(b) = b + Offset(b) is exact.
+    // The unsmoothed inverse U(b) = b + BlendedOffset(b), all of the friction in the drive, is exact.
     const double b = std::abs(v);
-    EXPECT_NEAR(m.Effective(b + m.Offset(b)), b, 1e-12) << v;
+    EXPECT_NEAR(m.Effective(b + m.BlendedOffset(b, 1.0, 0.0, 1.0)), b, 1e-12) << v;
     // The smoothed one differs by Offset (1 - tanh(|v| / s)): < 1e-3 V beyond 4 smoothing widths.
     if (b >= 4 * s) {
       EXPECT_NEAR(f.Effective(0, f.Compensate(0, v)), v, 1e-3) << v;

@@ -6,43 +6,28 @@
 #include <cmath>
 #include <string>
 
-#include "rigmpc/control/mpc_controller.hpp"
-#include "rigmpc/harness/closed_loop.hpp"
-#include "rigmpc/model/plant_family.hpp"
-#include "rigmpc/model/rig_config.hpp"
-#include "rigmpc/model/scenario.hpp"
-#include "rigmpc/mpc/mpc_config.hpp"
+#include "family_plant_run.hpp"
 
 namespace rigmpc {
 namespace {
-
-const std::string kSource = RIGMPC_SOURCE_DIR;
 
 // The mean of the true speed's error over the hold before the sine (the hold is 0.2-1.5 s; the
 // mean is taken over 0.7-1.4 s). `friction` and `on_shaft`: the plant's knobs, checked, so that a
 // family file drawn otherwise fails here rather than testing another plant.
 double HoldingOffset(const std::string& plant, const std::string& scenario, double friction, double on_shaft) {
-  const PlantFamily family = LoadPlantFamily(kSource + "/config/plants/family.yaml");
-  const RigConfigFile rig = LoadRigConfig(kSource + "/config/rig.yaml");
-  for (const FamilyPlant& p : family.plants) {
-    if (p.name != plant) continue;
-    EXPECT_NEAR(p.knobs.at("friction"), friction, 0.01) << plant;
-    EXPECT_EQ(p.knobs.at("friction_on_shaft"), on_shaft) << plant;
-    const SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
-    MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
-    const SimulationRun run = Simulate(mpc, setup, LoadScenario(kSource + "/config/scenarios/" + scenario));
-    EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd) << scenario;
-    double sum = 0.0;
-    int n = 0;
-    for (const TickRecord& rec : run.records)
-      if (rec.t >= 0.7 && rec.t < 1.4) {
-        sum += rec.y_true - rec.r;
-        ++n;
-      }
-    return n > 0 ? sum / n : NAN;
-  }
-  ADD_FAILURE() << "no " << plant << " in the family";
-  return NAN;
+  const auto r = testing::RunFamilyPlant(plant, scenario);
+  if (!r) return NAN;
+  EXPECT_NEAR(r->knobs.at("friction"), friction, 0.01) << plant;
+  EXPECT_EQ(r->knobs.at("friction_on_shaft"), on_shaft) << plant;
+  EXPECT_EQ(r->run.loop.reason, StopReason::kScenarioEnd) << scenario;
+  double sum = 0.0;
+  int n = 0;
+  for (const TickRecord& rec : r->run.records)
+    if (rec.t >= 0.7 && rec.t < 1.4) {
+      sum += rec.y_true - rec.r;
+      ++n;
+    }
+  return n > 0 ? sum / n : NAN;
 }
 
 TEST(HoldingInsideTheDeadBand, TheLoopHoldsItsReference) {

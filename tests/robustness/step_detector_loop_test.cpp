@@ -6,31 +6,16 @@
 
 #include <string>
 
-#include "rigmpc/control/mpc_controller.hpp"
-#include "rigmpc/harness/closed_loop.hpp"
-#include "rigmpc/model/plant_family.hpp"
-#include "rigmpc/model/rig_config.hpp"
-#include "rigmpc/model/scenario.hpp"
-#include "rigmpc/mpc/mpc_config.hpp"
+#include "family_plant_run.hpp"
 
 namespace rigmpc {
 namespace {
 
-const std::string kSource = RIGMPC_SOURCE_DIR;
-
 long ChangesOn(const std::string& plant, const std::string& scenario) {
-  const PlantFamily family = LoadPlantFamily(kSource + "/config/plants/family.yaml", 0);
-  const RigConfigFile rig = LoadRigConfig(kSource + "/config/rig.yaml");
-  for (const FamilyPlant& p : family.plants) {
-    if (p.name != plant) continue;
-    const SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
-    MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
-    const SimulationRun run = Simulate(mpc, setup, LoadScenario(kSource + "/config/scenarios/" + scenario));
-    EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd) << scenario;
-    return run.disturbance_changes;
-  }
-  ADD_FAILURE() << "no " << plant << " in the family";
-  return -1;
+  const auto r = testing::RunFamilyPlant(plant, scenario);
+  if (!r) return -1;
+  EXPECT_EQ(r->run.loop.reason, StopReason::kScenarioEnd) << scenario;
+  return r->run.disturbance_changes;
 }
 
 TEST(StepDetectorInTheLoop, ReferenceStepsAndSinesOnStrongerDrivesAreNoBrakes) {

@@ -7,8 +7,8 @@
 // measured speed at every command of the sweep.
 // The MPC works in effective commands v and sends Compensate(v) = v + D(|v|) tanh(v / smoothing)
 // (at f = 0 below), D = U - identity the map's offset (dz for the dead zone): the inverse, smoothed
-// near zero so that a command that hovers around zero does not chatter between +D and -D. Away from the smoothing band
-// Effective(Compensate(v)) = v. The estimator turns the applied commands back into effective ones,
+// near zero so that a command that hovers around zero does not chatter between +D and -D. Away
+// from the smoothing band Effective(Compensate(v)) = v. The estimator turns the applied commands back into effective ones,
 // so that its disturbance estimate carries only the brake and what the linear model misses.
 // Each map is measured with the shaft turning the way the command pushes. A command against the
 // rotation (braking: the MPC's reverse push) keeps its sign's dead zone but acts with the rotation's

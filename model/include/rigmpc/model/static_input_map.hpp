@@ -50,16 +50,6 @@ class StaticInputMap {
     while (a > a_[k + 1]) ++k;
     return b_[k] + (a - a_[k]) * (b_[k + 1] - b_[k]) / (a_[k + 1] - a_[k]);
   }
-  /// U(b) - b: what the inverse adds to an effective command of magnitude b >= 0 (the dead zone
-  /// for a plain dead zone).
-  double Offset(double b) const noexcept {
-    const std::size_t last = n_ - 1;
-    if (b >= b_[last]) return last == 0 ? a_[0] : a_[last] + (b - b_[last]) / slope_ - b;
-    std::size_t k = 0;
-    while (b > b_[k + 1]) ++k;
-    const double a = a_[k] + (b - b_[k]) * (a_[k + 1] - a_[k]) / (b_[k + 1] - b_[k]);
-    return a - b;
-  }
   /// A(b) - b / ratio, where A(b) is the magnitude a >= 0 at which the blend g(a) = drive V(a) +
   /// shaft a delivers b >= 0 (drive: the friction model's drive share times a braking ratio; shaft:
   /// its shaft fraction): g runs through the same knots and is strictly increasing once shaft > 0;

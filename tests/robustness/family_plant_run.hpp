@@ -1,0 +1,43 @@
+#pragma once
+// The shipped MPC, config and family (config/plants/family.yaml) on one named plant of the family:
+// the closed-loop tests of one failure mode each.
+#include <gtest/gtest.h>
+
+#include <optional>
+#include <string>
+
+#include "rigmpc/control/mpc_controller.hpp"
+#include "rigmpc/harness/closed_loop.hpp"
+#include "rigmpc/model/plant_family.hpp"
+#include "rigmpc/model/rig_config.hpp"
+#include "rigmpc/model/scenario.hpp"
+#include "rigmpc/mpc/mpc_config.hpp"
+
+namespace rigmpc::testing {
+
+struct FamilyPlantRun {
+  PlantKnobs knobs;  // what the family drew for the plant (the tests check what they rely on)
+  SimulationRun run;
+};
+
+/// Runs `scenario` (a file of config/scenarios) on plant `name`, with `stated_delay` more ticks of
+/// command delay on the plant and stated in the config. Empty (and a failure) when the family has
+/// no such plant.
+inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, const std::string& scenario,
+                                                    int stated_delay = 0) {
+  const std::string source = RIGMPC_SOURCE_DIR;
+  const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml");
+  const RigConfigFile rig = LoadRigConfig(source + "/config/rig.yaml");
+  for (FamilyPlant p : family.plants) {
+    if (p.name != name) continue;
+    p.emulator.command_delay_ticks += stated_delay;
+    SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
+    setup.plant.command_delay_ticks += stated_delay;
+    MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
+    return FamilyPlantRun{p.knobs, Simulate(mpc, setup, LoadScenario(source + "/config/scenarios/" + scenario))};
+  }
+  ADD_FAILURE() << "no " << name << " in the family";
+  return std::nullopt;
+}
+
+}  // namespace rigmpc::testing
