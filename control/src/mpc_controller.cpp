@@ -81,11 +81,15 @@ double MpcController::Motion(double w, const ControlInput& in, std::span<const d
   return std::abs(goal) >= kRest ? std::copysign(kRest, goal) : 0.0;
 }
 
-void MpcController::ApplyShaftFraction(double f) noexcept {
-  // The QP's box was built for the friction model's fraction (plant.friction) and follows it since.
-  const double before = friction_.shaft_fraction();
-  friction_.set_shaft_fraction(f);
-  if (friction_.shaft_fraction() == before || !mpc_.config().friction_feedforward) return;
+void MpcController::ApplyFriction(double f, double k) noexcept {
+  // The QP's box was built for the friction model's fraction (plant.friction) and size and follows
+  // them since.
+  const double f_before = friction_.shaft_fraction(), k_before = friction_.friction_scale();
+  if (std::isfinite(f)) friction_.set_shaft_fraction(f);
+  if (std::isfinite(k)) friction_.set_friction_scale(k);
+  if ((friction_.shaft_fraction() == f_before && friction_.friction_scale() == k_before) ||
+      !mpc_.config().friction_feedforward)
+    return;
   for (int i = 0; i < 2; ++i) {
     const auto [lo, hi] = friction_.EffectiveRange(i, limits_.u_min[i], limits_.u_max[i]);
     mpc_.set_input_range(i, lo, hi);
@@ -93,7 +97,7 @@ void MpcController::ApplyShaftFraction(double f) noexcept {
 }
 
 ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
-  if (std::isfinite(in.shaft_fraction)) ApplyShaftFraction(in.shaft_fraction);
+  ApplyFriction(in.shaft_fraction, in.friction_scale);
   if (std::isfinite(in.command_delay)) FollowDelay(in.command_delay);
   // The part of the preview the QP's stages see: delay_ ticks on, horizon long.
   const std::size_t skip = std::min(static_cast<std::size_t>(delay_), in.preview.size() > 0 ? in.preview.size() - 1 : 0);

@@ -176,6 +176,7 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
       in.y_hat = estimator.speed();
       in.d_hat = estimator.disturbance();
       in.shaft_fraction = estimator.shaft_fraction();
+      in.friction_scale = estimator.friction_scale();
       in.command_delay = estimator.command_delay();
       in.r = rec.r;
       in.preview = preview;

@@ -142,6 +142,7 @@ SpeedEstimator::SpeedEstimator(const PlantConfig& plant, const EstimatorConfig& 
   P0_(kW, kW) = cfg_.initial_speed_std * cfg_.initial_speed_std;
   P0_(kD, kD) = cfg_.initial_disturbance_std * cfg_.initial_disturbance_std;
   shaft_fraction_prior_ = friction_.shaft_fraction();
+  dead_zone_1_ = plant.motors[0].dead_zone;
   Reset(0.0, 0.0);
 }
 
@@ -176,6 +177,29 @@ void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var
   const double k = shaft_fraction_var_ * h / (h * h * shaft_fraction_var_ + innovation_var);
   friction_.set_shaft_fraction(friction_.shaft_fraction() + k * innovation);
   shaft_fraction_var_ = std::max(shaft_fraction_var_ - k * h * shaft_fraction_var_, 0.0);
+}
+
+// A d that aids the motion is no brake and no extra friction: it is a friction smaller than the
+// config's. It moves from d into the friction's size (FrictionModel::set_friction_scale), which acts
+// against either motion and not at rest, and back while d opposes the motion and the size is below
+// the config's. Only on ticks where motor 1 pushes along the motion past the (scaled) dead band:
+// there the move changes no prediction, since less friction and as much more d push the same.
+void SpeedEstimator::ScaleFriction(double u1) noexcept {
+  if (!cfg_.friction_model || !cfg_.learn_friction_size) return;
+  const double w = x_(kW);
+  const double sign = w > 0.0 ? 1.0 : -1.0;
+  motion_run_ = sign == motion_sign_ ? motion_run_ + 1 : 1;
+  motion_sign_ = sign;
+  if (motion_run_ < kSettledMotionTicks || friction_.DriveEffective(0, u1) * w <= 0.0) return;
+  const double relief = (1.0 - friction_.friction_scale()) * dead_zone_1_;
+  const double max_relief = (1.0 - FrictionModel::kMinFrictionScale) * dead_zone_1_;
+  // Only what is beyond d's noise (twice its std) moves, either way: the config's friction stays
+  // the config's on a plant that has it.
+  const double aid = x_(kD) * sign, noise = kFrictionSizeSigmas * disturbance_std();
+  const double beyond = aid > noise ? aid - noise : (aid < -noise ? aid + noise : 0.0);
+  const double moved = std::clamp(relief + beyond, 0.0, max_relief) - relief;
+  friction_.set_friction_scale(1.0 - (relief + moved) / dead_zone_1_);
+  x_(kD) -= moved * sign;
 }
 
 void SpeedEstimator::LearnUnstatedDelay(double innovation, double innovation_var) noexcept {
@@ -264,6 +288,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   last_quiet_ = false;
   innovations_held_ = 0;
   quiet_run_ = kSettledTicks;
+  motion_run_ = 0;  // d is not settled: no friction size from it for a while
   ++changes_;
   last_change_ = best_size;
 }
@@ -307,6 +332,9 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   stale_ = 0;
   position_rejected_ = 0;
   friction_.set_shaft_fraction(shaft_fraction_prior_);
+  friction_.set_friction_scale(1.0);
+  motion_run_ = 0;
+  motion_sign_ = 0.0;
   last_applied_ = {0.0, 0.0};
   last_effective_ = {0.0, 0.0};
   command_move_ = 0.0;
@@ -497,6 +525,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     // filter and the ticks with a channel rejected update d as usual.)
     if (rest_run_ >= 2) dx(kD) = 0.0;
     x_ = x_pred + dx;
+    if (!uncertain_now_ && turning) ScaleFriction(u1);
     if (uncertain_now_ || !turning) innovations_held_ = quiet_run_ = 0;
     else DetectStep(nu(0), P_pred(kW, kW) + r2_(0), s);
     last_y_ = z(0);
@@ -524,7 +553,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
-               "friction_structure_process_std", "change_threshold", "change_window", "command_delay_std",
+               "friction_structure_process_std", "learn_friction_size", "change_threshold", "change_window", "command_delay_std",
                "command_delay_process_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
@@ -555,6 +584,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   c.friction_structure_std = ReadInRange(n, "friction_structure_std", 0.0, 1.0, c.friction_structure_std);
   c.friction_structure_process_std =
       ReadInRange(n, "friction_structure_process_std", 0.0, 0.1, c.friction_structure_process_std);
+  if (const auto f = n.Optional("learn_friction_size")) c.learn_friction_size = f->AsBool();
   c.change_threshold = ReadInRange(n, "change_threshold", 0.0, 1000.0, c.change_threshold);
   if (const auto f = n.Optional("change_window")) {
     const long v = f->AsInt();

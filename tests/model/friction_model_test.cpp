@@ -183,5 +183,38 @@ TEST(FrictionModel, TheBlendIsInvertedExactlyAwayFromTheSmoothingBand) {
   }
 }
 
+TEST(FrictionModel, AScaledFrictionIsTheDeadZoneOfThatSizeAndIsInvertedExactly) {
+  // k = 0.7: every dead band 0.7 times the config's, the shaft friction too; the inverse delivers v
+  // away from the smoothing band at every shaft fraction, in both regions.
+  const PlantConfig p = ReportPlantConfig();
+  FrictionModel f(p, 0.05);
+  f.set_friction_scale(0.7);
+  for (int i = 0; i < 2; ++i) {
+    const double dz = 0.7 * p.motors[static_cast<std::size_t>(i)].dead_zone;
+    for (double u = -2.5; u <= 2.5; u += 0.0137) {
+      const double expected = u > dz ? u - dz : (u < -dz ? u + dz : 0.0);
+      EXPECT_NEAR(f.DriveEffective(i, u), expected, 1e-12) << u;
+    }
+  }
+  for (const PlantConfig& plant : {ReportPlantConfig(), WithCharacteristic()}) {
+    FrictionModel g(plant, 0.05);
+    g.set_friction_scale(0.7);
+    for (double frac : {0.0, 0.5, 1.0}) {
+      g.set_shaft_fraction(frac);
+      EXPECT_NEAR(g.MotionFriction(1.0), frac * 0.7 * plant.motors[0].dead_zone * std::tanh(20.0), 1e-12);
+      for (Region r : {Region::kPositive, Region::kNegative})
+        for (double v = -2.0; v <= 2.0; v += 0.01) {
+          if (std::abs(v) < 0.3) continue;  // 6 widths of the smoothing: at f = 0 a braking push's is wider
+          EXPECT_NEAR(g.Effective(0, g.Compensate(0, v, r), r), v, 1e-3) << frac << " " << v;
+        }
+    }
+  }
+  // Bounded: no negative friction, none larger than the config's.
+  f.set_friction_scale(-1.0);
+  EXPECT_EQ(f.friction_scale(), FrictionModel::kMinFrictionScale);
+  f.set_friction_scale(2.0);
+  EXPECT_EQ(f.friction_scale(), 1.0);
+}
+
 }  // namespace
 }  // namespace rigmpc

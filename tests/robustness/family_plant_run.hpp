@@ -5,6 +5,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/harness/closed_loop.hpp"
@@ -21,13 +22,16 @@ struct FamilyPlantRun {
 };
 
 /// Runs `scenario` (a file of config/scenarios) on plant `name`, with `stated_delay` more ticks of
-/// command delay on the plant and stated in the config. Empty (and a failure) when the family has
-/// no such plant.
+/// command delay on the plant and stated in the config, and the rig config's values `overrides`
+/// (KEY=VALUE, as `--set`). Empty (and a failure) when the family has no such plant.
 inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, const std::string& scenario,
-                                                    int stated_delay = 0) {
+                                                    int stated_delay = 0,
+                                                    const std::vector<std::string>& overrides = {}) {
   const std::string source = RIGMPC_SOURCE_DIR;
   const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml");
-  const RigConfigFile rig = LoadRigConfig(source + "/config/rig.yaml");
+  std::vector<ConfigOverride> set;
+  for (const std::string& o : overrides) set.push_back(ParseConfigOverride(o));
+  const RigConfigFile rig = LoadRigConfig(source + "/config/rig.yaml", set);
   for (FamilyPlant p : family.plants) {
     if (p.name != name) continue;
     p.emulator.command_delay_ticks += stated_delay;

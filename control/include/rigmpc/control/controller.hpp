@@ -25,6 +25,8 @@ struct ControlInput {
   double d_hat{};                 // estimated input disturbance [motor-1 command V]
   // The estimated fraction of the friction on the shaft (model/friction.hpp); NaN: the config's.
   double shaft_fraction{std::numeric_limits<double>::quiet_NaN()};
+  // The estimated size of the friction relative to the config's (model/friction.hpp); NaN: 1.
+  double friction_scale{std::numeric_limits<double>::quiet_NaN()};
   // The estimated command delay, stated and learnt [ticks, fractional]; NaN: the config's.
   double command_delay{std::numeric_limits<double>::quiet_NaN()};
   double r{};                     // reference now, r[k]

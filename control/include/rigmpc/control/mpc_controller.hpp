@@ -83,7 +83,7 @@ class MpcController final : public Controller {
 
  private:
   // The friction model at shaft fraction f, and the QP's box with it.
-  void ApplyShaftFraction(double f) noexcept;
+  void ApplyFriction(double f, double k) noexcept;
   // The speed whose sign the shaft's friction opposes.
   static double Motion(double w, const ControlInput& in, std::span<const double> preview) noexcept;
   // The delay predicted through from the estimate of the whole delay (stated + learnt).

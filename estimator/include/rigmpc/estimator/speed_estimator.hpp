@@ -40,6 +40,13 @@
 // two structures differ by twice the dead zone, and nowhere else by as much. It starts from plant.friction with friction_structure_std and
 // walks by friction_structure_process_std per tick; the controller reads it (shaft_fraction()).
 //
+// Friction size: a d that aids the motion is no brake and no extra friction but a friction smaller
+// than the config's; taken as a push it puts the dead band inverse's jump where the plant has none.
+// The part of it beyond d's noise moves into the friction's scale k (model/friction.hpp: every
+// dead band and the shaft friction k times the config's), and back while d opposes the motion and
+// k < 1, on ticks where motor 1 pushes along a settled motion past the scaled band: there less
+// friction and as much more d predict the same. The controller reads it (friction_scale()).
+//
 // Outliers: a sample is rejected only when it is far from the prediction (outlier_sigmas innovation
 // std) and also jumps from the last accepted sample by more than the predicted change allows: a
 // spike jumps, a shaft that the model mispredicts drifts. A drift far from the prediction is used.
@@ -113,6 +120,7 @@ struct EstimatorConfig {
   double input_uncertainty_std{0.5};       // the effective command's uncertainty in the uncertain regime [V]
   double friction_structure_std{0.5};      // std of the shaft fraction at Reset; 0: fixed at plant.friction
   double friction_structure_process_std{0.002};  // its random-walk step per tick
+  bool learn_friction_size{true};          // a d that aids the motion is read as less friction
   // Step detection (a step of d, e.g. a brake): the generalized likelihood ratio of a step of d in
   // the last change_window ticks' tachometer innovations, in units of the innovation variance
   // (measured online in the quiet ticks, at least the design's). Past change_threshold the state
@@ -199,6 +207,8 @@ class SpeedEstimator {
   /// The learnt fraction of the friction on the shaft (0 per drive, 1 on the shaft) and its std.
   double shaft_fraction() const noexcept { return friction_.shaft_fraction(); }
   double shaft_fraction_std() const noexcept { return std::sqrt(shaft_fraction_var_); }
+  /// The friction's learnt size relative to the config's, at most 1 (model/friction.hpp).
+  double friction_scale() const noexcept { return friction_.friction_scale(); }
   /// The command delay the filter predicts with: plant.command_delay_ticks plus its learnt error
   /// (more or, down to none, less) [ticks, fractional], and the error's std.
   double command_delay() const noexcept { return delay_ + unstated_delay_; }
@@ -244,6 +254,7 @@ class SpeedEstimator {
   bool Braking(double u1, double u2, double w) const noexcept;
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
   void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
+  void ScaleFriction(double u1) noexcept;
   // Takes this tick's innovation into the step detector (after the update) and, on a detection,
   // moves the state by the estimated step.
   void DetectStep(double innovation, double S, double s) noexcept;
@@ -285,6 +296,13 @@ class SpeedEstimator {
   bool last_quiet_{false};                         // the last tick's sample was used and its innovation quiet
   std::array<double, 2> last_applied_{};  // the commands of the last prediction
   double shaft_fraction_prior_{0.0};
+  double dead_zone_1_{1.0};
+  int motion_run_{0};         // consecutive turning, certain ticks of one motion sign
+  double motion_sign_{0.0};
+  // Ticks of one motion sign before d is read as the friction's size: d lags a reversal (the
+  // friction's error flips with the motion), and a 4 Hz sine through zero reverses every 25 ticks.
+  static constexpr int kSettledMotionTicks = 40;
+  static constexpr double kFrictionSizeSigmas = 2.0;
   double shaft_fraction_var_{0.0};
   double shaft_fraction_regressor_{0.0};  // d x_pred(w) / d f of the last prediction; 0 when not braking
   double last_y_{std::numeric_limits<double>::quiet_NaN()};  // the last accepted tachometer sample

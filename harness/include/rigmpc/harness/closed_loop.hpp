@@ -34,6 +34,7 @@ struct SimulationRun {
   std::vector<TickRecord> records;
   LoopResult loop;
   long disturbance_changes{0};  // steps of d the estimator's step detector took
+  double friction_scale{1.0};   // the friction's size the estimator ended with (of the config's)
 };
 
 /// Runs `controller` on `scenario` against a fresh emulator (fast clock). The estimator's friction

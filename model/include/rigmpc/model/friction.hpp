@@ -62,7 +62,7 @@ class FrictionModel {
   /// The drives' own part of Effective, as if all the friction were in the drives (f = 0).
   double DriveEffective(int i, double u) const noexcept {
     const StaticInputMap& m = map(i, u);
-    return std::copysign(m.Effective(std::abs(u)), u) + 0.0;
+    return std::copysign(m.Effective(std::abs(u) + Relief(m)), u) + 0.0;
   }
   double DriveEffective(int i, double u, Region region) const noexcept {
     return DriveEffective(i, u) * (Opposes(u, region) ? brake_ratio(i, region) : 1.0);
@@ -86,18 +86,25 @@ class FrictionModel {
   /// smoothed over kMotionSignBand (a speed inside the tachometer's noise has no known sign).
   static constexpr double kMotionSignBand = 0.05;  // [V]
   double MotionFriction(double w) const noexcept {
-    return shaft_fraction_ == 0.0 ? 0.0 : shaft_fraction_ * shaft_friction_ * std::tanh(w / kMotionSignBand);
+    return shaft_fraction_ == 0.0 ? 0.0
+                                  : shaft_fraction_ * friction_scale_ * shaft_friction_ * std::tanh(w / kMotionSignBand);
   }
   /// d Effective / d f of motor i's command u, and d MotionFriction / d f (the estimator's regressor).
   double EffectivePerShaftFraction(int i, double u, Region region) const noexcept {
     return u - DriveEffective(i, u, region);
   }
   double MotionFrictionPerShaftFraction(double w) const noexcept {
-    return shaft_friction_ * std::tanh(w / kMotionSignBand);
+    return friction_scale_ * shaft_friction_ * std::tanh(w / kMotionSignBand);
   }
   /// The fraction f of the friction that acts on the shaft: 0 per drive, 1 on the shaft.
   double shaft_fraction() const noexcept { return shaft_fraction_; }
   void set_shaft_fraction(double f) noexcept { shaft_fraction_ = f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f); }
+  /// The friction's size as a fraction k in [kMinFrictionScale, 1] of the configured one: every
+  /// drive's dead band (its map shifted by (1 - k) of its dead zone) and the shaft friction are k
+  /// times theirs.
+  void set_friction_scale(double k) noexcept { friction_scale_ = k < kMinFrictionScale ? kMinFrictionScale : (k > 1.0 ? 1.0 : k); }
+  double friction_scale() const noexcept { return friction_scale_; }
+  static constexpr double kMinFrictionScale = 0.25;
   /// The effective command range of motor i at the current shaft fraction: the drive map's range
   /// blended with the command range (the QP's bounds).
   std::pair<double, double> EffectiveRange(int i, double command_min, double command_max) const noexcept {
@@ -118,10 +125,15 @@ class FrictionModel {
   double Inverse(int i, double v, double push, double drive_ratio) const noexcept {
     const double f = shaft_fraction_;
     const double ratio = Blend(drive_ratio, 1.0);
-    const double a = std::abs(push);
-    const double offset = map(i, push).BlendedOffset(a, (1.0 - f) * drive_ratio, f, ratio);
+    // With a relief r the drive map is V(|u| + r): solve the blend at |push| + f r, take r back off.
+    const StaticInputMap& m = map(i, push);
+    const double r = Relief(m);
+    const double a = std::abs(push) + f * r;
+    const double offset = m.BlendedOffset(a, (1.0 - f) * drive_ratio, f, ratio) + f * r / ratio - r;
     return v / ratio + offset * std::tanh(push / ratio / smoothing_);
   }
+  // The part of a map's dead band that a friction scale below 1 takes away [V].
+  double Relief(const StaticInputMap& m) const noexcept { return (1.0 - friction_scale_) * m.dead_zone(); }
   static bool Opposes(double u, Region region) noexcept {
     return region == Region::kPositive ? u < 0 : u > 0;
   }
@@ -138,6 +150,7 @@ class FrictionModel {
   double smoothing_{0.05};
   double shaft_friction_{0.0};  // all of the friction on the shaft: motor 1's dead zone [motor-1 command V]
   double shaft_fraction_{0.0};
+  double friction_scale_{1.0};
 };
 
 }  // namespace rigmpc
