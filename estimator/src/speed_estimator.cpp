@@ -190,7 +190,9 @@ void SpeedEstimator::ScaleFriction(double u1) noexcept {
   const double sign = w > 0.0 ? 1.0 : -1.0;
   motion_run_ = sign == motion_sign_ ? motion_run_ + 1 : 1;
   motion_sign_ = sign;
-  if (motion_run_ < kSettledMotionTicks || friction_.DriveEffective(0, u1) * w <= 0.0) return;
+  if (motion_run_ < kSettledMotionTicks || std::abs(predicted_change_) > kSteadyChange ||
+      friction_.DriveEffective(0, u1) * w <= 0.0)
+    return;
   const double relief = (1.0 - friction_.friction_scale()) * dead_zone_1_;
   const double max_relief = (1.0 - FrictionModel::kMinFrictionScale) * dead_zone_1_;
   // Only what is beyond d's noise (twice its std) moves, either way: the config's friction stays
@@ -383,6 +385,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
   const Eigen::Matrix<double, 3, 2> Bu = s * pos.Bu + (1.0 - s) * neg.Bu;
   const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
+  predicted_change_ = x_pred(kW) - x_(kW);
   command_move_ = std::abs(Bu(kW, 0) * (v1 - last_effective_[0]) + Bu(kW, 1) * (v2 - last_effective_[1]));
   last_effective_ = {v1, v2};
   // The step detector looks at a turning shaft only: at rest stiction holds it whatever d is.

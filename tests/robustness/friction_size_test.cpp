@@ -4,6 +4,7 @@
 // band edge at every held speed, and at rest pushes against a friction that is not there.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -56,6 +57,46 @@ TEST(FrictionSize, AtRestNoPushAgainstAFrictionThatIsNotThere) {
     }
   ASSERT_GT(n, 0);
   EXPECT_LT(creep / n, 0.003);
+}
+
+// The MPC, recording the least friction size it was given over the run.
+class SizeWatch final : public Controller {
+ public:
+  explicit SizeWatch(MpcController& mpc) : mpc_(mpc) {}
+  std::string_view name() const noexcept override { return mpc_.name(); }
+  int preview_length() const noexcept override { return mpc_.preview_length(); }
+  bool uses_friction_model() const noexcept override { return mpc_.uses_friction_model(); }
+  void Reset(double y0) noexcept override { mpc_.Reset(y0); }
+  ControlOutput Compute(const ControlInput& in) noexcept override {
+    if (std::isfinite(in.friction_scale)) least = std::min(least, in.friction_scale);
+    return mpc_.Compute(in);
+  }
+  double least{1.0};
+
+ private:
+  MpcController& mpc_;
+};
+
+TEST(FrictionSize, AnAccelerationsGainErrorIsNoFrictionSize) {
+  // strong_fast: drives 1.2 x, 0.8 x the friction. On the 4 Hz sine around 3 V the shaft never
+  // holds a speed: d aids every acceleration by the gain's error in proportion to the push, and
+  // taken as friction the size ran down to 0.36 within the run.
+  const std::string source = RIGMPC_SOURCE_DIR;
+  const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml");
+  const RigConfigFile rig = LoadRigConfig(source + "/config/rig.yaml");
+  for (const FamilyPlant& p : family.plants) {
+    if (p.name != "corner:strong_fast") continue;
+    const SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
+    MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
+    SizeWatch watch(mpc);
+    const SimulationRun run = Simulate(watch, setup, LoadScenario(source + "/config/scenarios/sine_4hz_pos3.yaml"));
+    EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd);
+    std::printf("strong_fast sine_4hz_pos3: least friction size %.2f, at the end %.2f\n", watch.least,
+                run.friction_scale);
+    EXPECT_GT(watch.least, 0.7);
+    return;
+  }
+  ADD_FAILURE() << "no corner:strong_fast";
 }
 
 TEST(FrictionSize, TheConfigsFrictionStaysTheConfigs) {

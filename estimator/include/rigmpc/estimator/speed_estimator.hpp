@@ -44,8 +44,8 @@
 // than the config's; taken as a push it puts the dead band inverse's jump where the plant has none.
 // The part of it beyond d's noise moves into the friction's scale k (model/friction.hpp: every
 // dead band and the shaft friction k times the config's), and back while d opposes the motion and
-// k < 1, on ticks where motor 1 pushes along a settled motion past the scaled band: there less
-// friction and as much more d predict the same. The controller reads it (friction_scale()).
+// k < 1, on ticks where motor 1 pushes along a settled, steady motion past the scaled band: there
+// less friction and as much more d predict the same. The controller reads it (friction_scale()).
 //
 // Outliers: a sample is rejected only when it is far from the prediction (outlier_sigmas innovation
 // std) and also jumps from the last accepted sample by more than the predicted change allows: a
@@ -303,6 +303,10 @@ class SpeedEstimator {
   // friction's error flips with the motion), and a 4 Hz sine through zero reverses every 25 ticks.
   static constexpr int kSettledMotionTicks = 40;
   static constexpr double kFrictionSizeSigmas = 2.0;
+  // ... and only while the shaft holds its speed (the predicted change of a tick within this, 1 V/s):
+  // in an acceleration a drive's gain error, in proportion to the push, aids the motion as well.
+  static constexpr double kSteadyChange = 0.005;
+  double predicted_change_{0.0};  // the speed's change over the last prediction [V]
   double shaft_fraction_var_{0.0};
   double shaft_fraction_regressor_{0.0};  // d x_pred(w) / d f of the last prediction; 0 when not braking
   double last_y_{std::numeric_limits<double>::quiet_NaN()};  // the last accepted tachometer sample
