@@ -103,13 +103,13 @@ TEST(RobustnessSubset, AStalledOrLimitCyclingPlantIsCaught) {
   EXPECT_LT(Subset().summary.at("lqi").pass_rate.at("R5"), 0.5);
 }
 
-// Measured: R1 100 %, no limit cycle 88 %, R3 100 %, R4 96 %, R5 100 % (rigmpc robustness).
+// Measured: R1 100 %, no limit cycle 100 %, R3 100 %, R4 96 %, R5 100 % (rigmpc robustness).
 TEST(RobustnessFull, DISABLED_TheWholeFamily) {
   const FamilyRun run = RunFamily(-1);
   ExpectFamilyClaims(run);
   const auto& mpc = run.summary.at("mpc").pass_rate;
   EXPECT_GE(mpc.at("R1"), 0.95) << Failures(run, "mpc", "R1");
-  EXPECT_GE(mpc.at("no_limit_cycle"), 0.85) << Failures(run, "mpc", "no_limit_cycle");
+  EXPECT_GE(mpc.at("no_limit_cycle"), 0.95) << Failures(run, "mpc", "no_limit_cycle");
   EXPECT_GE(mpc.at("R3"), 0.95) << Failures(run, "mpc", "R3");
   EXPECT_GE(mpc.at("R4"), 0.9) << Failures(run, "mpc", "R4");
 }
@@ -146,12 +146,13 @@ TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {
               with.at("R1"), found.at("R1"), without.at("R1"), with.at("no_limit_cycle"), found.at("no_limit_cycle"),
               without.at("no_limit_cycle"), with.at("R3"), found.at("R3"), without.at("R3"), with.at("R5"),
               found.at("R5"), without.at("R5"));
-  EXPECT_GE(with.at("R1"), 0.9);   // measured 95 %
-  EXPECT_GE(with.at("no_limit_cycle"), 0.75);  // measured 80 %
+  EXPECT_GE(with.at("R1"), 0.95);  // measured 98 %
+  EXPECT_GE(with.at("no_limit_cycle"), 0.9);  // measured 96 %
   EXPECT_GE(with.at("R3"), 0.7);   // measured 79 %: the brake ramps' tracking error, 2 ticks later
-  // Measured 86 %: with 2 - 3 ticks to learn, the learnt delay's std falls before its mean has
+  // Measured 93 %: with 2 - 3 ticks to learn, the learnt delay's std falls before its mean has
   // arrived, and command steps stop counting as uncertain ticks early (docs/plant_family.md).
-  EXPECT_GE(found.at("R1"), 0.8);
+  EXPECT_GE(found.at("R1"), 0.85);
+  EXPECT_GE(found.at("no_limit_cycle"), 0.9);  // measured 95 %
   EXPECT_GT(with.at("R1"), without.at("R1") + 0.1);
   EXPECT_GT(with.at("no_limit_cycle"), without.at("no_limit_cycle") + 0.1);
   EXPECT_GE(with.at("R5"), 0.95);
