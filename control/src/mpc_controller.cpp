@@ -128,7 +128,8 @@ ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
   // both sides' inverses are at the full dead zone.
   const MpcConfig& cfg = mpc_.config();
   const double push1 = step.v[0];
-  const double band = cfg.friction_uncertainty * friction_.dead_zone(0, friction_side_);
+  const double dead_zone = friction_.friction_scale() * friction_.dead_zone(0, friction_side_);
+  const double band = cfg.friction_uncertainty * dead_zone;
   const double turn = band + 3.0 * cfg.friction_smoothing;
   if (friction_side_ > 0 && push1 < -turn) friction_side_ = -1.0;
   if (friction_side_ < 0 && push1 > turn) friction_side_ = 1.0;

@@ -184,24 +184,38 @@ void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var
 // against either motion and not at rest, and back while d opposes the motion and the size is below
 // the config's. Only on ticks where motor 1 pushes along the motion past the (scaled) dead band:
 // there the move changes no prediction, since less friction and as much more d push the same.
-void SpeedEstimator::ScaleFriction(double u1) noexcept {
-  if (!cfg_.friction_model || !cfg_.learn_friction_size) return;
+void SpeedEstimator::ScaleFriction(double u1, double u2) noexcept {
+  if (!cfg_.friction_model || !cfg_.learn_friction_size || !(dead_zone_1_ > 0.0)) return;
   const double w = x_(kW);
   const double sign = w > 0.0 ? 1.0 : -1.0;
   motion_run_ = sign == motion_sign_ ? motion_run_ + 1 : 1;
   motion_sign_ = sign;
-  if (motion_run_ < kSettledMotionTicks || std::abs(predicted_change_) > kSteadyChange ||
+  if (motion_run_ < kSettledMotionTicks || std::abs(predicted_change_) > kSteadyChange || u2 != 0.0 ||
       friction_.DriveEffective(0, u1) * w <= 0.0)
     return;
-  const double relief = (1.0 - friction_.friction_scale()) * dead_zone_1_;
-  const double max_relief = (1.0 - FrictionModel::kMinFrictionScale) * dead_zone_1_;
   // Only what is beyond d's noise (twice its std) moves, either way: the config's friction stays
   // the config's on a plant that has it.
   const double aid = x_(kD) * sign, noise = kFrictionSizeSigmas * disturbance_std();
   const double beyond = aid > noise ? aid - noise : (aid < -noise ? aid + noise : 0.0);
-  const double moved = std::clamp(relief + beyond, 0.0, max_relief) - relief;
-  friction_.set_friction_scale(1.0 - (relief + moved) / dead_zone_1_);
-  x_(kD) -= moved * sign;
+  if (beyond == 0.0) return;
+  // What the friction at scale k takes off u1's push (motor 2 is off). On a measured characteristic
+  // a change of the dead band moves the push by the map's slope there, not 1: a secant step finds
+  // the k that moves `beyond`, and d gives up exactly what the push gains.
+  const double s = BlendWeight(w);
+  const auto push = [&](double k) {
+    friction_.set_friction_scale(k);
+    return EffectiveOf({u1, 0.0}, s)[0] - friction_.MotionFriction(w);
+  };
+  const double k0 = friction_.friction_scale();
+  const double p0 = push(k0);
+  const double trial = std::clamp(k0 - beyond / dead_zone_1_, FrictionModel::kMinFrictionScale, 1.0);
+  const double gained = push(trial) - p0;
+  if (trial == k0 || gained * sign <= 0.0) {
+    friction_.set_friction_scale(k0);
+    return;
+  }
+  const double k1 = std::clamp(k0 + (trial - k0) * beyond * sign / gained, FrictionModel::kMinFrictionScale, 1.0);
+  x_(kD) -= push(k1) - p0;
 }
 
 void SpeedEstimator::LearnUnstatedDelay(double innovation, double innovation_var) noexcept {
@@ -528,14 +542,15 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     // filter and the ticks with a channel rejected update d as usual.)
     if (rest_run_ >= 2) dx(kD) = 0.0;
     x_ = x_pred + dx;
-    if (!uncertain_now_ && turning) ScaleFriction(u1);
+    if (!uncertain_now_ && turning) ScaleFriction(u1, u2);
+    else motion_run_ = 0;
     if (uncertain_now_ || !turning) innovations_held_ = quiet_run_ = 0;
     else DetectStep(nu(0), P_pred(kW, kW) + r2_(0), s);
     last_y_ = z(0);
     last_y_w_ = x_(kW);
     return event;
   }
-  innovations_held_ = quiet_run_ = 0;  // a gap: the step detector starts again
+  innovations_held_ = quiet_run_ = motion_run_ = 0;  // a gap: the step detector starts again
   for (int j = 0; j < channels; ++j) {
     if (!use[static_cast<std::size_t>(j)]) continue;
     const Vec3 PC = P_.col(rows[j]);
@@ -556,8 +571,8 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
-               "friction_structure_process_std", "learn_friction_size", "change_threshold", "change_window", "command_delay_std",
-               "command_delay_process_std", "position"});
+               "friction_structure_process_std", "learn_friction_size", "change_threshold", "change_window",
+               "command_delay_std", "command_delay_process_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
   if (n.Has("speed_process_std")) c.speed_process_std = ReadNonNegative(n, "speed_process_std");

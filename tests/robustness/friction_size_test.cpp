@@ -25,8 +25,8 @@ double RmsOverNoise(const testing::FamilyPlantRun& r, const std::string& scenari
 
 TEST(FrictionSize, LessFrictionThanTheConfigIsLearntAndTheLoopHoldsWithoutHunting) {
   // sample:30: 0.74 x the config's friction, all of it per drive, no delay, noise x0.61. With the
-  // friction read as the config's, the 3 V holds of the 4 Hz scenarios were 1.6-1.85 x the noise
-  // off the reference: the loop hunted across the plant's dead band edge.
+  // friction read as the config's, the 3 V holds of the 4 Hz scenarios are 1.6-1.85 x the noise
+  // off the reference: the loop hunts across the plant's dead band edge.
   for (const char* scenario : {"sine_4hz_pos3.yaml", "sine_4hz_neg3.yaml"}) {
     const auto on = testing::RunFamilyPlant("sample:30", scenario);
     const auto off = testing::RunFamilyPlant("sample:30", scenario, 0, {"estimator.learn_friction_size=false"});
@@ -44,7 +44,7 @@ TEST(FrictionSize, LessFrictionThanTheConfigIsLearntAndTheLoopHoldsWithoutHuntin
 
 TEST(FrictionSize, AtRestNoPushAgainstAFrictionThatIsNotThere) {
   // steps_small ends -2.5 -> 0 V at 7.5 s. The friction's error is no push: taken as one (a d that
-  // aided the backward motion, held at rest), the MPC pushed against it and the shaft crept at
+  // aids the backward motion, held at rest), the MPC pushes against it and the shaft creeps at
   // 0.013 V.
   const auto r = testing::RunFamilyPlant("sample:30", "steps_small.yaml");
   ASSERT_TRUE(r);
@@ -77,36 +77,39 @@ class SizeWatch final : public Controller {
   MpcController& mpc_;
 };
 
-TEST(FrictionSize, AnAccelerationsGainErrorIsNoFrictionSize) {
-  // strong_fast: drives 1.2 x, 0.8 x the friction. On the 4 Hz sine around 3 V the shaft never
-  // holds a speed: d aids every acceleration by the gain's error in proportion to the push, and
-  // taken as friction the size ran down to 0.36 within the run.
+// The least friction size the MPC was given over `scenario` on family plant `name` (NaN: no plant).
+double LeastSize(const std::string& name, const std::string& scenario) {
   const std::string source = RIGMPC_SOURCE_DIR;
   const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml");
   const RigConfigFile rig = LoadRigConfig(source + "/config/rig.yaml");
   for (const FamilyPlant& p : family.plants) {
-    if (p.name != "corner:strong_fast") continue;
+    if (p.name != name) continue;
     const SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
     MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
     SizeWatch watch(mpc);
-    const SimulationRun run = Simulate(watch, setup, LoadScenario(source + "/config/scenarios/sine_4hz_pos3.yaml"));
-    EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd);
-    std::printf("strong_fast sine_4hz_pos3: least friction size %.2f, at the end %.2f\n", watch.least,
-                run.friction_scale);
-    EXPECT_GT(watch.least, 0.7);
-    return;
+    const SimulationRun run = Simulate(watch, setup, LoadScenario(source + "/config/scenarios/" + scenario));
+    EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd) << name << " " << scenario;
+    return watch.least;
   }
-  ADD_FAILURE() << "no corner:strong_fast";
+  ADD_FAILURE() << "no " << name << " in the family";
+  return NAN;
 }
 
-TEST(FrictionSize, TheConfigsFrictionStaysTheConfigs) {
-  // The calibrated emulator has the config's friction: its size is read as the config's within a
-  // few per cent, whatever the noise of d.
-  for (const char* scenario : {"steps_small.yaml", "brake_steps.yaml", "sine_4hz_zero.yaml"}) {
-    const auto r = testing::RunFamilyPlant("corner:calibrated", scenario);
-    ASSERT_TRUE(r);
-    EXPECT_GT(r->run.friction_scale, 0.97) << scenario;
-  }
+TEST(FrictionSize, AnAccelerationsGainErrorIsNoFrictionSize) {
+  // strong_fast: drives 1.2 x, 0.8 x the friction. On the 4 Hz sine around 3 V the shaft never
+  // holds a speed: d aids every acceleration by the gain's error in proportion to the push; taken
+  // as friction it runs the size down to the 0.25 floor within the run.
+  const double least = LeastSize("corner:strong_fast", "sine_4hz_pos3.yaml");
+  std::printf("strong_fast sine_4hz_pos3: least friction size %.2f\n", least);
+  EXPECT_GT(least, 0.7);
+}
+
+TEST(FrictionSize, TheConfigsFrictionOrMoreKeepsTheConfigsSize) {
+  // The calibrated emulator has the config's friction, high_stiction 1.3 x of it: the size stays
+  // the config's within a few per cent at every tick, whatever the noise of d.
+  for (const char* plant : {"corner:calibrated", "corner:high_stiction"})
+    for (const char* scenario : {"steps_small.yaml", "brake_steps.yaml", "sine_4hz_zero.yaml"})
+      EXPECT_GT(LeastSize(plant, scenario), 0.97) << plant << " " << scenario;
 }
 
 }  // namespace

@@ -11,11 +11,8 @@
 namespace rigmpc {
 namespace {
 
-// strong_fast has 0.8 x the config's friction: with its size learnt, the detector takes one step
-// more on it (a sine's trough, d +0.16 V while braking; and once 9 ticks after a brake's release),
-// so that the onset rule is tested here with the friction's size held at the config's.
 long ChangesOn(const std::string& plant, const std::string& scenario) {
-  const auto r = testing::RunFamilyPlant(plant, scenario, 0, {"estimator.learn_friction_size=false"});
+  const auto r = testing::RunFamilyPlant(plant, scenario);
   if (!r) return -1;
   EXPECT_EQ(r->run.loop.reason, StopReason::kScenarioEnd) << scenario;
   return r->run.disturbance_changes;

@@ -82,7 +82,7 @@ class MpcController final : public Controller {
   static constexpr double kDelayHysteresis = 0.1;  // [ticks] past the half tick before D changes
 
  private:
-  // The friction model at shaft fraction f, and the QP's box with it.
+  // The friction model at shaft fraction f and size k (NaN: keep), and the QP's box with them.
   void ApplyFriction(double f, double k) noexcept;
   // The speed whose sign the shaft's friction opposes.
   static double Motion(double w, const ControlInput& in, std::span<const double> preview) noexcept;

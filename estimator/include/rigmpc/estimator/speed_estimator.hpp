@@ -254,7 +254,7 @@ class SpeedEstimator {
   bool Braking(double u1, double u2, double w) const noexcept;
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
   void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
-  void ScaleFriction(double u1) noexcept;
+  void ScaleFriction(double u1, double u2) noexcept;
   // Takes this tick's innovation into the step detector (after the update) and, on a detection,
   // moves the state by the estimated step.
   void DetectStep(double innovation, double S, double s) noexcept;
@@ -297,7 +297,7 @@ class SpeedEstimator {
   std::array<double, 2> last_applied_{};  // the commands of the last prediction
   double shaft_fraction_prior_{0.0};
   double dead_zone_1_{1.0};
-  int motion_run_{0};         // consecutive turning, certain ticks of one motion sign
+  int motion_run_{0};         // consecutive turning, certain, updated ticks of one motion sign
   double motion_sign_{0.0};
   // Ticks of one motion sign before d is read as the friction's size: d lags a reversal (the
   // friction's error flips with the motion), and a 4 Hz sine through zero reverses every 25 ticks.

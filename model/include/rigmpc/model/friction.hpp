@@ -25,6 +25,10 @@
 // the identity, (1 - f) Effective + f u, and f dz_1 of Coulomb friction against the motion
 // (MotionFriction). f = 0 is per drive, 1 on the shaft; the estimator learns f from the braking
 // ticks (estimator/speed_estimator.hpp), starting from plant.friction.
+//
+// The friction's size: a scale k in [kMinFrictionScale, 1] of the config's. Each drive map is
+// shifted by (1 - k) of its dead zone (V(|u| + (1 - k) dz)), and the shaft friction is f k dz_1;
+// every dz above is then k dz. The estimator learns k from a disturbance that aids the motion.
 
 #include <array>
 #include <cmath>
@@ -82,12 +86,12 @@ class FrictionModel {
   double Compensate(int i, double v, double push, Region region) const noexcept {
     return Inverse(i, v, push, Opposes(push, region) ? brake_ratio(i, region) : 1.0);
   }
-  /// The shaft's Coulomb friction f dz_1 against the speed w, in motor-1 command volts, its sign
+  /// The shaft's Coulomb friction f k dz_1 against the speed w, in motor-1 command volts, its sign
   /// smoothed over kMotionSignBand (a speed inside the tachometer's noise has no known sign).
   static constexpr double kMotionSignBand = 0.05;  // [V]
   double MotionFriction(double w) const noexcept {
-    return shaft_fraction_ == 0.0 ? 0.0
-                                  : shaft_fraction_ * friction_scale_ * shaft_friction_ * std::tanh(w / kMotionSignBand);
+    if (shaft_fraction_ == 0.0) return 0.0;
+    return shaft_fraction_ * friction_scale_ * shaft_friction_ * std::tanh(w / kMotionSignBand);
   }
   /// d Effective / d f of motor i's command u, and d MotionFriction / d f (the estimator's regressor).
   double EffectivePerShaftFraction(int i, double u, Region region) const noexcept {
@@ -102,15 +106,18 @@ class FrictionModel {
   /// The friction's size as a fraction k in [kMinFrictionScale, 1] of the configured one: every
   /// drive's dead band (its map shifted by (1 - k) of its dead zone) and the shaft friction are k
   /// times theirs.
-  void set_friction_scale(double k) noexcept { friction_scale_ = k < kMinFrictionScale ? kMinFrictionScale : (k > 1.0 ? 1.0 : k); }
+  void set_friction_scale(double k) noexcept {
+    if (std::isfinite(k)) friction_scale_ = k < kMinFrictionScale ? kMinFrictionScale : (k > 1.0 ? 1.0 : k);
+  }
   double friction_scale() const noexcept { return friction_scale_; }
   static constexpr double kMinFrictionScale = 0.25;
-  /// The effective command range of motor i at the current shaft fraction: the drive map's range
+  /// The effective command range of motor i at the current shaft fraction and size: the drive map's range
   /// blended with the command range (the QP's bounds).
   std::pair<double, double> EffectiveRange(int i, double command_min, double command_max) const noexcept {
     return {Effective(i, command_min), Effective(i, command_max)};
   }
-  /// The dead zone in the direction of u (the plain dead zone, or where the map reaches zero) [V].
+  /// The config's dead zone in the direction of u (the plain dead zone, or where the map reaches
+  /// zero), whatever the friction's size [V].
   double dead_zone(int i, double u = 1.0) const noexcept { return map(i, u).dead_zone(); }
   double smoothing() const noexcept { return smoothing_; }
 
