@@ -196,19 +196,21 @@ TEST(FrictionModel, AScaledFrictionIsTheDeadZoneOfThatSizeAndIsInvertedExactly) 
       EXPECT_NEAR(f.DriveEffective(i, u), expected, 1e-12) << u;
     }
   }
-  for (const PlantConfig& plant : {ReportPlantConfig(), WithCharacteristic()}) {
-    FrictionModel g(plant, 0.05);
-    g.set_friction_scale(0.7);
-    for (double frac : {0.0, 0.5, 1.0}) {
-      g.set_shaft_fraction(frac);
-      EXPECT_NEAR(g.MotionFriction(1.0), frac * 0.7 * plant.motors[0].dead_zone * std::tanh(20.0), 1e-12);
-      for (Region r : {Region::kPositive, Region::kNegative})
-        for (double v = -2.0; v <= 2.0; v += 0.01) {
-          if (std::abs(v) < 0.3) continue;  // 6 widths of the smoothing: at f = 0 a braking push's is wider
-          EXPECT_NEAR(g.Effective(0, g.Compensate(0, v, r), r), v, 1e-3) << frac << " " << v;
-        }
+  for (const PlantConfig& plant : {ReportPlantConfig(), WithCharacteristic()})
+    for (double k : {0.7, FrictionModel::kMinFrictionScale}) {
+      FrictionModel g(plant, 0.05);
+      g.set_friction_scale(k);
+      for (double frac : {0.0, 0.5, 1.0}) {
+        g.set_shaft_fraction(frac);
+        EXPECT_NEAR(g.MotionFriction(1.0), frac * k * plant.motors[0].dead_zone * std::tanh(20.0), 1e-12);
+        for (int i = 0; i < 2; ++i)
+          for (Region r : {Region::kPositive, Region::kNegative})
+            for (double v = -2.0; v <= 2.0; v += 0.01) {
+              if (std::abs(v) < 0.3) continue;  // 6 widths of the smoothing: at f = 0 a braking push's is wider
+              EXPECT_NEAR(g.Effective(i, g.Compensate(i, v, r), r), v, 1e-3) << k << " " << frac << " " << i << " " << v;
+            }
+      }
     }
-  }
   // Bounded: no negative friction, none larger than the config's.
   f.set_friction_scale(-1.0);
   EXPECT_EQ(f.friction_scale(), FrictionModel::kMinFrictionScale);
