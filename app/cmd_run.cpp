@@ -234,7 +234,7 @@ int Run(RunOptions opt) {
     std::cout << "friction structure: " << Num(100.0 * est.shaft_fraction(), 0) << " % on the shaft (learnt, std "
               << Num(100.0 * est.shaft_fraction_std(), 0) << " %; plant.friction: "
               << (setup.plant.friction_on_shaft ? "shaft" : "per_drive") << ")\n";
-  if (est.config().friction_model)
+  if (est.config().friction_model && est.config().learn_friction_size)
     std::cout << "friction size: " << Num(100.0 * est.friction_scale(), 0)
               << " % of the config's (from a disturbance that aids the motion; at most 100 %)\n";
   if (est.config().command_delay_std > 0)

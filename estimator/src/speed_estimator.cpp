@@ -142,7 +142,6 @@ SpeedEstimator::SpeedEstimator(const PlantConfig& plant, const EstimatorConfig& 
   P0_(kW, kW) = cfg_.initial_speed_std * cfg_.initial_speed_std;
   P0_(kD, kD) = cfg_.initial_disturbance_std * cfg_.initial_disturbance_std;
   shaft_fraction_prior_ = friction_.shaft_fraction();
-  dead_zone_1_ = plant.motors[0].dead_zone;
   Reset(0.0, 0.0);
 }
 
@@ -185,7 +184,8 @@ void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var
 // the config's. Only on ticks where motor 1 pushes along the motion past the (scaled) dead band:
 // there the move changes no prediction, since less friction and as much more d push the same.
 void SpeedEstimator::ScaleFriction(double u1, double u2) noexcept {
-  if (!cfg_.friction_model || !cfg_.learn_friction_size || !(dead_zone_1_ > 0.0)) return;
+  const double unit = friction_.shaft_friction();
+  if (!cfg_.friction_model || !cfg_.learn_friction_size || !(unit > 0.0)) return;
   const double w = x_(kW);
   const double sign = w > 0.0 ? 1.0 : -1.0;
   motion_run_ = sign == motion_sign_ ? motion_run_ + 1 : 1;
@@ -208,7 +208,7 @@ void SpeedEstimator::ScaleFriction(double u1, double u2) noexcept {
   };
   const double k0 = friction_.friction_scale();
   const double p0 = push(k0);
-  const double trial = std::clamp(k0 - beyond / dead_zone_1_, FrictionModel::kMinFrictionScale, 1.0);
+  const double trial = std::clamp(k0 - beyond / unit, FrictionModel::kMinFrictionScale, 1.0);
   const double gained = push(trial) - p0;
   if (trial == k0 || gained * sign <= 0.0) {
     friction_.set_friction_scale(k0);

@@ -3,6 +3,7 @@
 // the closed-loop tests of one failure mode each.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -21,12 +22,35 @@ struct FamilyPlantRun {
   SimulationRun run;
 };
 
+/// What the MPC is given each tick, for the tests that look inside the loop.
+using TickWatch = std::function<void(const ControlInput&)>;
+
+/// The MPC with a TickWatch on its input.
+class WatchedMpc final : public Controller {
+ public:
+  WatchedMpc(MpcController& mpc, const TickWatch& watch) : mpc_(mpc), watch_(watch) {}
+  std::string_view name() const noexcept override { return mpc_.name(); }
+  int preview_length() const noexcept override { return mpc_.preview_length(); }
+  bool uses_friction_model() const noexcept override { return mpc_.uses_friction_model(); }
+  void Reset(double y0) noexcept override { mpc_.Reset(y0); }
+  ControlOutput Compute(const ControlInput& in) noexcept override {
+    watch_(in);
+    return mpc_.Compute(in);
+  }
+
+ private:
+  MpcController& mpc_;
+  const TickWatch& watch_;
+};
+
 /// Runs `scenario` (a file of config/scenarios) on plant `name`, with `stated_delay` more ticks of
-/// command delay on the plant and stated in the config, and the rig config's values `overrides`
-/// (KEY=VALUE, as `--set`). Empty (and a failure) when the family has no such plant.
+/// command delay on the plant and stated in the config, the rig config's values `overrides`
+/// (KEY=VALUE, as `--set`), and `watch` on the MPC's input of every tick. Empty (and a failure)
+/// when the family has no such plant.
 inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, const std::string& scenario,
                                                     int stated_delay = 0,
-                                                    const std::vector<std::string>& overrides = {}) {
+                                                    const std::vector<std::string>& overrides = {},
+                                                    const TickWatch& watch = {}) {
   const std::string source = RIGMPC_SOURCE_DIR;
   const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml");
   std::vector<ConfigOverride> set;
@@ -38,7 +62,9 @@ inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, con
     SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
     setup.plant.command_delay_ticks += stated_delay;
     MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
-    return FamilyPlantRun{p.knobs, Simulate(mpc, setup, LoadScenario(source + "/config/scenarios/" + scenario))};
+    WatchedMpc watched(mpc, watch);
+    Controller& controller = watch ? static_cast<Controller&>(watched) : mpc;
+    return FamilyPlantRun{p.knobs, Simulate(controller, setup, LoadScenario(source + "/config/scenarios/" + scenario))};
   }
   ADD_FAILURE() << "no " << name << " in the family";
   return std::nullopt;

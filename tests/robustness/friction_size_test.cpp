@@ -59,40 +59,15 @@ TEST(FrictionSize, AtRestNoPushAgainstAFrictionThatIsNotThere) {
   EXPECT_LT(creep / n, 0.003);
 }
 
-// The MPC, recording the least friction size it was given over the run.
-class SizeWatch final : public Controller {
- public:
-  explicit SizeWatch(MpcController& mpc) : mpc_(mpc) {}
-  std::string_view name() const noexcept override { return mpc_.name(); }
-  int preview_length() const noexcept override { return mpc_.preview_length(); }
-  bool uses_friction_model() const noexcept override { return mpc_.uses_friction_model(); }
-  void Reset(double y0) noexcept override { mpc_.Reset(y0); }
-  ControlOutput Compute(const ControlInput& in) noexcept override {
-    if (std::isfinite(in.friction_scale)) least = std::min(least, in.friction_scale);
-    return mpc_.Compute(in);
-  }
-  double least{1.0};
-
- private:
-  MpcController& mpc_;
-};
-
 // The least friction size the MPC was given over `scenario` on family plant `name` (NaN: no plant).
 double LeastSize(const std::string& name, const std::string& scenario) {
-  const std::string source = RIGMPC_SOURCE_DIR;
-  const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml");
-  const RigConfigFile rig = LoadRigConfig(source + "/config/rig.yaml");
-  for (const FamilyPlant& p : family.plants) {
-    if (p.name != name) continue;
-    const SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
-    MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
-    SizeWatch watch(mpc);
-    const SimulationRun run = Simulate(watch, setup, LoadScenario(source + "/config/scenarios/" + scenario));
-    EXPECT_EQ(run.loop.reason, StopReason::kScenarioEnd) << name << " " << scenario;
-    return watch.least;
-  }
-  ADD_FAILURE() << "no " << name << " in the family";
-  return NAN;
+  double least = 1.0;
+  const auto r = testing::RunFamilyPlant(name, scenario, 0, {}, [&](const ControlInput& in) {
+    if (std::isfinite(in.friction_scale)) least = std::min(least, in.friction_scale);
+  });
+  if (!r) return NAN;
+  EXPECT_EQ(r->run.loop.reason, StopReason::kScenarioEnd) << name << " " << scenario;
+  return least;
 }
 
 TEST(FrictionSize, AnAccelerationsGainErrorIsNoFrictionSize) {

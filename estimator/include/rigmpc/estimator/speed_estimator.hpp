@@ -296,7 +296,6 @@ class SpeedEstimator {
   bool last_quiet_{false};                         // the last tick's sample was used and its innovation quiet
   std::array<double, 2> last_applied_{};  // the commands of the last prediction
   double shaft_fraction_prior_{0.0};
-  double dead_zone_1_{1.0};
   int motion_run_{0};         // consecutive turning, certain, updated ticks of one motion sign
   double motion_sign_{0.0};
   // Ticks of one motion sign before d is read as the friction's size: d lags a reversal (the

@@ -8,8 +8,9 @@
 // The MPC works in effective commands v and sends Compensate(v) = v + D(|v|) tanh(v / smoothing)
 // (at f = 0 below), D = U - identity the map's offset (dz for the dead zone): the inverse, smoothed
 // near zero so that a command that hovers around zero does not chatter between +D and -D. Away
-// from the smoothing band Effective(Compensate(v)) = v. The estimator turns the applied commands back into effective ones,
-// so that its disturbance estimate carries only the brake and what the linear model misses.
+// from the smoothing band Effective(Compensate(v)) = v. The estimator turns the applied commands
+// back into effective ones, so that its disturbance estimate carries only the brake and what the
+// linear model misses.
 // Each map is measured with the shaft turning the way the command pushes. A command against the
 // rotation (braking: the MPC's reverse push) keeps its sign's dead zone but acts with the rotation's
 // incremental gain, as the models are per speed sign (G1+ / G1-): the map scaled by the ratio of the
@@ -111,6 +112,8 @@ class FrictionModel {
   }
   double friction_scale() const noexcept { return friction_scale_; }
   static constexpr double kMinFrictionScale = 0.25;
+  /// Motor 1's configured dead zone, the unit of the shaft friction and of the friction's size [V].
+  double shaft_friction() const noexcept { return shaft_friction_; }
   /// The effective command range of motor i at the current shaft fraction and size: the drive map's range
   /// blended with the command range (the QP's bounds).
   std::pair<double, double> EffectiveRange(int i, double command_min, double command_max) const noexcept {
