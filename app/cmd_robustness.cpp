@@ -28,6 +28,7 @@ namespace fs = std::filesystem;
 struct RobustnessCliOptions {
   std::string family;           // plants/family.yaml next to the rig config when empty
   int samples{-1};
+  long seed{-1};                // the family file's seed when negative
   std::string controllers{"mpc,pi,lqi"};
   std::vector<std::string> scenarios;
   std::string config;           // found by config_search.hpp when empty
@@ -153,7 +154,7 @@ nlohmann::json ReportJson(const PlantFamily& family, const RobustnessResult& res
     for (const auto& [m, x] : s.median) js["median"][m] = Num(x);
     for (const auto& [m, x] : s.worst) js["worst"][m] = Num(x);
   }
-  return {{"plants", plants}, {"runs", runs}, {"verdicts", verdicts}, {"summary", summary}};
+  return {{"seed", family.seed}, {"plants", plants}, {"runs", runs}, {"verdicts", verdicts}, {"summary", summary}};
 }
 
 // One panel per metric: each controller's values over the plants, sorted (an empirical distribution:
@@ -190,7 +191,7 @@ void PlotDistributions(const RobustnessResult& result, const std::vector<std::st
 int Run(RobustnessCliOptions opt) {
   const ConfigFiles files = ResolveConfig(opt.config);
   opt.family = Companion(files, opt.family, "plants/family.yaml");
-  PlantFamily family = LoadPlantFamily(opt.family, opt.samples);
+  PlantFamily family = LoadPlantFamily(opt.family, opt.samples, opt.seed);
   RobustnessOptions ro;
   ro.rig_config = opt.config;
   for (const std::string& s : opt.sets) ro.overrides.push_back(ParseConfigOverride(s));
@@ -203,7 +204,7 @@ int Run(RobustnessCliOptions opt) {
   std::atomic<long> done{0};
   ro.ticks_done = &done;
   const long total = RobustnessTicks(family, ro);
-  std::cerr << "robustness: " << family.plants.size() << " plants x " << ro.controllers.size() << " controllers x "
+  std::cerr << "robustness: " << family.plants.size() << " plants (samples drawn with seed " << family.seed << ") x " << ro.controllers.size() << " controllers x "
             << ro.scenarios.size() << " scenarios on " << ro.jobs << " threads\n";
 
   Progress progress(total, "robustness");
@@ -248,6 +249,10 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--family", opt->family,
                  "plant family file (model/plant_family.hpp; default: plants/family.yaml next to the rig config)");
   sub.add_option("--samples", opt->samples, "sampled plants (default: the family file's count; 0: corners only)");
+  sub.add_option("--seed", opt->seed,
+                 "draw the samples with this seed instead of the family file's (another draw of the same ranges; "
+                 "replay one with `rigmpc run --family-seed`)")
+      ->check(CLI::Range(0L, 2147483647L));
   sub.add_option("--controllers", opt->controllers, "comma-separated controllers")->capture_default_str();
   sub.add_option("--scenarios", opt->scenarios, "scenario files (default: the requirement scenarios next to --config)");
   sub.add_option("--config", opt->config, kConfigHelp);

@@ -41,6 +41,7 @@ struct RunOptions {
   std::string emulator_config;
   std::string family;           // with family_plant: run on that plant (plants/family.yaml by default)
   std::string family_plant;
+  long family_seed{-1};         // the family file's seed when negative
   std::string controller = "mpc";
   bool controller_given = false;   // an open-loop scenario has no controller
   std::string plant = "emulator";
@@ -152,7 +153,8 @@ int Run(RunOptions opt) {
   const RigConfigFile rig = LoadRigConfig(opt.config, overrides);
   const SimulationSetup setup = opt.family_plant.empty()
                                     ? LoadSimulationSetup(rig, opt.emulator_config)
-                                    : LoadSimulationSetup(rig, FamilyPlantEmulator(opt.family, opt.family_plant));
+                                    : LoadSimulationSetup(rig, FamilyPlantEmulator(opt.family, opt.family_plant,
+                                                                                   opt.family_seed));
   const Scenario scenario = LoadScenario(opt.scenario, {setup.plant.ts, setup.plant.speed_limit});
   const ClockMode clock = ParseClockMode(opt.clock);
   if (scenario.open_loop && opt.controller_given)
@@ -280,6 +282,10 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--family-plant", opt->family_plant,
                  "run the emulator as this plant of the family (e.g. corner:weak_slow_delayed, sample:6; "
                  "`rigmpc robustness` lists the ones that fail)");
+  sub.add_option("--family-seed", opt->family_seed,
+                 "with --family-plant sample:K: the sample of this draw (`rigmpc robustness --seed`), not the file's")
+      ->check(CLI::Range(0L, 2147483647L))
+      ->needs("--family-plant");
   sub.add_option("--controller", opt->controller, "mpc, pi, pi_report, lqr or lqi")->capture_default_str();
   sub.add_option("--plant", opt->plant, kPlantHelp)->capture_default_str();
   sub.add_option("--clock", opt->clock,

@@ -143,7 +143,7 @@ EmulatorConfig ApplyKnobs(const EmulatorConfig& base, const PlantKnobs& knobs) {
   return c;
 }
 
-PlantFamily LoadPlantFamily(const std::string& path, int samples_override) {
+PlantFamily LoadPlantFamily(const std::string& path, int samples_override, long seed_override) {
   const YamlNode root = YamlNode::LoadFile(path);
   root.CheckKeys({"family"});
   const YamlNode f = root["family"];
@@ -152,8 +152,10 @@ PlantFamily LoadPlantFamily(const std::string& path, int samples_override) {
   const std::filesystem::path base_path = std::filesystem::path(path).parent_path() / base_node.AsString();
   PlantFamily family;
   family.base = LoadEmulatorConfig(base_path.string());
-  const long seed = f["seed"].AsInt();
+  long seed = f["seed"].AsInt();
   if (seed < 0) f["seed"].Fail("must be >= 0");
+  if (seed_override >= 0) seed = seed_override;
+  family.seed = seed;
   long samples = f["samples"].AsInt();
   if (samples < 0 || samples > 10000) f["samples"].Fail("must be in [0, 10000]");
   if (samples_override >= 0) samples = samples_override;
@@ -196,7 +198,7 @@ PlantFamily LoadPlantFamily(const std::string& path, int samples_override) {
   return family;
 }
 
-EmulatorConfig FamilyPlantEmulator(const std::string& path, const std::string& name) {
+EmulatorConfig FamilyPlantEmulator(const std::string& path, const std::string& name, long seed_override) {
   int samples = 0;
   if (name.rfind("sample:", 0) == 0) {
     try {
@@ -206,7 +208,7 @@ EmulatorConfig FamilyPlantEmulator(const std::string& path, const std::string& n
     }
     if (samples < 1 || samples > 10000) throw std::invalid_argument("plant family: '" + name + "' is out of range");
   }
-  const PlantFamily family = LoadPlantFamily(path, samples);
+  const PlantFamily family = LoadPlantFamily(path, samples, seed_override);
   std::string known;
   for (const FamilyPlant& p : family.plants) {
     if (p.name == name) return p.emulator;

@@ -120,6 +120,25 @@ TEST(PlantFamily, TheShippedFileIsSeededAndInRange) {
   EXPECT_EQ(few.plants[8].knobs, a.plants[8].knobs);
 }
 
+TEST(PlantFamily, AnotherSeedIsAnotherDrawOfTheSameRangesWithTheSameCorners) {
+  const PlantFamily shipped = LoadPlantFamily(kFamily, 4);
+  const PlantFamily other = LoadPlantFamily(kFamily, 4, 7);
+  const PlantFamily again = LoadPlantFamily(kFamily, 4, shipped.seed);
+  EXPECT_EQ(shipped.seed, 2026);
+  EXPECT_EQ(other.seed, 7);
+  ASSERT_EQ(other.plants.size(), shipped.plants.size());
+  for (std::size_t i = 0; i < shipped.plants.size(); ++i) {
+    EXPECT_EQ(again.plants[i].knobs, shipped.plants[i].knobs);
+    if (i < 6) EXPECT_EQ(other.plants[i].knobs, shipped.plants[i].knobs) << other.plants[i].name;
+    else EXPECT_NE(other.plants[i].knobs.at("gain_1p"), shipped.plants[i].knobs.at("gain_1p")) << i;
+  }
+  // `rigmpc run --family-plant sample:K --family-seed N` replays the same plant.
+  EXPECT_EQ(FamilyPlantEmulator(kFamily, "sample:3", 7).drives[0].gain_positive,
+            other.plants[9].emulator.drives[0].gain_positive);
+  EXPECT_NE(FamilyPlantEmulator(kFamily, "sample:3", 7).drives[0].gain_positive,
+            FamilyPlantEmulator(kFamily, "sample:3").drives[0].gain_positive);
+}
+
 TEST(PlantFamily, BadFilesNameTheKey) {
   const std::string dir = std::string(RIGMPC_BINARY_DIR) + "/plant_family_test";
   std::filesystem::create_directories(dir);

@@ -58,13 +58,15 @@ EmulatorConfig ApplyKnobs(const EmulatorConfig& base, const PlantKnobs& knobs);
 struct PlantFamily {
   EmulatorConfig base;
   std::vector<FamilyPlant> plants;  // the corners first, then the samples
+  long seed{0};                      // the seed the samples were drawn with
 };
 
-/// Reads a family file and draws its plants. `samples_override` >= 0 replaces the file's count.
+/// Reads a family file and draws its plants. `samples_override` >= 0 replaces the file's count,
+/// `seed_override` >= 0 the file's seed (another draw of the same ranges; the corners are the same).
 /// Throws ConfigError naming the file, line and key.
-PlantFamily LoadPlantFamily(const std::string& path, int samples_override = -1);
+PlantFamily LoadPlantFamily(const std::string& path, int samples_override = -1, long seed_override = -1);
 /// The emulator of one plant of a family by name ("corner:NAME" or "sample:K"); throws
 /// std::invalid_argument naming the known corners when there is none.
-EmulatorConfig FamilyPlantEmulator(const std::string& path, const std::string& name);
+EmulatorConfig FamilyPlantEmulator(const std::string& path, const std::string& name, long seed_override = -1);
 
 }  // namespace rigmpc
