@@ -23,9 +23,9 @@ struct FamilyRun {
   std::map<std::string, ControllerSummary> summary;
 };
 
-FamilyRun RunFamily(int samples, int stated_delay = 0) {
+FamilyRun RunFamily(int samples, int stated_delay = 0, long seed = -1) {
   FamilyRun run;
-  run.family = LoadPlantFamily(kSource + "/config/plants/family.yaml", samples);
+  run.family = LoadPlantFamily(kSource + "/config/plants/family.yaml", samples, seed);
   RobustnessOptions o;
   o.rig_config = kSource + "/config/rig.yaml";
   o.stated_delay_ticks = stated_delay;
@@ -112,6 +112,22 @@ TEST(RobustnessFull, DISABLED_TheWholeFamily) {
   EXPECT_GE(mpc.at("no_limit_cycle"), 0.95) << Failures(run, "mpc", "no_limit_cycle");
   EXPECT_GE(mpc.at("R3"), 0.95) << Failures(run, "mpc", "R3");
   EXPECT_GE(mpc.at("R4"), 0.9) << Failures(run, "mpc", "R4");
+}
+
+// The shipped draw is one of many of the same ranges: the claims hold on others too, with R4 on
+// fewer plants (86-91 % on seeds 1, 2, 3 and 7: heavier friction per drive and weaker, slower drives
+// lag the 4 Hz sine; docs/plant_family.md).
+TEST(RobustnessFull, DISABLED_OtherDrawsOfTheFamily) {
+  for (const long seed : {1L, 7L}) {
+    const FamilyRun run = RunFamily(-1, 0, seed);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    ExpectFamilyClaims(run);
+    const auto& mpc = run.summary.at("mpc").pass_rate;
+    EXPECT_GE(mpc.at("R1"), 0.95) << Failures(run, "mpc", "R1");
+    EXPECT_GE(mpc.at("no_limit_cycle"), 0.95) << Failures(run, "mpc", "no_limit_cycle");
+    EXPECT_GE(mpc.at("R3"), 0.95) << Failures(run, "mpc", "R3");
+    EXPECT_GE(mpc.at("R4"), 0.8) << Failures(run, "mpc", "R4");
+  }
 }
 
 // Two more ticks of delay on every plant of the family: stated in the config (the estimator and the
