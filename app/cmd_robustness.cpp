@@ -35,6 +35,7 @@ struct RobustnessCliOptions {
   std::vector<std::string> sets;
   int jobs{0};
   int stated_delay{0};
+  int unstated_delay{0};
   std::string out{"out/robustness"};
   std::string json;
   bool no_plots{false};
@@ -200,6 +201,7 @@ int Run(RobustnessCliOptions opt) {
   ro.scenarios = opt.scenarios.empty() ? ScenarioFiles(ScenarioAnchor(files), "robustness", true) : opt.scenarios;
   const unsigned cores = std::max(std::thread::hardware_concurrency(), 1u);
   ro.stated_delay_ticks = opt.stated_delay;
+  ro.unstated_delay_ticks = opt.unstated_delay;
   ro.jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(cores);
   std::atomic<long> done{0};
   ro.ticks_done = &done;
@@ -258,6 +260,9 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--config", opt->config, kConfigHelp);
   sub.add_option("--set", opt->sets, "KEY=VALUE: override one config value (repeatable)");
   sub.add_option("--jobs", opt->jobs, "threads (default: one per core)");
+  sub.add_option("--unstated-delay", opt->unstated_delay,
+                 "ticks of command delay added to every plant and not stated (the estimator has to learn it)")
+      ->check(CLI::Range(0, 2));
   sub.add_option("--stated-delay", opt->stated_delay,
                  "ticks of command delay added to every plant and stated in the rig config (predicted through)")
       ->check(CLI::Range(0, 8));

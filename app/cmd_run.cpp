@@ -238,7 +238,8 @@ int Run(RunOptions opt) {
               << (setup.plant.friction_on_shaft ? "shaft" : "per_drive") << ")\n";
   if (est.config().friction_model && est.config().learn_friction_size)
     std::cout << "friction size: " << Num(100.0 * est.friction_scale(), 0)
-              << " % of the config's (from a disturbance that aids the motion; at most 100 %)\n";
+              << " % of the config's (learnt: smaller from a disturbance that aids the motion, wider from a "
+                 "braking weaker than the dead bands allow)\n";
   if (est.config().command_delay_std > 0)
     std::cout << "command delay: " << Num(est.command_delay(), 2) << " ticks (learnt, std "
               << Num(est.unstated_delay_std(), 2) << "; plant.command_delay_ticks: " << setup.plant.command_delay_ticks

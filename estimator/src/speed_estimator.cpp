@@ -174,8 +174,46 @@ void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var
   const double h = shaft_fraction_regressor_;
   if (h == 0.0) return;
   const double k = shaft_fraction_var_ * h / (h * h * shaft_fraction_var_ + innovation_var);
-  friction_.set_shaft_fraction(friction_.shaft_fraction() + k * innovation);
+  const double f0 = friction_.shaft_fraction(), f1 = f0 + k * innovation;
+  friction_.set_shaft_fraction(f1);
   shaft_fraction_var_ = std::max(shaft_fraction_var_ - k * h * shaft_fraction_var_, 0.0);
+  // Braking weaker than even a friction all per drive allows: the dead bands are wider than the
+  // config's. The part of the correction that f cannot take (below 0) widens the friction's size.
+  if (f1 < 0.0) WidenFriction(innovation * f1 / (f1 - f0), -h, innovation_var);
+}
+
+// A wider dead band brakes as much weaker as f below 0 would (per unit, twice the dead zone, with d
+// keeping the pushes along the motion as they were): the regressor is -f's. d gives up what the
+// wider band takes off the last push along the motion, so that no push changes its prediction.
+void SpeedEstimator::WidenFriction(double innovation, double h, double innovation_var) noexcept {
+  const double unit = friction_.shaft_friction();
+  // Not while the delay is not learnt: a braking command's effect a tick early or late reads as a
+  // weaker braking (the first approach of a run brakes before the delay is known), and at the
+  // largest unstated delay the learnt one, the plant's may be larger still.
+  const bool delay_learnt = unstated_delay_var_ <= kLearntDelayStd * kLearntDelayStd &&
+                            unstated_delay_ < kMaxUnstatedDelayTicks - kLearntDelayStd;
+  if (!cfg_.learn_friction_size || !(unit > 0.0) || h == 0.0 || !delay_learnt) return;
+  const double gain = friction_width_var_ * h / (h * h * friction_width_var_ + innovation_var);
+  // Below the config's size the pushes along the motion have the say (ScaleFriction).
+  const double k0 = friction_.friction_scale();
+  if (k0 < 1.0) return;
+  const double k1 = std::clamp(k0 + gain * innovation, 1.0, FrictionModel::kMaxFrictionScale);
+  friction_width_var_ = std::max(friction_width_var_ - gain * h * friction_width_var_, 0.0);
+  if (k1 == k0) return;
+  const double w = x_(kW);
+  const double sign = w > 0.0 ? 1.0 : -1.0;
+  if (last_push_u1_ * sign > 0.0) {
+    const double s = BlendWeight(w);
+    const auto push = [&](double k) {
+      friction_.set_friction_scale(k);
+      return EffectiveOf({last_push_u1_, 0.0}, s)[0] - friction_.MotionFriction(w);
+    };
+    const double p0 = push(k0);
+    x_(kD) -= push(k1) - p0;
+  } else {
+    friction_.set_friction_scale(k1);
+    x_(kD) += (k1 - k0) * unit * sign;
+  }
 }
 
 // A d that aids the motion is no brake and no extra friction: it is a friction smaller than the
@@ -190,6 +228,7 @@ void SpeedEstimator::ScaleFriction(double u1, double u2) noexcept {
   const double sign = w > 0.0 ? 1.0 : -1.0;
   motion_run_ = sign == motion_sign_ ? motion_run_ + 1 : 1;
   motion_sign_ = sign;
+  if (u2 == 0.0 && friction_.DriveEffective(0, u1) * w > 0.0) last_push_u1_ = u1;
   if (motion_run_ < kSettledMotionTicks || std::abs(predicted_change_) > kSteadyChange || u2 != 0.0 ||
       friction_.DriveEffective(0, u1) * w <= 0.0)
     return;
@@ -208,13 +247,15 @@ void SpeedEstimator::ScaleFriction(double u1, double u2) noexcept {
   };
   const double k0 = friction_.friction_scale();
   const double p0 = push(k0);
-  const double trial = std::clamp(k0 - beyond / unit, FrictionModel::kMinFrictionScale, 1.0);
+  // Up only back to the config's size: a d that opposes the motion may as well be a brake.
+  const double hi = std::max(k0, 1.0);
+  const double trial = std::clamp(k0 - beyond / unit, FrictionModel::kMinFrictionScale, hi);
   const double gained = push(trial) - p0;
   if (trial == k0 || gained * sign <= 0.0) {
     friction_.set_friction_scale(k0);
     return;
   }
-  const double k1 = std::clamp(k0 + (trial - k0) * beyond * sign / gained, FrictionModel::kMinFrictionScale, 1.0);
+  const double k1 = std::clamp(k0 + (trial - k0) * beyond * sign / gained, FrictionModel::kMinFrictionScale, hi);
   x_(kD) -= push(k1) - p0;
 }
 
@@ -357,6 +398,8 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   rest_run_ = 0;
   shaft_fraction_var_ = cfg_.friction_structure_std * cfg_.friction_structure_std;
   shaft_fraction_regressor_ = 0.0;
+  friction_width_var_ = kFrictionWidthStd * kFrictionWidthStd;
+  last_push_u1_ = 0.0;
 }
 
 double SpeedEstimator::speed_std() const noexcept { return std::sqrt(std::max(P_(kW, kW), 0.0)); }
@@ -416,6 +459,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   if (cfg_.friction_model && cfg_.friction_structure_std > 0) {
     const double p = cfg_.friction_structure_process_std;
     shaft_fraction_var_ = std::min(shaft_fraction_var_ + p * p, cfg_.friction_structure_std * cfg_.friction_structure_std);
+    friction_width_var_ = std::min(friction_width_var_ + p * p, kFrictionWidthStd * kFrictionWidthStd);
     // Only from ticks whose braking command is certain: not right after a step.
     if (Braking(u1, u2, x_(kW)) && !stepped) {
       const auto per_f = [&](int i, double c) {

@@ -121,7 +121,8 @@ RobustnessOptions WithStatedDelay(const RobustnessOptions& options) {
 RobustnessResult RunRobustness(const PlantFamily& family_in, const RobustnessOptions& options_in) {
   const RobustnessOptions options = WithStatedDelay(options_in);
   PlantFamily family = family_in;
-  for (FamilyPlant& p : family.plants) p.emulator.command_delay_ticks += options.stated_delay_ticks;
+  for (FamilyPlant& p : family.plants)
+    p.emulator.command_delay_ticks += options.stated_delay_ticks + options.unstated_delay_ticks;
   RobustnessResult result;
   for (const std::string& f : options.scenarios) result.scenarios.push_back(LoadScenario(f));
   const RigConfigFile rig = LoadRigConfig(options.rig_config, options.overrides);

@@ -184,20 +184,22 @@ TEST(FrictionModel, TheBlendIsInvertedExactlyAwayFromTheSmoothingBand) {
 }
 
 TEST(FrictionModel, AScaledFrictionIsTheDeadZoneOfThatSizeAndIsInvertedExactly) {
-  // k = 0.7: every dead band 0.7 times the config's, the shaft friction too; the inverse delivers v
-  // away from the smoothing band at every shaft fraction, in both regions.
+  // k = 0.7 (1.3): every dead band 0.7 (1.3) times the config's, the shaft friction too; the
+  // inverse delivers v away from the smoothing band at every shaft fraction, in both regions.
   const PlantConfig p = ReportPlantConfig();
   FrictionModel f(p, 0.05);
-  f.set_friction_scale(0.7);
-  for (int i = 0; i < 2; ++i) {
-    const double dz = 0.7 * p.motors[static_cast<std::size_t>(i)].dead_zone;
-    for (double u = -2.5; u <= 2.5; u += 0.0137) {
-      const double expected = u > dz ? u - dz : (u < -dz ? u + dz : 0.0);
-      EXPECT_NEAR(f.DriveEffective(i, u), expected, 1e-12) << u;
+  for (double k : {0.7, 1.3}) {
+    f.set_friction_scale(k);
+    for (int i = 0; i < 2; ++i) {
+      const double dz = k * p.motors[static_cast<std::size_t>(i)].dead_zone;
+      for (double u = -2.5; u <= 2.5; u += 0.0137) {
+        const double expected = u > dz ? u - dz : (u < -dz ? u + dz : 0.0);
+        EXPECT_NEAR(f.DriveEffective(i, u), expected, 1e-12) << k << " " << u;
+      }
     }
   }
   for (const PlantConfig& plant : {ReportPlantConfig(), WithCharacteristic()})
-    for (double k : {0.7, FrictionModel::kMinFrictionScale}) {
+    for (double k : {0.7, FrictionModel::kMinFrictionScale, 1.3, FrictionModel::kMaxFrictionScale}) {
       FrictionModel g(plant, 0.05);
       g.set_friction_scale(k);
       for (double frac : {0.0, 0.5, 1.0}) {
@@ -211,11 +213,13 @@ TEST(FrictionModel, AScaledFrictionIsTheDeadZoneOfThatSizeAndIsInvertedExactly) 
             }
       }
     }
-  // Bounded: no negative friction, none larger than the config's.
+  // Bounded: no negative friction, none past the largest scale, nothing from a NaN.
   f.set_friction_scale(-1.0);
   EXPECT_EQ(f.friction_scale(), FrictionModel::kMinFrictionScale);
   f.set_friction_scale(2.0);
-  EXPECT_EQ(f.friction_scale(), 1.0);
+  EXPECT_EQ(f.friction_scale(), FrictionModel::kMaxFrictionScale);
+  f.set_friction_scale(std::nan(""));
+  EXPECT_EQ(f.friction_scale(), FrictionModel::kMaxFrictionScale);
 }
 
 }  // namespace

@@ -45,14 +45,14 @@ class WatchedMpc final : public Controller {
 
 /// Runs `scenario` (a file of config/scenarios) on plant `name`, with `stated_delay` more ticks of
 /// command delay on the plant and stated in the config, the rig config's values `overrides`
-/// (KEY=VALUE, as `--set`), and `watch` on the MPC's input of every tick. Empty (and a failure)
-/// when the family has no such plant.
+/// (KEY=VALUE, as `--set`), and `watch` on the MPC's input of every tick; the samples drawn with
+/// `seed` (the family file's when negative). Empty (and a failure) when the family has no such plant.
 inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, const std::string& scenario,
                                                     int stated_delay = 0,
                                                     const std::vector<std::string>& overrides = {},
-                                                    const TickWatch& watch = {}) {
+                                                    const TickWatch& watch = {}, long seed = -1) {
   const std::string source = RIGMPC_SOURCE_DIR;
-  const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml");
+  const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml", -1, seed);
   std::vector<ConfigOverride> set;
   for (const std::string& o : overrides) set.push_back(ParseConfigOverride(o));
   const RigConfigFile rig = LoadRigConfig(source + "/config/rig.yaml", set);

@@ -111,12 +111,11 @@ TEST(RobustnessFull, DISABLED_TheWholeFamily) {
   EXPECT_GE(mpc.at("R1"), 0.95) << Failures(run, "mpc", "R1");
   EXPECT_GE(mpc.at("no_limit_cycle"), 0.95) << Failures(run, "mpc", "no_limit_cycle");
   EXPECT_GE(mpc.at("R3"), 0.95) << Failures(run, "mpc", "R3");
-  EXPECT_GE(mpc.at("R4"), 0.9) << Failures(run, "mpc", "R4");
+  EXPECT_GE(mpc.at("R4"), 0.95) << Failures(run, "mpc", "R4");
 }
 
-// The shipped draw is one of many of the same ranges: the claims hold on others too, with R4 on
-// fewer plants (86-91 % on seeds 1, 2, 3 and 7: heavier friction per drive and weaker, slower drives
-// lag the 4 Hz sine; docs/plant_family.md).
+// The shipped draw is one of many of the same ranges: the claims hold on others too (seeds 1, 2, 3
+// and 7: R4 96-100 %; 86-91 % with the friction's size learnt only downwards, docs/plant_family.md).
 TEST(RobustnessFull, DISABLED_OtherDrawsOfTheFamily) {
   for (const long seed : {1L, 7L}) {
     const FamilyRun run = RunFamily(-1, 0, seed);
@@ -126,7 +125,7 @@ TEST(RobustnessFull, DISABLED_OtherDrawsOfTheFamily) {
     EXPECT_GE(mpc.at("R1"), 0.95) << Failures(run, "mpc", "R1");
     EXPECT_GE(mpc.at("no_limit_cycle"), 0.95) << Failures(run, "mpc", "no_limit_cycle");
     EXPECT_GE(mpc.at("R3"), 0.95) << Failures(run, "mpc", "R3");
-    EXPECT_GE(mpc.at("R4"), 0.8) << Failures(run, "mpc", "R4");
+    EXPECT_GE(mpc.at("R4"), 0.93) << Failures(run, "mpc", "R4");
   }
 }
 

@@ -59,16 +59,23 @@ TEST(FrictionSize, AtRestNoPushAgainstAFrictionThatIsNotThere) {
   EXPECT_LT(creep / n, 0.003);
 }
 
-// The least friction size the MPC was given over `scenario` on family plant `name` (NaN: no plant).
-double LeastSize(const std::string& name, const std::string& scenario) {
-  double least = 1.0;
+// The least and the largest friction size the MPC was given over `scenario` on family plant `name`
+// (NaN: no plant).
+struct SizeRange {
+  double least{1.0}, most{1.0};
+};
+SizeRange SizesOver(const std::string& name, const std::string& scenario) {
+  SizeRange range;
   const auto r = testing::RunFamilyPlant(name, scenario, 0, {}, [&](const ControlInput& in) {
-    if (std::isfinite(in.friction_scale)) least = std::min(least, in.friction_scale);
+    if (!std::isfinite(in.friction_scale)) return;
+    range.least = std::min(range.least, in.friction_scale);
+    range.most = std::max(range.most, in.friction_scale);
   });
-  if (!r) return NAN;
+  if (!r) return {NAN, NAN};
   EXPECT_EQ(r->run.loop.reason, StopReason::kScenarioEnd) << name << " " << scenario;
-  return least;
+  return range;
 }
+double LeastSize(const std::string& name, const std::string& scenario) { return SizesOver(name, scenario).least; }
 
 TEST(FrictionSize, AnAccelerationsGainErrorIsNoFrictionSize) {
   // strong_fast: drives 1.2 x, 0.8 x the friction. On the 4 Hz sine around 3 V the shaft never
@@ -77,6 +84,67 @@ TEST(FrictionSize, AnAccelerationsGainErrorIsNoFrictionSize) {
   const double least = LeastSize("corner:strong_fast", "sine_4hz_pos3.yaml");
   std::printf("strong_fast sine_4hz_pos3: least friction size %.2f\n", least);
   EXPECT_GT(least, 0.7);
+}
+
+// The 4 Hz sine around +-3 V swings motor 1's command by about 2 V, through its dead band twice a
+// cycle: a band wider than the model's takes more off both crossings, which d (one constant) cannot
+// give back, and the loop lags. weak_slow_delayed has 1.2 x the friction, per drive (and drives
+// 12 % weaker and slower, a tick of delay, twice the noise).
+TEST(FrictionSize, MoreFrictionPerDriveIsLearntFromTheBrakingAndTheSineKeepsItsPhase) {
+  for (const char* scenario : {"sine_4hz_pos3.yaml", "sine_4hz_neg3.yaml"}) {
+    double last = NAN;
+    const auto on = testing::RunFamilyPlant("corner:weak_slow_delayed", scenario, 0, {},
+                                            [&](const ControlInput& in) { last = in.friction_scale; });
+    const auto off = testing::RunFamilyPlant("corner:weak_slow_delayed", scenario, 0,
+                                             {"estimator.learn_friction_size=false"});
+    ASSERT_TRUE(on && off);
+    EXPECT_EQ(on->knobs.at("friction"), 1.2);
+    const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
+    MetricsOptions mo;
+    mo.ts = 0.005;
+    const RunMetrics m_on = ComputeMetrics(on->run.records, sc, mo), m_off = ComputeMetrics(off->run.records, sc, mo);
+    ASSERT_EQ(m_on.sines.size(), 1u);
+    std::printf("weak_slow_delayed %s: size %.2f, 4 Hz %.2f dB %.1f deg; as the config's %.2f dB %.1f deg\n", scenario,
+                last, m_on.sines[0].gain_db, m_on.sines[0].phase_deg, m_off.sines[0].gain_db, m_off.sines[0].phase_deg);
+    EXPECT_GT(last, 1.1) << scenario;
+    EXPECT_LT(last, 1.35) << scenario;
+    EXPECT_LT(std::abs(m_on.sines[0].phase_deg), 5.0) << scenario;
+    EXPECT_LT(std::abs(m_on.sines[0].gain_db), 1.0) << scenario;
+    EXPECT_LT(m_off.sines[0].phase_deg, -10.0) << scenario;
+  }
+}
+
+// A friction on the shaft wider than the config's opposes the motion as a brake does: d carries it
+// and the size stays; nor do the steps, the brakes or the -6 -> 6 V reversal widen the calibrated
+// emulator's friction.
+TEST(FrictionSize, NoWiderFrictionOnTheCalibratedEmulatorOrFromAFrictionOnTheShaft) {
+  for (const char* plant : {"corner:calibrated", "corner:shaft_friction_strong", "corner:eddy_brake"})
+    for (const char* scenario : {"step_m6_to_6.yaml", "steps_small.yaml", "brake_steps.yaml", "sine_4hz_pos3.yaml"}) {
+      const double most = SizesOver(plant, scenario).most;
+      std::printf("%s %s: largest friction size %.3f\n", plant, scenario, most);
+      // In the sine the calibrated emulator brakes a little weaker than the model's braking map
+      // (1.12 x the friction then: the sine's phase +0.5 deg instead of -1.5).
+      const bool sine = std::string(scenario).rfind("sine", 0) == 0;
+      EXPECT_LT(most, sine && std::string(plant) == "corner:calibrated" ? 1.15 : 1.05) << plant << " " << scenario;
+    }
+}
+
+// The braking that ends the first approach of a run comes before the command delay is learnt: a
+// braking command's effect a tick late reads as a weaker braking. sample:43 of the draw with seed 1
+// (0.73 x the friction, per drive, a tick of delay): widened then, the friction went to 1.41 at
+// -6 V and the hold hunted at 1.9 x the noise; the size widens only once the delay is learnt.
+TEST(FrictionSize, TheBrakingThatEndsAnApproachIsNoWiderFriction) {
+  SizeRange range;
+  const auto r = testing::RunFamilyPlant("sample:43", "step_m6_to_6.yaml", 0, {},
+                                         [&](const ControlInput& in) {
+                                           range.most = std::max(range.most, in.friction_scale);
+                                         }, 1);
+  ASSERT_TRUE(r);
+  EXPECT_NEAR(r->knobs.at("friction"), 0.728, 0.001);
+  std::printf("seed 1 sample:43 step_m6_to_6: largest friction size %.3f, rms/noise %.2f\n", range.most,
+              RmsOverNoise(*r, "step_m6_to_6.yaml"));
+  EXPECT_LT(range.most, 1.05);
+  EXPECT_LT(RmsOverNoise(*r, "step_m6_to_6.yaml"), 1.5);
 }
 
 TEST(FrictionSize, TheConfigsFrictionOrMoreKeepsTheConfigsSize) {

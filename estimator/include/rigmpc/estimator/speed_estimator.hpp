@@ -45,7 +45,11 @@
 // The part of it beyond d's noise moves into the friction's scale k (model/friction.hpp: every
 // dead band and the shaft friction k times the config's), and back while d opposes the motion and
 // k < 1, on ticks where motor 1 pushes along a settled, steady motion past the scaled band: there
-// less friction and as much more d predict the same. The controller reads it (friction_scale()).
+// less friction and as much more d predict the same. A wider friction opposes the pushes as a brake
+// does, and is told apart only on the braking ticks, where a wider dead band per drive brakes
+// weaker and a brake stronger: the part of the structure's correction there that would take f
+// below 0 widens k above 1 (its own scalar filter, with d giving back what the wider band takes off
+// the last push), once the command delay is learnt. The controller reads it (friction_scale()).
 //
 // Outliers: a sample is rejected only when it is far from the prediction (outlier_sigmas innovation
 // std) and also jumps from the last accepted sample by more than the predicted change allows: a
@@ -207,7 +211,7 @@ class SpeedEstimator {
   /// The learnt fraction of the friction on the shaft (0 per drive, 1 on the shaft) and its std.
   double shaft_fraction() const noexcept { return friction_.shaft_fraction(); }
   double shaft_fraction_std() const noexcept { return std::sqrt(shaft_fraction_var_); }
-  /// The friction's learnt size relative to the config's, at most 1 (model/friction.hpp).
+  /// The friction's learnt size relative to the config's (model/friction.hpp).
   double friction_scale() const noexcept { return friction_.friction_scale(); }
   /// The command delay the filter predicts with: plant.command_delay_ticks plus its learnt error
   /// (more or, down to none, less) [ticks, fractional], and the error's std.
@@ -255,6 +259,7 @@ class SpeedEstimator {
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
   void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
   void ScaleFriction(double u1, double u2) noexcept;
+  void WidenFriction(double innovation, double h, double innovation_var) noexcept;
   // Takes this tick's innovation into the step detector (after the update) and, on a detection,
   // moves the state by the estimated step.
   void DetectStep(double innovation, double S, double s) noexcept;
@@ -307,6 +312,12 @@ class SpeedEstimator {
   static constexpr double kSteadyChange = 0.005;
   double predicted_change_{0.0};  // the speed's change over the last prediction [V]
   double shaft_fraction_var_{0.0};
+  // The variance of a friction's size above the config's (learnt from the braking ticks), its
+  // std at Reset the family's spread of friction, and the last push along the motion of motor 1.
+  static constexpr double kFrictionWidthStd = 0.3;
+  static constexpr double kLearntDelayStd = 0.1;  // the delay's std below which it counts as learnt [ticks]
+  double friction_width_var_{0.0};
+  double last_push_u1_{0.0};
   double shaft_fraction_regressor_{0.0};  // d x_pred(w) / d f of the last prediction; 0 when not braking
   double last_y_{std::numeric_limits<double>::quiet_NaN()};  // the last accepted tachometer sample
   double last_y_w_{};   // the speed estimate after that sample

@@ -40,6 +40,8 @@ struct RobustnessOptions {
   // A known transport delay: every plant gets this many more ticks of command delay and the rig
   // config states it (plant.command_delay_ticks), so the controllers predict through it.
   int stated_delay_ticks{0};
+  // An unknown one: this many more ticks on every plant that the config does not state.
+  int unstated_delay_ticks{0};
   std::atomic<long>* ticks_done{nullptr};  // progress: emulated ticks finished so far (optional)
 };
 

@@ -27,9 +27,10 @@
 // (MotionFriction). f = 0 is per drive, 1 on the shaft; the estimator learns f from the braking
 // ticks (estimator/speed_estimator.hpp), starting from plant.friction.
 //
-// The friction's size: a scale k in [kMinFrictionScale, 1] of the config's. Each drive map is
-// shifted by (1 - k) of its dead zone (V(|u| + (1 - k) dz)), and the shaft friction is f k dz_1;
-// every dz above is then k dz. The estimator learns k from a disturbance that aids the motion.
+// The friction's size: a scale k in [kMinFrictionScale, kMaxFrictionScale] of the config's. Each
+// drive map is shifted by (1 - k) of its dead zone (V(|u| + (1 - k) dz)), and the shaft friction is
+// f k dz_1; every dz above is then k dz. The estimator learns k below 1 from a disturbance that aids
+// the motion, above 1 from braking weaker than the config's dead bands allow.
 
 #include <array>
 #include <cmath>
@@ -104,14 +105,16 @@ class FrictionModel {
   /// The fraction f of the friction that acts on the shaft: 0 per drive, 1 on the shaft.
   double shaft_fraction() const noexcept { return shaft_fraction_; }
   void set_shaft_fraction(double f) noexcept { shaft_fraction_ = f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f); }
-  /// The friction's size as a fraction k in [kMinFrictionScale, 1] of the configured one: every
-  /// drive's dead band (its map shifted by (1 - k) of its dead zone) and the shaft friction are k
-  /// times theirs.
+  /// The friction's size as a scale k in [kMinFrictionScale, kMaxFrictionScale] of the configured
+  /// one: every drive's dead band (its map shifted by (1 - k) of its dead zone) and the shaft
+  /// friction are k times theirs.
   void set_friction_scale(double k) noexcept {
-    if (std::isfinite(k)) friction_scale_ = k < kMinFrictionScale ? kMinFrictionScale : (k > 1.0 ? 1.0 : k);
+    if (std::isfinite(k))
+      friction_scale_ = k < kMinFrictionScale ? kMinFrictionScale : (k > kMaxFrictionScale ? kMaxFrictionScale : k);
   }
   double friction_scale() const noexcept { return friction_scale_; }
   static constexpr double kMinFrictionScale = 0.25;
+  static constexpr double kMaxFrictionScale = 1.5;
   /// Motor 1's configured dead zone, the unit of the shaft friction and of the friction's size [V].
   double shaft_friction() const noexcept { return shaft_friction_; }
   /// The effective command range of motor i at the current shaft fraction and size: the drive map's range
@@ -142,7 +145,8 @@ class FrictionModel {
     const double offset = m.BlendedOffset(a, (1.0 - f) * drive_ratio, f, ratio) + f * r / ratio - r;
     return v / ratio + offset * std::tanh(push / ratio / smoothing_);
   }
-  // The part of a map's dead band that a friction scale below 1 takes away [V].
+  // The part of a map's dead band that a friction scale below 1 takes away (negative above 1: the
+  // band widens) [V].
   double Relief(const StaticInputMap& m) const noexcept { return (1.0 - friction_scale_) * m.dead_zone(); }
   static bool Opposes(double u, Region region) noexcept {
     return region == Region::kPositive ? u < 0 : u > 0;
