@@ -189,10 +189,12 @@ void SpeedEstimator::WidenFriction(double innovation, double h, double innovatio
   const double unit = friction_.shaft_friction();
   // Not while the delay is not learnt: a braking command's effect a tick early or late reads as a
   // weaker braking (the first approach of a run brakes before the delay is known), and at the
-  // largest unstated delay the learnt one, the plant's may be larger still.
+  // largest unstated delay the learnt one, the plant's may be larger still. Nor right after a
+  // reversal, which d lags (its friction error flips with the motion).
   const bool delay_learnt = unstated_delay_var_ <= kLearntDelayStd * kLearntDelayStd &&
                             unstated_delay_ < kMaxUnstatedDelayTicks - kLearntDelayStd;
-  if (!cfg_.learn_friction_size || !(unit > 0.0) || h == 0.0 || !delay_learnt) return;
+  if (!cfg_.learn_friction_size || !(unit > 0.0) || h == 0.0 || !delay_learnt || turn_run_ < kSettledTicks)
+    return;
   const double gain = friction_width_var_ * h / (h * h * friction_width_var_ + innovation_var);
   // Below the config's size the pushes along the motion have the say (ScaleFriction).
   const double k0 = friction_.friction_scale();
@@ -448,6 +450,9 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   // The step detector looks at a turning shaft only: at rest stiction holds it whatever d is.
   constexpr double kTurning = 0.2;  // [V]
   const bool turning = std::abs(x_(kW)) >= kTurning;
+  const double turn_sign = turning ? (x_(kW) > 0.0 ? 1.0 : -1.0) : 0.0;
+  turn_run_ = turning && turn_sign == turn_sign_ ? turn_run_ + 1 : 0;
+  turn_sign_ = turn_sign;
   const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);
   unstated_delay_regressor_ = 0.0;
   if (cfg_.command_delay_std > 0) {

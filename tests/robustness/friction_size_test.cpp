@@ -114,6 +114,16 @@ TEST(FrictionSize, MoreFrictionPerDriveIsLearntFromTheBrakingAndTheSineKeepsItsP
   }
 }
 
+// Around 0 V the sine reverses every 25 ticks, and d lags each reversal: the braking ticks right
+// after one read as weaker. Widened from them too, the size ran to its 1.5 ceiling on
+// weak_slow_delayed (1.2 x the friction); from 20 ticks after a reversal on it ends near 1.3.
+TEST(FrictionSize, AroundZeroTheReversalsDoNotRunTheWidthUp) {
+  const SizeRange range = SizesOver("corner:weak_slow_delayed", "sine_4hz_zero.yaml");
+  std::printf("weak_slow_delayed sine_4hz_zero: largest friction size %.2f\n", range.most);
+  EXPECT_GT(range.most, 1.1);
+  EXPECT_LT(range.most, 1.4);
+}
+
 // A friction on the shaft wider than the config's opposes the motion as a brake does: d carries it
 // and the size stays; nor do the steps, the brakes or the -6 -> 6 V reversal widen the calibrated
 // emulator's friction.

@@ -318,6 +318,8 @@ class SpeedEstimator {
   static constexpr double kLearntDelayStd = 0.1;  // the delay's std below which it counts as learnt [ticks]
   double friction_width_var_{0.0};
   double last_push_u1_{0.0};
+  int turn_run_{0};  // consecutive ticks turning (|w^| >= 0.2 V) one way, whatever the regime
+  double turn_sign_{0.0};
   double shaft_fraction_regressor_{0.0};  // d x_pred(w) / d f of the last prediction; 0 when not braking
   double last_y_{std::numeric_limits<double>::quiet_NaN()};  // the last accepted tachometer sample
   double last_y_w_{};   // the speed estimate after that sample
