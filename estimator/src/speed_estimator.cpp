@@ -189,9 +189,11 @@ void SpeedEstimator::WidenFriction(double innovation, double h, double innovatio
   const double unit = friction_.shaft_friction();
   // Not while the delay is not learnt: a braking command's effect a tick early or late reads as a
   // weaker braking (the first approach of a run brakes before the delay is known), and at the
-  // largest unstated delay the learnt one, the plant's may be larger still. Nor right after a
-  // reversal, which d lags (its friction error flips with the motion).
-  const bool delay_learnt = unstated_delay_var_ <= kLearntDelayStd * kLearntDelayStd &&
+  // largest unstated delay the learnt one, the plant's may be larger still; nor with the delay not
+  // learnt at all (nothing checks the stated one). Nor right after a reversal, which d lags (its
+  // friction error flips with the motion).
+  const bool delay_learnt = cfg_.command_delay_std > 0 &&
+                            unstated_delay_var_ <= kLearntDelayStd * kLearntDelayStd &&
                             unstated_delay_ < kMaxUnstatedDelayTicks - kLearntDelayStd;
   if (!cfg_.learn_friction_size || !(unit > 0.0) || h == 0.0 || !delay_learnt || turn_run_ < kSettledTicks)
     return;
