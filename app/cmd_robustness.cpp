@@ -206,7 +206,8 @@ int Run(RobustnessCliOptions opt) {
   std::atomic<long> done{0};
   ro.ticks_done = &done;
   const long total = RobustnessTicks(family, ro);
-  std::cerr << "robustness: " << family.plants.size() << " plants (samples drawn with seed " << family.seed << ") x " << ro.controllers.size() << " controllers x "
+  std::cerr << "robustness: " << family.plants.size() << " plants (samples drawn with seed " << family.seed
+            << ") x " << ro.controllers.size() << " controllers x "
             << ro.scenarios.size() << " scenarios on " << ro.jobs << " threads\n";
 
   Progress progress(total, "robustness");

@@ -44,7 +44,8 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
   input_uncertainty_std: 0.5  # [V] of effective command while a drive is at its limit, both push, or after a command step that the delay makes this uncertain (a step of 2x this until the delay is learnt): d learns little then
   friction_structure_std: 0.5 # std of the learnt shaft fraction of the friction at start (from plant.friction); 0 = fixed
   friction_structure_process_std: 0.002  # its random-walk step per tick
-  learn_friction_size: true # the friction's size: smaller from a disturbance that aids the motion (down to 25 %), wider from braking weaker than the dead bands allow (up to 150 %)
+  learn_friction_size: true # friction size: smaller from a d aiding the motion (to 25 %), wider from weak braking (150 %;
+                            # needs friction_structure_std and command_delay_std above 0)
   change_threshold: 40.0    # step detector: likelihood ratio of a step of d (brake) that moves the estimate at once; 0 = off
   change_window: 10         # ticks back the step's onset is looked for (at most 16)
   command_delay_std: 0.5    # std of the learnt error of plant.command_delay_ticks at start [ticks]; 0 = none learnt

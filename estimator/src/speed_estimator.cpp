@@ -173,19 +173,26 @@ bool SpeedEstimator::Braking(double u1, double u2, double w) const noexcept {
 void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var) noexcept {
   const double h = shaft_fraction_regressor_;
   if (h == 0.0) return;
+  // f and the width above the config's are one signed parameter: while the friction is wider (f is
+  // then 0) the braking ticks size the width, either way, before f moves again.
+  if (friction_.friction_scale() > 1.0 && friction_.shaft_fraction() == 0.0) {
+    WidenFriction(innovation, h, innovation_var);
+    return;
+  }
   const double k = shaft_fraction_var_ * h / (h * h * shaft_fraction_var_ + innovation_var);
   const double f0 = friction_.shaft_fraction(), f1 = f0 + k * innovation;
   friction_.set_shaft_fraction(f1);
   shaft_fraction_var_ = std::max(shaft_fraction_var_ - k * h * shaft_fraction_var_, 0.0);
   // Braking weaker than even a friction all per drive allows: the dead bands are wider than the
   // config's. The part of the correction that f cannot take (below 0) widens the friction's size.
-  if (f1 < 0.0) WidenFriction(innovation * f1 / (f1 - f0), -h, innovation_var);
+  if (f1 < 0.0) WidenFriction(innovation * f1 / (f1 - f0), h, innovation_var);
 }
 
-// A wider dead band brakes as much weaker as f below 0 would (per unit, twice the dead zone, with d
-// keeping the pushes along the motion as they were): the regressor is -f's. d gives up what the
-// wider band takes off the last push along the motion, so that no push changes its prediction.
-void SpeedEstimator::WidenFriction(double innovation, double h, double innovation_var) noexcept {
+// A wider dead band per drive brakes as much weaker as f below 0 would, with d keeping the pushes
+// along the motion as they were: per unit of k (twice the config's dead zone), the regressor is
+// minus f's at k = 1 (f's `h_f` is in the scaled dead zone, k0 of them). d gives up what the wider
+// band takes off the last push along the motion, so that no push changes its prediction.
+void SpeedEstimator::WidenFriction(double innovation, double h_f, double innovation_var) noexcept {
   const double unit = friction_.shaft_friction();
   // Not while the delay is not learnt: a braking command's effect a tick early or late reads as a
   // weaker braking (the first approach of a run brakes before the delay is known), and at the
@@ -195,15 +202,19 @@ void SpeedEstimator::WidenFriction(double innovation, double h, double innovatio
   const bool delay_learnt = cfg_.command_delay_std > 0 &&
                             unstated_delay_var_ <= kLearntDelayStd * kLearntDelayStd &&
                             unstated_delay_ < kMaxUnstatedDelayTicks - kLearntDelayStd;
-  if (!cfg_.learn_friction_size || !(unit > 0.0) || h == 0.0 || !delay_learnt || turn_run_ < kSettledTicks)
+  if (!cfg_.learn_friction_size || !(unit > 0.0) || h_f == 0.0 || !delay_learnt ||
+      turn_run_ < kSettledReversalTicks)
     return;
-  const double gain = friction_width_var_ * h / (h * h * friction_width_var_ + innovation_var);
   // Below the config's size the pushes along the motion have the say (ScaleFriction).
   const double k0 = friction_.friction_scale();
   if (k0 < 1.0) return;
-  const double k1 = std::clamp(k0 + gain * innovation, 1.0, FrictionModel::kMaxFrictionScale);
-  friction_width_var_ = std::max(friction_width_var_ - gain * h * friction_width_var_, 0.0);
+  const double h = -h_f / k0;
+  const double gain = friction_width_var_ * h / (h * h * friction_width_var_ + innovation_var);
+  // At most as wide as leaves motor 1 a push past its band within its command limit.
+  const double widest = std::min(FrictionModel::kMaxFrictionScale, kWidthHeadroom * u_hi_[0] / unit);
+  const double k1 = std::clamp(k0 + gain * innovation, 1.0, std::max(widest, 1.0));
   if (k1 == k0) return;
+  friction_width_var_ = std::max(friction_width_var_ - gain * h * friction_width_var_, 0.0);
   const double w = x_(kW);
   const double sign = w > 0.0 ? 1.0 : -1.0;
   if (last_push_u1_ * sign > 0.0) {
@@ -404,6 +415,8 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   shaft_fraction_regressor_ = 0.0;
   friction_width_var_ = kFrictionWidthStd * kFrictionWidthStd;
   last_push_u1_ = 0.0;
+  turn_run_ = 0;
+  turn_sign_ = 0.0;
 }
 
 double SpeedEstimator::speed_std() const noexcept { return std::sqrt(std::max(P_(kW, kW), 0.0)); }
@@ -453,7 +466,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   constexpr double kTurning = 0.2;  // [V]
   const bool turning = std::abs(x_(kW)) >= kTurning;
   const double turn_sign = turning ? (x_(kW) > 0.0 ? 1.0 : -1.0) : 0.0;
-  turn_run_ = turning && turn_sign == turn_sign_ ? turn_run_ + 1 : 0;
+  turn_run_ = turning && turn_sign == turn_sign_ ? std::min(turn_run_ + 1, kSettledReversalTicks) : 0;
   turn_sign_ = turn_sign;
   const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);
   unstated_delay_regressor_ = 0.0;
@@ -592,7 +605,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     // band within one tick, and d follows it through. (Steady-state gain only: the time-varying
     // filter and the ticks with a channel rejected update d as usual.)
     if (rest_run_ >= 2) dx(kD) = 0.0;
-    x_ = x_pred + dx;
+    x_ += dx;  // x_pred, and what a widening of the friction moved d by (LearnShaftFraction)
     if (!uncertain_now_ && turning) ScaleFriction(u1, u2);
     else motion_run_ = 0;
     if (uncertain_now_ || !turning) innovations_held_ = quiet_run_ = 0;

@@ -103,7 +103,7 @@ TEST(RobustnessSubset, AStalledOrLimitCyclingPlantIsCaught) {
   EXPECT_LT(Subset().summary.at("lqi").pass_rate.at("R5"), 0.5);
 }
 
-// Measured: R1 100 %, no limit cycle 100 %, R3 100 %, R4 96 %, R5 100 % (rigmpc robustness).
+// Measured: R1 100 %, no limit cycle 100 %, R3 100 %, R4 100 %, R5 100 % (rigmpc robustness).
 TEST(RobustnessFull, DISABLED_TheWholeFamily) {
   const FamilyRun run = RunFamily(-1);
   ExpectFamilyClaims(run);

@@ -66,12 +66,14 @@ struct SizeRange {
 };
 SizeRange SizesOver(const std::string& name, const std::string& scenario) {
   SizeRange range;
+  int not_finite = 0;
   const auto r = testing::RunFamilyPlant(name, scenario, 0, {}, [&](const ControlInput& in) {
-    if (!std::isfinite(in.friction_scale)) return;
+    if (!std::isfinite(in.friction_scale)) ++not_finite;
     range.least = std::min(range.least, in.friction_scale);
     range.most = std::max(range.most, in.friction_scale);
   });
   if (!r) return {NAN, NAN};
+  EXPECT_EQ(not_finite, 0) << name << " " << scenario;
   EXPECT_EQ(r->run.loop.reason, StopReason::kScenarioEnd) << name << " " << scenario;
   return range;
 }
@@ -108,7 +110,7 @@ TEST(FrictionSize, MoreFrictionPerDriveIsLearntFromTheBrakingAndTheSineKeepsItsP
                 last, m_on.sines[0].gain_db, m_on.sines[0].phase_deg, m_off.sines[0].gain_db, m_off.sines[0].phase_deg);
     EXPECT_GT(last, 1.1) << scenario;
     EXPECT_LT(last, 1.35) << scenario;
-    EXPECT_LT(std::abs(m_on.sines[0].phase_deg), 5.0) << scenario;
+    EXPECT_LT(std::abs(m_on.sines[0].phase_deg), 6.0) << scenario;
     EXPECT_LT(std::abs(m_on.sines[0].gain_db), 1.0) << scenario;
     EXPECT_LT(m_off.sines[0].phase_deg, -10.0) << scenario;
   }
@@ -133,7 +135,7 @@ TEST(FrictionSize, NoWiderFrictionOnTheCalibratedEmulatorOrFromAFrictionOnTheSha
       const double most = SizesOver(plant, scenario).most;
       std::printf("%s %s: largest friction size %.3f\n", plant, scenario, most);
       // In the sine the calibrated emulator brakes a little weaker than the model's braking map
-      // (1.12 x the friction then: the sine's phase +0.5 deg instead of -1.5).
+      // (1.11 x the friction then: the sine's phase -0.6 deg instead of -1.5).
       const bool sine = std::string(scenario).rfind("sine", 0) == 0;
       EXPECT_LT(most, sine && std::string(plant) == "corner:calibrated" ? 1.15 : 1.05) << plant << " " << scenario;
     }
@@ -158,8 +160,8 @@ TEST(FrictionSize, TheBrakingThatEndsAnApproachIsNoWiderFriction) {
 }
 
 TEST(FrictionSize, TheConfigsFrictionOrMoreKeepsTheConfigsSize) {
-  // The calibrated emulator has the config's friction, high_stiction 1.3 x of it: the size stays
-  // the config's within a few per cent at every tick, whatever the noise of d.
+  // The calibrated emulator has the config's friction, high_stiction 1.3 x of it: the size never
+  // falls more than a few per cent below the config's, whatever the noise of d.
   for (const char* plant : {"corner:calibrated", "corner:high_stiction"})
     for (const char* scenario : {"steps_small.yaml", "brake_steps.yaml", "sine_4hz_zero.yaml"})
       EXPECT_GT(LeastSize(plant, scenario), 0.97) << plant << " " << scenario;

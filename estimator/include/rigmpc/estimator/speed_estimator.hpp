@@ -124,7 +124,9 @@ struct EstimatorConfig {
   double input_uncertainty_std{0.5};       // the effective command's uncertainty in the uncertain regime [V]
   double friction_structure_std{0.5};      // std of the shaft fraction at Reset; 0: fixed at plant.friction
   double friction_structure_process_std{0.002};  // its random-walk step per tick
-  bool learn_friction_size{true};          // a d that aids the motion is read as less friction
+  // The friction's size: a d that aids the motion is read as less friction, a braking weaker than
+  // the dead bands allow as a wider one (with the structure and the delay learnt).
+  bool learn_friction_size{true};
   // Step detection (a step of d, e.g. a brake): the generalized likelihood ratio of a step of d in
   // the last change_window ticks' tachometer innovations, in units of the innovation variance
   // (measured online in the quiet ticks, at least the design's). Past change_threshold the state
@@ -259,7 +261,7 @@ class SpeedEstimator {
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
   void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
   void ScaleFriction(double u1, double u2) noexcept;
-  void WidenFriction(double innovation, double h, double innovation_var) noexcept;
+  void WidenFriction(double innovation, double h_f, double innovation_var) noexcept;
   // Takes this tick's innovation into the step detector (after the update) and, on a detection,
   // moves the state by the estimated step.
   void DetectStep(double innovation, double S, double s) noexcept;
@@ -316,6 +318,8 @@ class SpeedEstimator {
   // std at Reset the family's spread of friction, and the last push along the motion of motor 1.
   static constexpr double kFrictionWidthStd = 0.3;
   static constexpr double kLearntDelayStd = 0.1;  // the delay's std below which it counts as learnt [ticks]
+  static constexpr int kSettledReversalTicks = 20;  // ticks after a reversal before the friction widens
+  static constexpr double kWidthHeadroom = 0.8;     // the widest dead band, of motor 1's command limit
   double friction_width_var_{0.0};
   double last_push_u1_{0.0};
   int turn_run_{0};  // consecutive ticks turning (|w^| >= 0.2 V) one way, whatever the regime
