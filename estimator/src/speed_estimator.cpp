@@ -218,17 +218,17 @@ void SpeedEstimator::WidenFriction(double innovation, double h_f, double innovat
   const double w = x_(kW);
   const double sign = w > 0.0 ? 1.0 : -1.0;
   if (last_push_u1_ * sign > 0.0) {
-    const double s = BlendWeight(w);
-    const auto push = [&](double k) {
-      friction_.set_friction_scale(k);
-      return EffectiveOf({last_push_u1_, 0.0}, s)[0] - friction_.MotionFriction(w);
-    };
-    const double p0 = push(k0);
-    x_(kD) -= push(k1) - p0;
+    const double p0 = PushAt(k0, last_push_u1_, w);
+    x_(kD) -= PushAt(k1, last_push_u1_, w) - p0;
   } else {
     friction_.set_friction_scale(k1);
     x_(kD) += (k1 - k0) * unit * sign;
   }
+}
+
+double SpeedEstimator::PushAt(double k, double u1, double w) noexcept {
+  friction_.set_friction_scale(k);
+  return EffectiveOf({u1, 0.0}, BlendWeight(w))[0] - friction_.MotionFriction(w);
 }
 
 // A d that aids the motion is no brake and no extra friction: it is a friction smaller than the
@@ -243,10 +243,9 @@ void SpeedEstimator::ScaleFriction(double u1, double u2) noexcept {
   const double sign = w > 0.0 ? 1.0 : -1.0;
   motion_run_ = sign == motion_sign_ ? motion_run_ + 1 : 1;
   motion_sign_ = sign;
-  if (u2 == 0.0 && friction_.DriveEffective(0, u1) * w > 0.0) last_push_u1_ = u1;
-  if (motion_run_ < kSettledMotionTicks || std::abs(predicted_change_) > kSteadyChange || u2 != 0.0 ||
-      friction_.DriveEffective(0, u1) * w <= 0.0)
-    return;
+  const bool pushing = u2 == 0.0 && friction_.DriveEffective(0, u1) * w > 0.0;
+  if (pushing) last_push_u1_ = u1;
+  if (!pushing || motion_run_ < kSettledMotionTicks || std::abs(predicted_change_) > kSteadyChange) return;
   // Only what is beyond d's noise (twice its std) moves, either way: the config's friction stays
   // the config's on a plant that has it.
   const double aid = x_(kD) * sign, noise = kFrictionSizeSigmas * disturbance_std();
@@ -255,11 +254,7 @@ void SpeedEstimator::ScaleFriction(double u1, double u2) noexcept {
   // What the friction at scale k takes off u1's push (motor 2 is off). On a measured characteristic
   // a change of the dead band moves the push by the map's slope there, not 1: a secant step finds
   // the k that moves `beyond`, and d gives up exactly what the push gains.
-  const double s = BlendWeight(w);
-  const auto push = [&](double k) {
-    friction_.set_friction_scale(k);
-    return EffectiveOf({u1, 0.0}, s)[0] - friction_.MotionFriction(w);
-  };
+  const auto push = [&](double k) { return PushAt(k, u1, w); };
   const double k0 = friction_.friction_scale();
   const double p0 = push(k0);
   // Up only back to the config's size: a d that opposes the motion may as well be a brake.

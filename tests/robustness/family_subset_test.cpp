@@ -23,10 +23,9 @@ struct FamilyRun {
   std::map<std::string, ControllerSummary> summary;
 };
 
-FamilyRun RunFamily(int samples, int stated_delay = 0, long seed = -1) {
+FamilyRun RunFamily(int samples, int stated_delay = 0, long seed = -1, RobustnessOptions o = {}) {
   FamilyRun run;
   run.family = LoadPlantFamily(kSource + "/config/plants/family.yaml", samples, seed);
-  RobustnessOptions o;
   o.rig_config = kSource + "/config/rig.yaml";
   o.stated_delay_ticks = stated_delay;
   o.scenarios = ScenarioFiles(o.rig_config, "test", true);
@@ -65,6 +64,15 @@ void ExpectFamilyClaims(const FamilyRun& run) {
     EXPECT_LE(mpc.median.at(m), lqi.median.at(m)) << m;
   EXPECT_LT(mpc.median.at("settling_s"), 0.5);
   EXPECT_LT(mpc.median.at("rms_noise"), 1.5);
+}
+
+// The MPC's pass rates on a whole family: R1, no limit cycle and R3 on 95 % of the plants, R4 on `r4`.
+void ExpectMpcPassRates(const FamilyRun& run, double r4) {
+  const auto& mpc = run.summary.at("mpc").pass_rate;
+  EXPECT_GE(mpc.at("R1"), 0.95) << Failures(run, "mpc", "R1");
+  EXPECT_GE(mpc.at("no_limit_cycle"), 0.95) << Failures(run, "mpc", "no_limit_cycle");
+  EXPECT_GE(mpc.at("R3"), 0.95) << Failures(run, "mpc", "R3");
+  EXPECT_GE(mpc.at("R4"), r4) << Failures(run, "mpc", "R4");
 }
 
 TEST(RobustnessSubset, EveryCornerPlantAndFourSamples) {
@@ -107,11 +115,7 @@ TEST(RobustnessSubset, AStalledOrLimitCyclingPlantIsCaught) {
 TEST(RobustnessFull, DISABLED_TheWholeFamily) {
   const FamilyRun run = RunFamily(-1);
   ExpectFamilyClaims(run);
-  const auto& mpc = run.summary.at("mpc").pass_rate;
-  EXPECT_GE(mpc.at("R1"), 0.95) << Failures(run, "mpc", "R1");
-  EXPECT_GE(mpc.at("no_limit_cycle"), 0.95) << Failures(run, "mpc", "no_limit_cycle");
-  EXPECT_GE(mpc.at("R3"), 0.95) << Failures(run, "mpc", "R3");
-  EXPECT_GE(mpc.at("R4"), 0.95) << Failures(run, "mpc", "R4");
+  ExpectMpcPassRates(run, 0.95);
 }
 
 // The shipped draw is one of many of the same ranges: the claims hold on others too (seeds 1, 2, 3
@@ -121,11 +125,7 @@ TEST(RobustnessFull, DISABLED_OtherDrawsOfTheFamily) {
     const FamilyRun run = RunFamily(-1, 0, seed);
     SCOPED_TRACE("seed " + std::to_string(seed));
     ExpectFamilyClaims(run);
-    const auto& mpc = run.summary.at("mpc").pass_rate;
-    EXPECT_GE(mpc.at("R1"), 0.95) << Failures(run, "mpc", "R1");
-    EXPECT_GE(mpc.at("no_limit_cycle"), 0.95) << Failures(run, "mpc", "no_limit_cycle");
-    EXPECT_GE(mpc.at("R3"), 0.95) << Failures(run, "mpc", "R3");
-    EXPECT_GE(mpc.at("R4"), 0.93) << Failures(run, "mpc", "R4");
+    ExpectMpcPassRates(run, 0.93);
   }
 }
 
@@ -133,18 +133,11 @@ TEST(RobustnessFull, DISABLED_OtherDrawsOfTheFamily) {
 // MPC predict through it), unstated and learnt (the shipped estimator), and unstated with the
 // learning off (the loop only tolerates it).
 FamilyRun RunUnstated(bool learn) {
-  FamilyRun run;
-  run.family = LoadPlantFamily(kSource + "/config/plants/family.yaml", -1);
-  for (FamilyPlant& p : run.family.plants) p.emulator.command_delay_ticks += 2;
   RobustnessOptions o;
-  o.rig_config = kSource + "/config/rig.yaml";
-  o.scenarios = ScenarioFiles(o.rig_config, "test", true);
+  o.unstated_delay_ticks = 2;
   o.controllers = {"mpc"};
-  o.jobs = 2;
   if (!learn) o.overrides.push_back({"estimator.command_delay_std", "0"});
-  run.result = RunRobustness(run.family, o);
-  run.summary = Summarize(run.result);
-  return run;
+  return RunFamily(-1, 0, -1, o);
 }
 
 TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {

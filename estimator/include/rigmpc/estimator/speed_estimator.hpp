@@ -262,6 +262,9 @@ class SpeedEstimator {
   void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
   void ScaleFriction(double u1, double u2) noexcept;
   void WidenFriction(double innovation, double h_f, double innovation_var) noexcept;
+  // Motor 1's push along the motion at command u1 with the friction at size k (motor 2 off), net of
+  // the shaft's friction at speed w [motor-1 command V]. Leaves the friction at size k.
+  double PushAt(double k, double u1, double w) noexcept;
   // Takes this tick's innovation into the step detector (after the update) and, on a detection,
   // moves the state by the estimated step.
   void DetectStep(double innovation, double S, double s) noexcept;
