@@ -163,16 +163,22 @@ void GainPhase(const SinusoidFit& y, const SinusoidFit& r, double& gain_db, doub
 }
 
 RunMetrics ComputeMetrics(std::span<const TickRecord> records, const Scenario& sc, const MetricsOptions& o) {
-  std::vector<double> t, y, r, u1, u2;
+  std::vector<double> t, y, y_true, r, u1, u2;
+  bool truth = !records.empty();
   for (const TickRecord& rec : records) {
     if (rec.t >= sc.duration - kEps) break;  // the safe-stop ramp after the scenario
     t.push_back(rec.t);
     y.push_back(rec.y);
+    y_true.push_back(rec.y_true);
+    truth = truth && std::isfinite(rec.y_true);
     r.push_back(rec.r);
     u1.push_back(rec.u1);
     u2.push_back(rec.u2);
   }
   const std::vector<double> ys = Smooth(y, o.smoothing_ticks);
+  // The response whose peak is the overshoot: the plant's own speed where the emulator knows it,
+  // else the smoothed measurement (whose noise peaks then count too).
+  const std::vector<double> y_peak = truth ? Smooth(y_true, o.smoothing_ticks) : ys;
   // The next reference change after t (the scenario's end if none).
   auto next_reference_change = [&](double tt) {
     for (const Segment& seg : sc.reference.segments())
@@ -190,7 +196,7 @@ RunMetrics ComputeMetrics(std::span<const TickRecord> records, const Scenario& s
         s.to = e.to;
         const double tol = std::max(o.step_rel_tol * std::abs(e.to - e.from), o.abs_tol);
         s.settling_s = SettlingTime(t, ys, r, e.t, e.t_end, tol, o.settle_hold_s);
-        s.overshoot_pct = OvershootPct(t, ys, e.t, e.t_end, e.from, e.to);
+        s.overshoot_pct = OvershootPct(t, y_peak, e.t, e.t_end, e.from, e.to);
         s.bound_s = o.step_bound ? o.step_bound(e.from, e.to, sc.brake.Value(e.t), tol) : kNaN;
         s.settling_ratio = s.settling_s / s.bound_s;
         m.steps.push_back(s);

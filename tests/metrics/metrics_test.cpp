@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include "rigmpc/control/metrics.hpp"
@@ -205,6 +206,30 @@ TEST(Metrics, SmoothingIgnoresNoiseAndGaps) {
   EXPECT_NEAR(s[2], 2.0, 1e-12);
   EXPECT_NEAR(s[3], 7.0 / 3.0, 1e-12);
   EXPECT_THROW(Smooth(y, 2), std::invalid_argument);
+}
+
+TEST(Metrics, OvershootIsTheResponsesNotTheTachometersNoise) {
+  // A 2 -> 2.5 V step that the shaft takes without overshoot (first order, tau 20 ms), read through a
+  // tachometer with twice the calibrated noise (0.02 V). The smoothed measurement's noise alone
+  // peaks past the reference by about 2.5 of its 0.009 V std in the 1.5 s window; the emulator's
+  // own speed, where a run has it, has no such peaks.
+  const Scenario sc = ScenarioFrom("duration: 2.0\nreference:\n  - {t: 0.0, hold: 2.0}\n  - {t: 0.5, hold: 2.5}\n");
+  const auto truth = [](double t) { return t < 0.5 ? 2.0 : 2.5 - 0.5 * std::exp(-(t - 0.5) / 0.02); };
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  auto recs = Records(sc, truth, [](double) { return 0.0; }, [](double) { return 0.0; });
+  for (TickRecord& rec : recs) rec.y += noise(rng);
+  const MetricsOptions o;
+  const double measured_v = ComputeMetrics(recs, sc, o).steps.at(0).overshoot_pct / 100.0 * 0.5;
+  EXPECT_GT(measured_v, 0.015);  // noise read as overshoot (the bound is 0.025 V)
+  for (TickRecord& rec : recs) rec.y_true = truth(rec.t);
+  EXPECT_LT(ComputeMetrics(recs, sc, o).steps.at(0).overshoot_pct, 1e-9);
+  // A real overshoot of the shaft still counts: a 0.04 V bump 50 ms wide, 8 % of the step, less
+  // what the 5-tick smoothing takes off its top.
+  for (TickRecord& rec : recs) rec.y_true += 0.04 * std::exp(-std::pow((rec.t - 0.7) / 0.025, 2));
+  const double bumped = ComputeMetrics(recs, sc, o).steps.at(0).overshoot_pct;
+  EXPECT_GT(bumped, 7.0);
+  EXPECT_LE(bumped, 8.0 + 1e-9);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // One row of the run log (docs/design.md, "Run log": t,r,y,y_hat,d_hat,u1,u2,brake,solve_us,...).
 
 #include <cstdint>
+#include <limits>
 
 namespace rigmpc {
 
@@ -16,7 +17,7 @@ struct TickRecord {
   double brake{};      // brake command written [V]
   double solve_us{};   // controller compute time [us]
   double late_us{};    // wake-up lateness of the tick [us]
-  double y_true{};     // the emulator's true speed when known, else NaN
+  double y_true{std::numeric_limits<double>::quiet_NaN()};  // the emulator's true speed when known, else NaN
   int qp_iter{};
   std::uint8_t qp_status{};
   std::uint8_t control_status{};
