@@ -31,6 +31,7 @@ void Validate(const EstimatorConfig& c) {
   Require(c.region_blend >= 0 && c.region_blend <= 1.0, "region_blend must be in [0, 1]");
   Require(c.input_uncertainty_std >= 0 && c.input_uncertainty_std <= 5.0, "input_uncertainty_std must be in [0, 5]");
   Require(c.friction_structure_std >= 0 && c.friction_structure_std <= 1.0, "friction_structure_std must be in [0, 1]");
+  Require(c.friction_size_std >= 0 && c.friction_size_std <= 1.0, "friction_size_std must be in [0, 1]");
   Require(c.friction_structure_process_std >= 0 && c.friction_structure_process_std <= 0.1,
           "friction_structure_process_std must be in [0, 0.1]");
   Require(c.change_threshold >= 0 && c.change_threshold <= 1000.0, "change_threshold must be in [0, 1000]");
@@ -205,25 +206,65 @@ void SpeedEstimator::WidenFriction(double innovation, double h_f, double innovat
   if (!cfg_.learn_friction_size || !(unit > 0.0) || h_f == 0.0 || !delay_learnt ||
       turn_run_ < kSettledReversalTicks)
     return;
-  // Below the config's size the pushes along the motion have the say (ScaleFriction).
+  // From below the config's size (where the pushes along the motion put it: ScaleFriction,
+  // LearnFirstPush) only up.
   const double k0 = friction_.friction_scale();
-  if (k0 < 1.0) return;
   const double h = -h_f / k0;
   const double gain = friction_width_var_ * h / (h * h * friction_width_var_ + innovation_var);
   // At most as wide as leaves motor 1 a push past its band within its command limit.
   const double widest = std::min(FrictionModel::kMaxFrictionScale, kWidthHeadroom * u_hi_[0] / unit);
-  const double k1 = std::clamp(k0 + gain * innovation, 1.0, std::max(widest, 1.0));
+  const double k1 = std::clamp(k0 + gain * innovation, std::min(k0, 1.0), std::max(widest, 1.0));
   if (k1 == k0) return;
   friction_width_var_ = std::max(friction_width_var_ - gain * h * friction_width_var_, 0.0);
+  ResizeFrictionKeepingThePush(k1, last_push_u1_);
+}
+
+// d gives up what the friction at size k1 takes off motor 1's push at command u along the motion
+// (with none, off a push past the band), so that the move changes no prediction of that push.
+void SpeedEstimator::ResizeFrictionKeepingThePush(double k1, double u) noexcept {
+  const double k0 = friction_.friction_scale();
   const double w = x_(kW);
   const double sign = w > 0.0 ? 1.0 : -1.0;
-  if (last_push_u1_ * sign > 0.0) {
-    const double p0 = PushAt(k0, last_push_u1_, w);
-    x_(kD) -= PushAt(k1, last_push_u1_, w) - p0;
+  if (u * sign > 0.0) {
+    const double p0 = PushAt(k0, u, w);
+    x_(kD) -= PushAt(k1, u, w) - p0;
   } else {
     friction_.set_friction_scale(k1);
-    x_(kD) += (k1 - k0) * unit * sign;
+    x_(kD) += (k1 - k0) * friction_.shaft_friction() * sign;
   }
+}
+
+// The first pushes of a run. Until the shaft first turns nothing has shown the friction's size, and
+// the config's may be 30 % off the rig's: what a motor-1 push along the motion delivers is uncertain
+// by that part of the dead zone (friction_size_std of it). d's random walk takes a tenth of a second
+// to learn that, while the first approach lands past the reference. A scalar filter on the offset,
+// its variance from that spread down to (twice) d's std, moves the friction's size by what it
+// learns below the config's (a smaller friction; a larger one stays with d, as everywhere). Only on
+// ticks where motor 1 alone pushes along the motion and the speed holds, before the first reversal
+// (after it d carries the other way's friction error) and within a settled motion's time of the
+// first turn, and not at the largest unstated delay.
+void SpeedEstimator::LearnFirstPush(double innovation, double innovation_var) noexcept {
+  const double h = first_push_regressor_;
+  if (h == 0.0) return;
+  if (first_push_var_ <= kFrictionSizeSigmas * kFrictionSizeSigmas * P_(kD, kD)) {
+    first_push_var_ = 0.0;  // no more uncertain than d: the filter's work is done
+    return;
+  }
+  // The innovation also carries the noise as measured, and what the delay's uncertainty leaves in
+  // the effect of the last command change.
+  const double delay_error = unstated_delay_regressor_ * std::sqrt(unstated_delay_var_);
+  const double var = std::max(innovation_var, innovation_var_) + delay_error * delay_error;
+  const double gain = first_push_var_ * h / (h * h * first_push_var_ + var);
+  // The model's size moves by the offset's lower bound (its estimate less one std), where that
+  // makes the friction smaller than the config's.
+  const double a0 = std::max(first_push_ - std::sqrt(first_push_var_), 0.0);
+  first_push_ += gain * innovation;
+  first_push_var_ = std::max(first_push_var_ - gain * h * first_push_var_, 0.0);
+  const double a1 = std::max(first_push_ - std::sqrt(first_push_var_), 0.0);
+  const double unit = friction_.shaft_friction();
+  double k1 = friction_.friction_scale() - (a1 - a0) / unit;
+  if (std::abs(k1 - 1.0) < 1e-9) k1 = 1.0;  // back at the config's size exactly, where WidenFriction starts
+  friction_.set_friction_scale(k1);
 }
 
 double SpeedEstimator::PushAt(double k, double u1, double w) noexcept {
@@ -409,6 +450,12 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   shaft_fraction_var_ = cfg_.friction_structure_std * cfg_.friction_structure_std;
   shaft_fraction_regressor_ = 0.0;
   friction_width_var_ = kFrictionWidthStd * kFrictionWidthStd;
+  first_push_var_ = std::pow(cfg_.friction_size_std * friction_.shaft_friction(), 2);
+  first_push_regressor_ = 0.0;
+  first_push_ = 0.0;
+  first_turn_sign_ = 0.0;
+  reversed_ = false;
+  turning_ticks_ = 0;
   last_push_u1_ = 0.0;
   turn_run_ = 0;
   turn_sign_ = 0.0;
@@ -463,6 +510,11 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const double turn_sign = turning ? (x_(kW) > 0.0 ? 1.0 : -1.0) : 0.0;
   turn_run_ = turning && turn_sign == turn_sign_ ? std::min(turn_run_ + 1, kSettledReversalTicks) : 0;
   turn_sign_ = turn_sign;
+  if (turning && first_turn_sign_ == 0.0) first_turn_sign_ = turn_sign;
+  if (turning && turn_sign != first_turn_sign_ && !reversed_) reversed_ = true;
+  if (turning) ++turning_ticks_;
+  // The first pushes are over at the first reversal, or a settled motion's time after the first turn.
+  if (reversed_ || turning_ticks_ > kSettledMotionTicks) first_push_var_ = 0.0;
   const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);
   unstated_delay_regressor_ = 0.0;
   if (cfg_.command_delay_std > 0) {
@@ -484,6 +536,16 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
       shaft_fraction_regressor_ = Bu(kW, 0) * (per_f(0, u1) - friction_.MotionFrictionPerShaftFraction(x_(kW))) +
                                   Bu(kW, 1) * per_f(1, u2);
     }
+  }
+  first_push_regressor_ = 0.0;
+  if (cfg_.friction_model && cfg_.learn_friction_size && first_push_var_ > 0.0) {
+    // Motor 1 alone pushing along the motion, holding the speed, before the first reversal.
+    const bool pushing = u2 == 0.0 && friction_.DriveEffective(0, u1) * x_(kW) > 0.0;
+    // Nor at the largest unstated delay the learnt one: the plant's may be larger still.
+    const bool delay_in_range = unstated_delay_ < kMaxUnstatedDelayTicks - kLearntDelayStd;
+    if (!uncertain_now_ && turning && !reversed_ && pushing && delay_in_range &&
+        std::abs(predicted_change_) <= kSteadyChange)
+      first_push_regressor_ = A(kW, kD) * (x_(kW) > 0.0 ? 1.0 : -1.0);
   }
   x_ = x_pred;
   P_ = P_pred;
@@ -574,6 +636,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     consecutive_bad_ = 0;
     reject_run_ = 0;
     LearnShaftFraction(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
+    LearnFirstPush(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
     // A shaft that stiction holds does not answer a command change: no delay to learn from it.
     if (rest_run_ < 2) LearnUnstatedDelay(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
   }
@@ -630,7 +693,8 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
-               "friction_structure_process_std", "learn_friction_size", "change_threshold", "change_window",
+               "friction_structure_process_std", "learn_friction_size", "friction_size_std", "change_threshold",
+               "change_window",
                "command_delay_std", "command_delay_process_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
@@ -662,6 +726,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   c.friction_structure_process_std =
       ReadInRange(n, "friction_structure_process_std", 0.0, 0.1, c.friction_structure_process_std);
   if (const auto f = n.Optional("learn_friction_size")) c.learn_friction_size = f->AsBool();
+  c.friction_size_std = ReadInRange(n, "friction_size_std", 0.0, 1.0, c.friction_size_std);
   c.change_threshold = ReadInRange(n, "change_threshold", 0.0, 1000.0, c.change_threshold);
   if (const auto f = n.Optional("change_window")) {
     const long v = f->AsInt();

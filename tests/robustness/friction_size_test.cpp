@@ -167,5 +167,59 @@ TEST(FrictionSize, TheConfigsFrictionOrMoreKeepsTheConfigsSize) {
       EXPECT_GT(LeastSize(plant, scenario), 0.97) << plant << " " << scenario;
 }
 
+// sample:6: 0.77 x the config's friction, all on the shaft, a tick of delay, noise x1.65. The first
+// pushes of the run (holding +2 V), learning the size from the innovation itself
+// (estimator.friction_size_std), have it when the shaft first turns the other way: the step from
+// rest to -2 V lands within 2 %, where d alone has not learnt it by then.
+TEST(FrictionSize, TheFirstPushesOfARunLearnASmallerFrictionBeforeTheApproachLands) {
+  const std::string scenario = "steps_small.yaml";
+  double least = 1.0;
+  const auto on = testing::RunFamilyPlant("sample:6", scenario, 0, {"estimator.friction_size_std=0.2"},
+                                          [&](const ControlInput& in) { least = std::min(least, in.friction_scale); });
+  const auto off = testing::RunFamilyPlant("sample:6", scenario);
+  ASSERT_TRUE(on && off);
+  EXPECT_NEAR(on->knobs.at("friction"), 0.77, 0.005);
+  const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
+  MetricsOptions mo;
+  mo.ts = 0.005;
+  const RunMetrics m_on = ComputeMetrics(on->run.records, sc, mo), m_off = ComputeMetrics(off->run.records, sc, mo);
+  // The steps from rest: 0 -> 2 V, and 0 -> -2 V, the first motion of that direction.
+  for (const std::size_t i : {std::size_t{0}, std::size_t{4}}) {
+    const StepMetric& a = m_on.steps.at(i);
+    const StepMetric& b = m_off.steps.at(i);
+    std::printf("sample:6 %+.0f -> %+.0f V: overshoot %.1f %% with the first pushes, %.1f %% without; least size %.2f\n",
+                a.from, a.to, a.overshoot_pct, b.overshoot_pct, least);
+    EXPECT_LE(a.overshoot_pct, b.overshoot_pct + 0.2);
+  }
+  EXPECT_LE(m_on.steps.at(4).overshoot_pct, 2.0);
+  EXPECT_GT(m_off.steps.at(4).overshoot_pct, 2.0);
+  EXPECT_LT(least, 0.9);
+}
+
+// seed 2 sample:43: 0.77 x the friction, per drive. Its stronger drive reads as less friction still
+// (d aids every push by the gain's error), and the size falls below the plant's; the braking
+// ticks, weaker than that size allows, take it back up (from below the config's size as from it),
+// and the 4 Hz sine around 3 V keeps its phase (-10.1 deg with the width learnt from 1 up only).
+TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
+  SizeRange range;
+  double last = NAN;
+  const auto r = testing::RunFamilyPlant("sample:43", "sine_4hz_pos3.yaml", 0, {}, [&](const ControlInput& in) {
+    range.least = std::min(range.least, in.friction_scale);
+    last = in.friction_scale;
+  }, 2);
+  ASSERT_TRUE(r);
+  EXPECT_NEAR(r->knobs.at("friction"), 0.77, 0.005);
+  const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/sine_4hz_pos3.yaml");
+  MetricsOptions mo;
+  mo.ts = 0.005;
+  const RunMetrics m = ComputeMetrics(r->run.records, sc, mo);
+  ASSERT_EQ(m.sines.size(), 1u);
+  std::printf("seed 2 sample:43 sine_4hz_pos3: size least %.2f, last %.2f; 4 Hz %.2f dB %.1f deg\n", range.least, last,
+              m.sines[0].gain_db, m.sines[0].phase_deg);
+  EXPECT_GT(last, range.least + 0.05);
+  EXPECT_LT(std::abs(m.sines[0].phase_deg), 6.0);
+  EXPECT_LT(std::abs(m.sines[0].gain_db), 1.0);
+}
+
 }  // namespace
 }  // namespace rigmpc

@@ -49,7 +49,10 @@
 // does, and is told apart only on the braking ticks, where a wider dead band per drive brakes
 // weaker and a brake stronger: the part of the structure's correction there that would take f
 // below 0 widens k above 1 (its own scalar filter, with d giving back what the wider band takes off
-// the last push), once the command delay is learnt. The controller reads it (friction_scale()).
+// the last push), once the command delay is learnt, from wherever k is. The first pushes of a run
+// along the motion learn a smaller k from the innovation itself (friction_size_std; d's random walk
+// is slower than the first approach): by the part of their offset beyond one std of it, until that
+// std is down to twice d's or the shaft first reverses. The controller reads it (friction_scale()).
 //
 // Outliers: a sample is rejected only when it is far from the prediction (outlier_sigmas innovation
 // std) and also jumps from the last accepted sample by more than the predicted change allows: a
@@ -127,6 +130,9 @@ struct EstimatorConfig {
   // The friction's size: a d that aids the motion is read as less friction, a braking weaker than
   // the dead bands allow as a wider one (with the structure and the delay learnt).
   bool learn_friction_size{true};
+  // ... and the first pushes of a run, before d has learnt anything, learn a smaller one at once:
+  // the std of the friction's size at Reset (of the config's) that they start from; 0: not.
+  double friction_size_std{0.0};
   // Step detection (a step of d, e.g. a brake): the generalized likelihood ratio of a step of d in
   // the last change_window ticks' tachometer innovations, in units of the innovation variance
   // (measured online in the quiet ticks, at least the design's). Past change_threshold the state
@@ -262,6 +268,8 @@ class SpeedEstimator {
   void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
   void ScaleFriction(double u1, double u2) noexcept;
   void WidenFriction(double innovation, double h_f, double innovation_var) noexcept;
+  void LearnFirstPush(double innovation, double innovation_var) noexcept;
+  void ResizeFrictionKeepingThePush(double k1, double u) noexcept;
   // Motor 1's push along the motion at command u1 with the friction at size k (motor 2 off), net of
   // the shaft's friction at speed w [motor-1 command V]. Leaves the friction at size k.
   double PushAt(double k, double u1, double w) noexcept;
@@ -328,6 +336,14 @@ class SpeedEstimator {
   int turn_run_{0};  // consecutive ticks turning (|w^| >= 0.2 V) one way, whatever the regime
   double turn_sign_{0.0};
   double shaft_fraction_regressor_{0.0};  // d x_pred(w) / d f of the last prediction; 0 when not braking
+  // The first pushes' offset (LearnFirstPush): its variance (0 once done), its estimate, and
+  // d x_pred(w) / d offset of the last prediction (0: no such push).
+  double first_push_var_{0.0};
+  double first_push_{0.0};  // the offset learnt, along the motion [motor-1 command V]
+  double first_push_regressor_{0.0};
+  double first_turn_sign_{0.0};  // the way the shaft first turned since Reset (0: not yet)
+  bool reversed_{false};         // it has turned the other way since
+  int turning_ticks_{0};         // ticks turning since Reset
   double last_y_{std::numeric_limits<double>::quiet_NaN()};  // the last accepted tachometer sample
   double last_y_w_{};   // the speed estimate after that sample
   int n_{2};                        // states in use: 2 ([w, d]) or 3
