@@ -142,7 +142,8 @@ nlohmann::json ReportJson(const PlantFamily& family, const RobustnessResult& res
   for (const FamilyPlant& p : family.plants) plants.push_back({{"name", p.name}, {"description", p.description}, {"params", p.knobs}});
   for (const RobustnessRun& r : result.runs)
     runs.push_back({{"plant", family.plants[r.plant].name}, {"controller", r.controller}, {"scenario", r.scenario},
-                    {"metrics", MetricsJson(r.metrics)}, {"stop", ToString(r.stop)}});
+                    {"metrics", MetricsJson(r.metrics)}, {"stop", ToString(r.stop)},
+                    {"disturbance_changes", r.disturbance_changes}});
   for (const RobustnessVerdict& v : result.verdicts) {
     nlohmann::json m = nlohmann::json::object();
     for (const auto& [k, x] : v.metrics) m[k] = Num(x);

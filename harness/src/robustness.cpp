@@ -162,6 +162,7 @@ RobustnessResult RunRobustness(const PlantFamily& family_in, const RobustnessOpt
         out.scenario = sc.name;
         out.metrics = ComputeMetrics(run.records, sc, mo);
         out.stop = run.loop.reason;
+        out.disturbance_changes = run.disturbance_changes;
         if (options.ticks_done) options.ticks_done->fetch_add(sc.Ticks(setup.plant.ts));
       }
     } catch (...) {

@@ -51,6 +51,7 @@ struct RobustnessRun {
   std::string scenario;
   RunMetrics metrics;
   StopReason stop{StopReason::kScenarioEnd};
+  long disturbance_changes{0};  // steps of d the estimator's step detector took (brakes, or false ones)
 };
 
 /// The names of RobustnessVerdict::metrics and ::pass, in report order.
