@@ -512,7 +512,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   turn_sign_ = turn_sign;
   if (turning && first_turn_sign_ == 0.0) first_turn_sign_ = turn_sign;
   if (turning && turn_sign != first_turn_sign_ && !reversed_) reversed_ = true;
-  if (turning) ++turning_ticks_;
+  if (turning && turning_ticks_ <= kSettledMotionTicks) ++turning_ticks_;
   // The first pushes are over at the first reversal, or a settled motion's time after the first turn.
   if (reversed_ || turning_ticks_ > kSettledMotionTicks) first_push_var_ = 0.0;
   const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);

@@ -32,6 +32,7 @@ TEST(EstimatorConfig, ShippedConfigParsesAndMatchesTheDefaults) {
   EXPECT_EQ(c.fault_after_rejections, d.fault_after_rejections);
   EXPECT_EQ(c.gain, d.gain);
   EXPECT_EQ(c.region_blend, d.region_blend);
+  EXPECT_EQ(c.friction_size_std, d.friction_size_std);
   EXPECT_EQ(c.position.enabled, d.position.enabled);
   EXPECT_EQ(c.position.counts_per_volt_second, d.position.counts_per_volt_second);
   EXPECT_EQ(c.position.signs, d.position.signs);
@@ -94,6 +95,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"  initial_disturbance_std: -1\n", "2:28: estimator.initial_disturbance_std", "must be > 0"},
         BadCase{"  region_blend: -0.1\n", "2:17: estimator.region_blend", "must be in [0, 1]"},
         BadCase{"  region_blend: 2\n", "2:17: estimator.region_blend", "must be in [0, 1]"},
+        BadCase{"  friction_size_std: 1.5\n", "2:22: estimator.friction_size_std", "must be in [0, 1]"},
+        BadCase{"  friction_size_std: -0.1\n", "2:22: estimator.friction_size_std", "must be in [0, 1]"},
         BadCase{"  measurment_std: 0.01\n", "2:3: estimator.measurment_std", "unknown key"},
         BadCase{"  position: 3\n", "2:13: estimator.position", "expected a map"},
         BadCase{"  position:\n    enabled: maybe\n", "3:14: estimator.position.enabled", "expected true or false"},
@@ -112,6 +115,9 @@ TEST(EstimatorConfig, ConstructorRejectsBadValuesToo) {
   EXPECT_THROW(SpeedEstimator(plant, c), std::invalid_argument);
   c = EstimatorConfig{};
   c.position.signs = {1.0, 0.0};
+  EXPECT_THROW(SpeedEstimator(plant, c), std::invalid_argument);
+  c = EstimatorConfig{};
+  c.friction_size_std = std::nan("");
   EXPECT_THROW(SpeedEstimator(plant, c), std::invalid_argument);
 }
 
