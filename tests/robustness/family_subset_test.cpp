@@ -89,6 +89,20 @@ TEST(RobustnessSubset, TheMpcHoldsTheCalibratedEmulatorsRequirements) {
   }
 }
 
+// Each run counts the steps of d its step detector took: on the calibrated emulator the MPC's takes
+// each of brake_steps' six brake steps once, and none in a scenario without a brake.
+TEST(RobustnessSubset, EachRunCountsTheStepsOfDTaken) {
+  const FamilyRun& run = Subset();
+  int seen = 0;
+  for (const RobustnessRun& r : run.result.runs) {
+    if (run.family.plants[r.plant].name != "corner:calibrated" || r.controller != "mpc") continue;
+    ++seen;
+    if (r.scenario == "brake_steps") EXPECT_EQ(r.disturbance_changes, 6);
+    else if (r.scenario != "brake_profiles") EXPECT_EQ(r.disturbance_changes, 0) << r.scenario;
+  }
+  EXPECT_EQ(seen, static_cast<int>(run.result.scenarios.size()));
+}
+
 // The rig the shipped config limit-cycled on (friction once on the shaft, stronger drives, back-EMF
 // fading early) and the other structural corners: the estimator learns where the friction acts.
 TEST(RobustnessSubset, TheMpcHoldsEveryRequirementOnTheFrictionCorners) {
