@@ -97,8 +97,11 @@ TEST(RobustnessSubset, EachRunCountsTheStepsOfDTaken) {
   for (const RobustnessRun& r : run.result.runs) {
     if (run.family.plants[r.plant].name != "corner:calibrated" || r.controller != "mpc") continue;
     ++seen;
-    if (r.scenario == "brake_steps") EXPECT_EQ(r.disturbance_changes, 6);
-    else if (r.scenario != "brake_profiles") EXPECT_EQ(r.disturbance_changes, 0) << r.scenario;
+    if (r.scenario == "brake_steps") {
+      EXPECT_EQ(r.disturbance_changes, 6);
+    } else if (r.scenario != "brake_profiles") {
+      EXPECT_EQ(r.disturbance_changes, 0) << r.scenario;
+    }
   }
   EXPECT_EQ(seen, static_cast<int>(run.result.scenarios.size()));
 }
