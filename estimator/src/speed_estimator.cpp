@@ -216,21 +216,14 @@ void SpeedEstimator::WidenFriction(double innovation, double h_f, double innovat
   const double k1 = std::clamp(k0 + gain * innovation, std::min(k0, 1.0), std::max(widest, 1.0));
   if (k1 == k0) return;
   friction_width_var_ = std::max(friction_width_var_ - gain * h * friction_width_var_, 0.0);
-  ResizeFrictionKeepingThePush(k1, last_push_u1_);
-}
-
-// d gives up what the friction at size k1 takes off motor 1's push at command u along the motion
-// (with none, off a push past the band), so that the move changes no prediction of that push.
-void SpeedEstimator::ResizeFrictionKeepingThePush(double k1, double u) noexcept {
-  const double k0 = friction_.friction_scale();
   const double w = x_(kW);
   const double sign = w > 0.0 ? 1.0 : -1.0;
-  if (u * sign > 0.0) {
-    const double p0 = PushAt(k0, u, w);
-    x_(kD) -= PushAt(k1, u, w) - p0;
+  if (last_push_u1_ * sign > 0.0) {
+    const double p0 = PushAt(k0, last_push_u1_, w);
+    x_(kD) -= PushAt(k1, last_push_u1_, w) - p0;
   } else {
     friction_.set_friction_scale(k1);
-    x_(kD) += (k1 - k0) * friction_.shaft_friction() * sign;
+    x_(kD) += (k1 - k0) * unit * sign;
   }
 }
 
@@ -263,8 +256,14 @@ void SpeedEstimator::LearnFirstPush(double innovation, double innovation_var) no
   const double a1 = std::max(first_push_ - std::sqrt(first_push_var_), 0.0);
   const double unit = friction_.shaft_friction();
   double k1 = friction_.friction_scale() - (a1 - a0) / unit;
-  if (std::abs(k1 - 1.0) < 1e-9) k1 = 1.0;  // back at the config's size exactly, where WidenFriction starts
+  // Back at the config's size exactly: a rounding above it would count as a wider friction
+  // (LearnShaftFraction).
+  if (std::abs(k1 - 1.0) < 1e-9) k1 = 1.0;
   friction_.set_friction_scale(k1);
+}
+
+bool SpeedEstimator::PushesAlong(double u1, double u2, double w) const noexcept {
+  return u2 == 0.0 && friction_.DriveEffective(0, u1) * w > 0.0;
 }
 
 double SpeedEstimator::PushAt(double k, double u1, double w) noexcept {
@@ -284,7 +283,7 @@ void SpeedEstimator::ScaleFriction(double u1, double u2) noexcept {
   const double sign = w > 0.0 ? 1.0 : -1.0;
   motion_run_ = sign == motion_sign_ ? motion_run_ + 1 : 1;
   motion_sign_ = sign;
-  const bool pushing = u2 == 0.0 && friction_.DriveEffective(0, u1) * w > 0.0;
+  const bool pushing = PushesAlong(u1, u2, w);
   if (pushing) last_push_u1_ = u1;
   if (!pushing || motion_run_ < kSettledMotionTicks || std::abs(predicted_change_) > kSteadyChange) return;
   // Only what is beyond d's noise (twice its std) moves, either way: the config's friction stays
@@ -454,7 +453,6 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   first_push_regressor_ = 0.0;
   first_push_ = 0.0;
   first_turn_sign_ = 0.0;
-  reversed_ = false;
   turning_ticks_ = 0;
   last_push_u1_ = 0.0;
   turn_run_ = 0;
@@ -511,10 +509,9 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   turn_run_ = turning && turn_sign == turn_sign_ ? std::min(turn_run_ + 1, kSettledReversalTicks) : 0;
   turn_sign_ = turn_sign;
   if (turning && first_turn_sign_ == 0.0) first_turn_sign_ = turn_sign;
-  if (turning && turn_sign != first_turn_sign_ && !reversed_) reversed_ = true;
   if (turning && turning_ticks_ <= kSettledMotionTicks) ++turning_ticks_;
   // The first pushes are over at the first reversal, or a settled motion's time after the first turn.
-  if (reversed_ || turning_ticks_ > kSettledMotionTicks) first_push_var_ = 0.0;
+  if ((turning && turn_sign != first_turn_sign_) || turning_ticks_ > kSettledMotionTicks) first_push_var_ = 0.0;
   const Mat3 P_pred = A * P_ * A.transpose() + (uncertain_now_ ? W_uncertain_ : W_);
   unstated_delay_regressor_ = 0.0;
   if (cfg_.command_delay_std > 0) {
@@ -539,11 +536,10 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   }
   first_push_regressor_ = 0.0;
   if (cfg_.friction_model && cfg_.learn_friction_size && first_push_var_ > 0.0) {
-    // Motor 1 alone pushing along the motion, holding the speed, before the first reversal.
-    const bool pushing = u2 == 0.0 && friction_.DriveEffective(0, u1) * x_(kW) > 0.0;
-    // Nor at the largest unstated delay the learnt one: the plant's may be larger still.
+    // Motor 1 alone pushing along the motion, holding the speed; not at the largest unstated
+    // delay the learnt one: the plant's may be larger still.
     const bool delay_in_range = unstated_delay_ < kMaxUnstatedDelayTicks - kLearntDelayStd;
-    if (!uncertain_now_ && turning && !reversed_ && pushing && delay_in_range &&
+    if (!uncertain_now_ && turning && PushesAlong(u1, u2, x_(kW)) && delay_in_range &&
         std::abs(predicted_change_) <= kSteadyChange)
       first_push_regressor_ = A(kW, kD) * (x_(kW) > 0.0 ? 1.0 : -1.0);
   }

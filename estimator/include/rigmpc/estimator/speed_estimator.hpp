@@ -269,7 +269,8 @@ class SpeedEstimator {
   void ScaleFriction(double u1, double u2) noexcept;
   void WidenFriction(double innovation, double h_f, double innovation_var) noexcept;
   void LearnFirstPush(double innovation, double innovation_var) noexcept;
-  void ResizeFrictionKeepingThePush(double k1, double u) noexcept;
+  // Motor 1 alone pushes along the motion w (past its band).
+  bool PushesAlong(double u1, double u2, double w) const noexcept;
   // Motor 1's push along the motion at command u1 with the friction at size k (motor 2 off), net of
   // the shaft's friction at speed w [motor-1 command V]. Leaves the friction at size k.
   double PushAt(double k, double u1, double w) noexcept;
@@ -342,7 +343,6 @@ class SpeedEstimator {
   double first_push_{0.0};  // the offset learnt, along the motion [motor-1 command V]
   double first_push_regressor_{0.0};
   double first_turn_sign_{0.0};  // the way the shaft first turned since Reset (0: not yet)
-  bool reversed_{false};         // it has turned the other way since
   int turning_ticks_{0};         // ticks turning since Reset
   double last_y_{std::numeric_limits<double>::quiet_NaN()};  // the last accepted tachometer sample
   double last_y_w_{};   // the speed estimate after that sample
