@@ -162,6 +162,14 @@ bool SpeedEstimator::CommandStepped(double u1, double u2) const noexcept {
          e * std::abs(u2 - last_applied_[1]) > cfg_.input_uncertainty_std;
 }
 
+double SpeedEstimator::LateChangeVariance() const noexcept {
+  if (!cfg_.late_change_update || !(cfg_.command_delay_std > 0)) return 0.0;
+  const double sd = std::sqrt(unstated_delay_var_);
+  if (sd <= kLearntDelayStd) return 0.0;
+  const double e = std::max(0.5, sd);
+  return unstated_delay_regressor_ * unstated_delay_regressor_ * e * e;
+}
+
 // A drive pushes against the rotation (outside the band where the rotation's sign is not known).
 bool SpeedEstimator::Braking(double u1, double u2, double w) const noexcept {
   constexpr double kRotationBand = 3.0 * FrictionModel::kMotionSignBand;  // [V]
@@ -639,8 +647,10 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   last_quiet_ = have[0] && use[0] && std::abs(z(0) - x_pred(kW)) <= kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
 
   // 4. Measurement update: the steady-state gain when every channel passed, else the exact
-  //    sequential update of the channels that did (also the time-varying filter).
-  if (all && cfg_.gain == KalmanGainMode::kSteadyState) {
+  //    sequential update of the channels that did (also the time-varying filter and a late change).
+  const double late_var = LateChangeVariance();
+  const bool late_change = rest_run_ < 2 && late_var > kLateChangeShare * W_uncertain_(kW, kW);
+  if (all && cfg_.gain == KalmanGainMode::kSteadyState && !late_change) {
     Vec3 nu = Vec3::Zero();
     for (int j = 0; j < channels; ++j) nu(j) = z(j) - x_pred(rows[j]);
     Vec3 dx = (s * pos.L + (1.0 - s) * neg.L) * nu;
@@ -669,6 +679,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     return event;
   }
   innovations_held_ = quiet_run_ = motion_run_ = 0;  // a gap: the step detector starts again
+  if (late_change) P_(kW, kW) += late_var;
   for (int j = 0; j < channels; ++j) {
     if (!use[static_cast<std::size_t>(j)]) continue;
     const Vec3 PC = P_.col(rows[j]);
@@ -689,7 +700,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
-               "friction_structure_process_std", "learn_friction_size", "friction_size_std", "change_threshold",
+               "friction_structure_process_std", "learn_friction_size", "friction_size_std", "late_change_update", "change_threshold",
                "change_window",
                "command_delay_std", "command_delay_process_std", "position"});
   EstimatorConfig c;
@@ -723,6 +734,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
       ReadInRange(n, "friction_structure_process_std", 0.0, 0.1, c.friction_structure_process_std);
   if (const auto f = n.Optional("learn_friction_size")) c.learn_friction_size = f->AsBool();
   c.friction_size_std = ReadInRange(n, "friction_size_std", 0.0, 1.0, c.friction_size_std);
+  if (const auto f = n.Optional("late_change_update")) c.late_change_update = f->AsBool();
   c.change_threshold = ReadInRange(n, "change_threshold", 0.0, 1000.0, c.change_threshold);
   if (const auto f = n.Optional("change_window")) {
     const long v = f->AsInt();

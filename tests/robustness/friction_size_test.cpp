@@ -221,5 +221,39 @@ TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
   EXPECT_LT(std::abs(m.sines[0].gain_db), 1.0);
 }
 
+// sample:49: 0.81 x the config's friction, all on the shaft, one tick of delay the config does not
+// state. The first approach of the run (0 -> 1 V) brakes and pushes at the limits before the delay
+// is learnt, and each 2.5 V command step reaches the shaft a tick after the model applies it. With
+// estimator.late_change_update that effect goes into the speed's variance on the tick of the change:
+// d stays near zero and the speed estimate near the tachometer, where without it d takes -0.4 V
+// within 30 ms and the speed overshoots the target by over 10 % (5 % with it).
+TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
+  const std::string scenario = "steps_from_rest.yaml";
+  const auto measure = [&](const std::vector<std::string>& set) {
+    double least_d = 0.0, worst_gap = 0.0;
+    const auto run = testing::RunFamilyPlant("sample:49", scenario, 0, set, [&](const ControlInput& in) {
+      if (in.t < 0.2 || in.t > 0.5) return;  // the first approach, to 1 V at 0.2 s
+      least_d = std::min(least_d, in.d_hat);
+      worst_gap = std::max(worst_gap, std::abs(in.y - in.y_hat));
+    });
+    EXPECT_TRUE(run);
+    const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
+    MetricsOptions mo;
+    mo.ts = 0.005;
+    const double overshoot = ComputeMetrics(run->run.records, sc, mo).steps.at(0).overshoot_pct;
+    std::printf("sample:49 0 -> 1 V%s: least d %.3f V, largest |y - y_hat| %.3f V, overshoot %.1f %%\n",
+                set.empty() ? "" : " (late_change_update)", least_d, worst_gap, overshoot);
+    EXPECT_NEAR(run->knobs.at("command_delay_ticks"), 1.0, 1e-9);
+    return std::array<double, 3>{least_d, worst_gap, overshoot};
+  };
+  const auto off = measure({});
+  const auto on = measure({"estimator.late_change_update=true"});
+  EXPECT_LT(off[0], -0.3);
+  EXPECT_GT(on[0], -0.05);
+  EXPECT_LT(on[1], 0.5 * off[1]);
+  EXPECT_GT(off[2], 10.0);
+  EXPECT_LT(on[2], 0.5 * off[2]);  // what is left is the first approach ringing through the delay
+}
+
 }  // namespace
 }  // namespace rigmpc

@@ -29,6 +29,13 @@
 // correction that takes d back towards zero moves d by the certain gain's step (up to zero): a
 // brake released while the drives are saturated is unlearned at once instead of at the slow rate.
 //
+// A command change applied a fraction of a tick early or late (the unstated delay off by e) moves
+// the speed by e times the change's effect: on a tick where that is at least half the uncertain
+// input's std, the filter takes (late_change_update) the exact update with it in the speed's
+// variance, e half a tick until the delay is learnt (its estimate then comes from the very
+// transient and can be off by more than its std). The speed then follows the tachometer, and d does not learn the error of a command step
+// taken a tick late (on a plant one tick later than stated, 2.5 V of braking: 0.4 V of d).
+//
 // At rest (two samples in a row inside FrictionModel::kMotionSignBand) stiction holds the shaft
 // against any torque below breakaway; the model knows no stiction, d is not observable and keeps
 // its value (steady-state gain), and no command delay is learnt.
@@ -133,6 +140,9 @@ struct EstimatorConfig {
   // ... and the first pushes of a run, before d has learnt anything, learn a smaller one at once:
   // the std of the friction's size at Reset (of the config's) that they start from; 0: not.
   double friction_size_std{0.0};
+  // Until the command delay is learnt, a command change's effect half a tick early or late goes
+  // into the speed's variance (the exact update on such a tick), not into d; false: not.
+  bool late_change_update{false};
   // Step detection (a step of d, e.g. a brake): the generalized likelihood ratio of a step of d in
   // the last change_window ticks' tachometer innovations, in units of the innovation variance
   // (measured online in the quiet ticks, at least the design's). Past change_threshold the state
@@ -263,6 +273,8 @@ class SpeedEstimator {
   // A drive at its limit, both drives pushing, or `stepped` (CommandStepped of this tick).
   bool InputUncertain(double u1, double u2, double v1, double v2, bool stepped) const noexcept;
   bool CommandStepped(double u1, double u2) const noexcept;
+  // The speed's variance from the delay's uncertainty in the last command change's effect.
+  double LateChangeVariance() const noexcept;
   bool Braking(double u1, double u2, double w) const noexcept;
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
   void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
@@ -330,6 +342,8 @@ class SpeedEstimator {
   // std at Reset the family's spread of friction, and the last push along the motion of motor 1.
   static constexpr double kFrictionWidthStd = 0.3;
   static constexpr double kLearntDelayStd = 0.1;  // the delay's std below which it counts as learnt [ticks]
+  // The share of the uncertain input's speed variance past which a late change takes the exact update.
+  static constexpr double kLateChangeShare = 0.25;
   static constexpr int kSettledReversalTicks = 20;  // ticks after a reversal before the friction widens
   static constexpr double kWidthHeadroom = 0.8;     // the widest dead band, of motor 1's command limit
   double friction_width_var_{0.0};
