@@ -384,7 +384,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     // The innovation of tick j after the onset is innovations_[n - 1 - j] (newest first).
     double S1 = 0.0;
     for (std::size_t j = 0; j < nu; ++j) S1 += g[j] * innovations_[nu - 1 - j];
-    const double llr = S1 * S1 / (S2 * innovation_var_);
+    const double llr = S1 * S1 / (S2 * innovation_var_ * innovation_colour_);
     if (llr > best) {
       best = llr;
       best_size = S1 / S2;
@@ -393,6 +393,13 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   }
   if (best < cfg_.change_threshold) {
     if (quiet) innovation_var_ += (innovation * innovation - innovation_var_) / kNoiseTicks;
+    if (quiet && quiet_before_[0] > 0) {
+      // A correlation rho from one tick to the next makes the variance of a sum of n innovations
+      // about (1 + rho) / (1 - rho) times n of theirs.
+      innovation_lag_ += (innovation * innovations_[1] - innovation_lag_) / kNoiseTicks;
+      const double rho = std::clamp(innovation_lag_ / innovation_var_, 0.0, kMaxLagCorrelation);
+      innovation_colour_ = (1.0 + rho) / (1.0 - rho);
+    }
     return;
   }
   const auto last = static_cast<std::size_t>(best_n - 1);
@@ -433,6 +440,8 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   last_quiet_ = false;
   innovations_held_ = quiet_run_ = 0;
   innovation_var_ = 0.0;
+  innovation_lag_ = 0.0;
+  innovation_colour_ = 1.0;
   changes_ = 0;
   last_change_ = 0.0;
   have_position_ = false;

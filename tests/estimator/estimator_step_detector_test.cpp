@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <functional>
+#include <random>
 #include <vector>
 
 #include "estimator_test_util.hpp"
@@ -29,7 +32,9 @@ struct BrakeRun {
 
 // At 3 V under a proportional loop on the estimate with d fed forward: 2 s steady, then a brake
 // step of b V for 1 s.
-BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double b) {
+// `extra`: a disturbance of the tachometer's reading on top of its own noise.
+BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double b,
+                      const std::function<double()>& extra = {}) {
   const PlantConfig plant = test::ShippedPlant();
   RigEmulator emu(ec, plant.ts);
   emu.SetSpeed(3.0);
@@ -43,7 +48,7 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
   for (int k = 0; k < kTicks; ++k) {
     if (k >= kBrake) cmd.brake = b;
     emu.Step(cmd);
-    est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
+    est.Update(emu.Measure().speed + (extra ? extra() : 0.0), true, cmd.u1, 0.0);
     d_hat.push_back(est.disturbance());
     if (k == kBrake - 1) out.changes_before = est.changes();
     cmd.u1 = std::clamp(hold - est.disturbance() + 5.0 * (3.0 - est.speed()), -2.5, 2.5);
@@ -86,6 +91,24 @@ TEST(StepDetector, NoiseAloneIsNoStep) {
     const BrakeRun run = RunBrakeStep(ec, Shipped(40.0), 0.0);
     EXPECT_EQ(run.changes, 0);
   }
+}
+
+TEST(StepDetector, CorrelatedInnovationsAreNoStep) {
+  // A reading error that follows itself from tick to tick (AR(1)), as a model error that the loop
+  // meets over and over does: its sums over a few ticks are larger than white noise's of the same
+  // variance, (1 + rho) / (1 - rho) times. A wandering one (rho 0.85, 0.03 V) is no step, and a
+  // brake step in a tachometer-sized one (rho 0.5, 0.01 V) is taken once, not twice.
+  const auto ar1 = [](double rho, double sd) {
+    return [rho, gen = std::mt19937(7), n = std::normal_distribution<double>(0.0, sd * std::sqrt(1.0 - rho * rho)),
+            e = 0.0]() mutable { return e = rho * e + n(gen); };
+  };
+  const BrakeRun quiet = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), 0.0, ar1(0.85, 0.03));
+  const BrakeRun brake = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), 0.8, ar1(0.5, 0.01));
+  std::printf("correlated reading error: %ld steps without a brake; a 0.8 V brake taken %ld times\n", quiet.changes,
+              brake.changes - brake.changes_before);
+  EXPECT_EQ(quiet.changes, 0);
+  EXPECT_EQ(brake.changes_before, 0);
+  EXPECT_EQ(brake.changes, 1);
 }
 
 TEST(StepDetector, NotAtRestNorInTheStartAfterABreakaway) {

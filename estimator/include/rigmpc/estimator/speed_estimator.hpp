@@ -146,7 +146,9 @@ struct EstimatorConfig {
   bool late_change_update{false};
   // Step detection (a step of d, e.g. a brake): the generalized likelihood ratio of a step of d in
   // the last change_window ticks' tachometer innovations, in units of the innovation variance
-  // (measured online in the quiet ticks, at least the design's). Past change_threshold the state
+  // (measured online in the quiet ticks, at least the design's), times what their correlation
+  // from one tick to the next makes of a sum of them (a model error that the loop's own commands
+  // meet, e.g. a stronger drive on a sine, is no white noise). Past change_threshold the state
   // takes the estimated step at once. Onsets only onto a settled estimate and where the applied
   // command was steady (a command change meets every gain or friction error of the model at its
   // onset). 0: off (also with position fusion or the time-varying gain).
@@ -313,7 +315,9 @@ class SpeedEstimator {
   int rest_run_{0};                       // consecutive samples at rest (d is held)
   std::array<double, 2> last_effective_{};  // the applied effective commands of the last prediction
   int quiet_run_{0};   // consecutive steady ticks with the innovation within 3 std
-  double innovation_var_{0.0};  // measured in the quiet ticks (EWMA), at least the design's
+  double innovation_var_{0.0};
+  double innovation_lag_{0.0};  // EWMA of nu_k nu_k-1 over consecutive quiet ticks
+  double innovation_colour_{1.0};  // (1 + rho) / (1 - rho), rho their correlation (0 .. kMaxLagCorrelation)  // measured in the quiet ticks (EWMA), at least the design's
   long changes_{0};
   double last_change_{0.0};
   bool uncertain_now_{false};
@@ -324,6 +328,9 @@ class SpeedEstimator {
   double unstated_delay_{0.0};                     // learnt [ticks]
   double unstated_delay_var_{0.0};
   double unstated_delay_regressor_{0.0};           // d x_pred(w) / d e of the last prediction
+  // The largest tick-to-tick correlation of the innovations the detector allows for: it needs
+  // at most twice the likelihood ratio of white innovations.
+  static constexpr double kMaxLagCorrelation = 1.0 / 3.0;
   static constexpr double kQuietSigmas = 3.0;      // a quiet tick's innovation is within this [std]
   bool last_quiet_{false};                         // the last tick's sample was used and its innovation quiet
   std::array<double, 2> last_applied_{};  // the commands of the last prediction
