@@ -196,16 +196,17 @@ TEST(FrictionSize, TheFirstPushesOfARunLearnASmallerFrictionBeforeTheApproachLan
   EXPECT_LT(least, 0.9);
 }
 
-// seed 2 sample:43: 0.77 x the friction, per drive. Its stronger drive reads as less friction still
+// seed 2 sample:43: 0.77 x the friction, per drive. Its weaker drives read as less friction still
 // (d aids every push by the gain's error), and the size falls below the plant's; the braking
-// ticks, weaker than that size allows, take it back up (from below the config's size as from it),
-// and the 4 Hz sine around 3 V keeps its phase (-10.1 deg with the width learnt from 1 up only).
+// ticks of the sine, weaker than that size allows, take it back up (from below the config's size
+// as from it), and the 4 Hz sine around 3 V keeps its phase (-10.1 deg with the width learnt from
+// 1 up only). The steady 3 V after the sine takes it down again (the pushes along the motion).
 TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
   SizeRange range;
-  double last = NAN;
+  double sine_peak = 0.0;
   const auto r = testing::RunFamilyPlant("sample:43", "sine_4hz_pos3.yaml", 0, {}, [&](const ControlInput& in) {
     range.least = std::min(range.least, in.friction_scale);
-    last = in.friction_scale;
+    if (in.t >= 1.5 && in.t < 4.5) sine_peak = std::max(sine_peak, in.friction_scale);  // the sine
   }, 2);
   ASSERT_TRUE(r);
   EXPECT_NEAR(r->knobs.at("friction"), 0.77, 0.005);
@@ -214,9 +215,10 @@ TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
   mo.ts = 0.005;
   const RunMetrics m = ComputeMetrics(r->run.records, sc, mo);
   ASSERT_EQ(m.sines.size(), 1u);
-  std::printf("seed 2 sample:43 sine_4hz_pos3: size least %.2f, last %.2f; 4 Hz %.2f dB %.1f deg\n", range.least, last,
-              m.sines[0].gain_db, m.sines[0].phase_deg);
-  EXPECT_GT(last, range.least + 0.05);
+  std::printf("seed 2 sample:43 sine_4hz_pos3: size least %.2f, largest in the sine %.2f; 4 Hz %.2f dB %.1f deg\n",
+              range.least, sine_peak, m.sines[0].gain_db, m.sines[0].phase_deg);
+  EXPECT_LT(range.least, 0.85);
+  EXPECT_GT(sine_peak, range.least + 0.1);
   EXPECT_LT(std::abs(m.sines[0].phase_deg), 6.0);
   EXPECT_LT(std::abs(m.sines[0].gain_db), 1.0);
 }
@@ -242,11 +244,11 @@ TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
     mo.ts = 0.005;
     const double overshoot = ComputeMetrics(run->run.records, sc, mo).steps.at(0).overshoot_pct;
     std::printf("sample:49 0 -> 1 V%s: least d %.3f V, largest |y - y_hat| %.3f V, overshoot %.1f %%\n",
-                set.empty() ? "" : " (late_change_update)", least_d, worst_gap, overshoot);
+                set.front().ends_with("true") ? " (late_change_update)" : "", least_d, worst_gap, overshoot);
     EXPECT_NEAR(run->knobs.at("command_delay_ticks"), 1.0, 1e-9);
     return std::array<double, 3>{least_d, worst_gap, overshoot};
   };
-  const auto off = measure({});
+  const auto off = measure({"estimator.late_change_update=false"});
   const auto on = measure({"estimator.late_change_update=true"});
   EXPECT_LT(off[0], -0.3);
   EXPECT_GT(on[0], -0.05);

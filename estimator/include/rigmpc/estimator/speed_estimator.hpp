@@ -31,7 +31,7 @@
 //
 // A command change applied a fraction of a tick early or late (the unstated delay off by e) moves
 // the speed by e times the change's effect: on a tick where that is at least half the uncertain
-// input's std, the filter takes (late_change_update) the exact update with it in the speed's
+// input's std, the filter takes (late_change_update, on by default) the exact update with it in the speed's
 // variance, e half a tick until the delay is learnt (its estimate then comes from the very
 // transient and can be off by more than its std). The speed then follows the tachometer, and d
 // does not learn the error of a command step taken a tick late (on a plant one tick later than
@@ -143,7 +143,7 @@ struct EstimatorConfig {
   double friction_size_std{0.0};
   // Until the command delay is learnt, a command change's effect half a tick early or late goes
   // into the speed's variance (the exact update on such a tick), not into d; false: not.
-  bool late_change_update{false};
+  bool late_change_update{true};
   // Step detection (a step of d, e.g. a brake): the generalized likelihood ratio of a step of d in
   // the last change_window ticks' tachometer innovations, in units of the innovation variance
   // (measured online in the quiet ticks, at least the design's), times what their correlation
