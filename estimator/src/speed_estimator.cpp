@@ -709,8 +709,8 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
-               "friction_structure_process_std", "learn_friction_size", "friction_size_std", "late_change_update", "change_threshold",
-               "change_window",
+               "friction_structure_process_std", "learn_friction_size", "friction_size_std", "late_change_update",
+               "change_threshold", "change_window",
                "command_delay_std", "command_delay_process_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");

@@ -31,9 +31,9 @@
 //
 // A command change applied a fraction of a tick early or late (the unstated delay off by e) moves
 // the speed by e times the change's effect: on a tick where that is at least half the uncertain
-// input's std, the filter takes (late_change_update, on by default) the exact update with it in the speed's
-// variance, e half a tick until the delay is learnt (its estimate then comes from the very
-// transient and can be off by more than its std). The speed then follows the tachometer, and d
+// input's std, the filter takes (late_change_update, on by default) the exact update with it in
+// the speed's variance, e half a tick until the delay is learnt (its estimate then comes from the
+// very transient and can be off by more than its std). The speed then follows the tachometer, and d
 // does not learn the error of a command step taken a tick late (on a plant one tick later than
 // stated, 2.5 V of braking: 0.4 V of d).
 //
@@ -315,9 +315,9 @@ class SpeedEstimator {
   int rest_run_{0};                       // consecutive samples at rest (d is held)
   std::array<double, 2> last_effective_{};  // the applied effective commands of the last prediction
   int quiet_run_{0};   // consecutive steady ticks with the innovation within 3 std
-  double innovation_var_{0.0};
-  double innovation_lag_{0.0};  // EWMA of nu_k nu_k-1 over consecutive quiet ticks
-  double innovation_colour_{1.0};  // (1 + rho) / (1 - rho), rho their correlation (0 .. kMaxLagCorrelation)  // measured in the quiet ticks (EWMA), at least the design's
+  double innovation_var_{0.0};     // measured in the quiet ticks (EWMA), at least the design's
+  double innovation_lag_{0.0};     // EWMA of nu_k nu_k-1 over consecutive quiet ticks
+  double innovation_colour_{1.0};  // (1 + rho) / (1 - rho), rho = lag / var in [0, kMaxLagCorrelation]
   long changes_{0};
   double last_change_{0.0};
   bool uncertain_now_{false};
