@@ -22,6 +22,7 @@ TEST(FrictionSizeEstimate, MovingDIntoTheSizeChangesNoPredictionAlongTheMotion) 
   const double hold = test::HoldingCommand(emu, 5.0);
   ASSERT_GT(hold, plant.motors[0].dead_zone);
   EstimatorConfig on = test::ShippedEstimatorWithFrictionModel();
+  on.friction_size_std = 0.0;  // the first pushes learn the size from the innovation: a new prediction
   EstimatorConfig off = on;
   off.learn_friction_size = false;
   SpeedEstimator learnt(plant, on), fixed(plant, off);

@@ -176,7 +176,7 @@ TEST(FrictionSize, TheFirstPushesOfARunLearnASmallerFrictionBeforeTheApproachLan
   double least = 1.0;
   const auto on = testing::RunFamilyPlant("sample:6", scenario, 0, {"estimator.friction_size_std=0.2"},
                                           [&](const ControlInput& in) { least = std::min(least, in.friction_scale); });
-  const auto off = testing::RunFamilyPlant("sample:6", scenario);
+  const auto off = testing::RunFamilyPlant("sample:6", scenario, 0, {"estimator.friction_size_std=0"});
   ASSERT_TRUE(on && off);
   EXPECT_NEAR(on->knobs.at("friction"), 0.77, 0.005);
   const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
