@@ -109,6 +109,7 @@ TEST(StepDetector, CorrelatedInnovationsAreNoStep) {
   EXPECT_EQ(quiet.changes, 0);
   EXPECT_EQ(brake.changes_before, 0);
   EXPECT_EQ(brake.changes, 1);
+  EXPECT_NEAR(brake.last_change, brake.effect, 0.35 * std::abs(brake.effect));
 }
 
 TEST(StepDetector, NotAtRestNorInTheStartAfterABreakaway) {

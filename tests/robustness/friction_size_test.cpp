@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -196,17 +197,19 @@ TEST(FrictionSize, TheFirstPushesOfARunLearnASmallerFrictionBeforeTheApproachLan
   EXPECT_LT(least, 0.9);
 }
 
-// seed 2 sample:43: 0.77 x the friction, per drive. Its weaker drives read as less friction still
-// (d aids every push by the gain's error), and the size falls below the plant's; the braking
-// ticks of the sine, weaker than that size allows, take it back up (from below the config's size
-// as from it), and the 4 Hz sine around 3 V keeps its phase (-10.1 deg with the width learnt from
-// 1 up only). The steady 3 V after the sine takes it down again (the pushes along the motion).
+// seed 2 sample:43: 0.77 x the friction, per drive, drives 13-19 % weaker than the model. The
+// steady 3 V before the sine takes the size down to about the plant's; the sine's braking, weaker
+// than that size allows (the weaker drives), takes it back up from below the config's size, and the
+// 4 Hz sine around 3 V keeps its phase (a width learnt only from the config's size up leaves it
+// below the bound). The steady 3 V after the sine takes the size down again.
 TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
   SizeRange range;
-  double sine_peak = 0.0;
+  double sine_least = 2.0, rise = 0.0;  // the rise of the size in the sine past its least so far
   const auto r = testing::RunFamilyPlant("sample:43", "sine_4hz_pos3.yaml", 0, {}, [&](const ControlInput& in) {
     range.least = std::min(range.least, in.friction_scale);
-    if (in.t >= 1.5 && in.t < 4.5) sine_peak = std::max(sine_peak, in.friction_scale);  // the sine
+    if (in.t < 1.5 || in.t >= 4.5) return;  // the sine
+    sine_least = std::min(sine_least, in.friction_scale);
+    rise = std::max(rise, in.friction_scale - sine_least);
   }, 2);
   ASSERT_TRUE(r);
   EXPECT_NEAR(r->knobs.at("friction"), 0.77, 0.005);
@@ -215,10 +218,11 @@ TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
   mo.ts = 0.005;
   const RunMetrics m = ComputeMetrics(r->run.records, sc, mo);
   ASSERT_EQ(m.sines.size(), 1u);
-  std::printf("seed 2 sample:43 sine_4hz_pos3: size least %.2f, largest in the sine %.2f; 4 Hz %.2f dB %.1f deg\n",
-              range.least, sine_peak, m.sines[0].gain_db, m.sines[0].phase_deg);
-  EXPECT_LT(range.least, 0.85);
-  EXPECT_GT(sine_peak, range.least + 0.1);
+  std::printf("seed 2 sample:43 sine_4hz_pos3: size least %.2f, in the sine from %.2f up by %.2f; "
+              "4 Hz %.2f dB %.1f deg\n",
+              range.least, sine_least, rise, m.sines[0].gain_db, m.sines[0].phase_deg);
+  EXPECT_LT(sine_least, 0.85);
+  EXPECT_GT(rise, 0.1);
   EXPECT_LT(std::abs(m.sines[0].phase_deg), 6.0);
   EXPECT_LT(std::abs(m.sines[0].gain_db), 1.0);
 }
@@ -228,7 +232,7 @@ TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
 // is learnt, and each 2.5 V command step reaches the shaft a tick after the model applies it. With
 // estimator.late_change_update that effect goes into the speed's variance on the tick of the change:
 // d stays near zero and the speed estimate near the tachometer, where without it d takes -0.4 V
-// within 30 ms and the speed overshoots the target by over 10 % (5 % with it).
+// in the approach and the speed overshoots the target by over 10 % (5 % with it).
 TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
   const std::string scenario = "steps_from_rest.yaml";
   const auto measure = [&](const std::vector<std::string>& set) {
@@ -238,7 +242,10 @@ TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
       least_d = std::min(least_d, in.d_hat);
       worst_gap = std::max(worst_gap, std::abs(in.y - in.y_hat));
     });
-    EXPECT_TRUE(run);
+    if (!run) {
+      ADD_FAILURE() << "sample:49 not in the family";
+      return std::array<double, 3>{};
+    }
     const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
     MetricsOptions mo;
     mo.ts = 0.005;
