@@ -163,7 +163,8 @@ bool SpeedEstimator::CommandStepped(double u1, double u2) const noexcept {
 }
 
 double SpeedEstimator::LateChangeVariance() const noexcept {
-  if (!cfg_.late_change_update || !(cfg_.command_delay_std > 0)) return 0.0;
+  if (!cfg_.late_change_update) return 0.0;
+  // With no delay learnt (command_delay_std 0) its variance is 0: counted as learnt.
   const double sd = std::sqrt(unstated_delay_var_);
   if (sd <= kLearntDelayStd) return 0.0;
   const double e = std::max(0.5, sd);

@@ -16,12 +16,17 @@
 namespace rigmpc {
 namespace {
 
-// The steady RMS(y - r) over the tachometer noise, the limit-cycle measure of `rigmpc robustness`.
-double RmsOverNoise(const testing::FamilyPlantRun& r, const std::string& scenario) {
+// The metrics of a run of `scenario` (a file of config/scenarios), as `rigmpc robustness` takes them.
+RunMetrics MetricsOf(const testing::FamilyPlantRun& r, const std::string& scenario) {
   const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
   MetricsOptions mo;
   mo.ts = 0.005;
-  return ComputeMetrics(r.run.records, sc, mo).rms_error_steady / (0.01 * r.knobs.at("noise"));
+  return ComputeMetrics(r.run.records, sc, mo);
+}
+
+// The steady RMS(y - r) over the tachometer noise, the limit-cycle measure of `rigmpc robustness`.
+double RmsOverNoise(const testing::FamilyPlantRun& r, const std::string& scenario) {
+  return MetricsOf(r, scenario).rms_error_steady / (0.01 * r.knobs.at("noise"));
 }
 
 TEST(FrictionSize, LessFrictionThanTheConfigIsLearntAndTheLoopHoldsWithoutHunting) {
@@ -102,10 +107,7 @@ TEST(FrictionSize, MoreFrictionPerDriveIsLearntFromTheBrakingAndTheSineKeepsItsP
                                              {"estimator.learn_friction_size=false"});
     ASSERT_TRUE(on && off);
     EXPECT_EQ(on->knobs.at("friction"), 1.2);
-    const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
-    MetricsOptions mo;
-    mo.ts = 0.005;
-    const RunMetrics m_on = ComputeMetrics(on->run.records, sc, mo), m_off = ComputeMetrics(off->run.records, sc, mo);
+    const RunMetrics m_on = MetricsOf(*on, scenario), m_off = MetricsOf(*off, scenario);
     ASSERT_EQ(m_on.sines.size(), 1u);
     std::printf("weak_slow_delayed %s: size %.2f, 4 Hz %.2f dB %.1f deg; as the config's %.2f dB %.1f deg\n", scenario,
                 last, m_on.sines[0].gain_db, m_on.sines[0].phase_deg, m_off.sines[0].gain_db, m_off.sines[0].phase_deg);
@@ -180,10 +182,7 @@ TEST(FrictionSize, TheFirstPushesOfARunLearnASmallerFrictionBeforeTheApproachLan
   const auto off = testing::RunFamilyPlant("sample:6", scenario, 0, {"estimator.friction_size_std=0"});
   ASSERT_TRUE(on && off);
   EXPECT_NEAR(on->knobs.at("friction"), 0.77, 0.005);
-  const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
-  MetricsOptions mo;
-  mo.ts = 0.005;
-  const RunMetrics m_on = ComputeMetrics(on->run.records, sc, mo), m_off = ComputeMetrics(off->run.records, sc, mo);
+  const RunMetrics m_on = MetricsOf(*on, scenario), m_off = MetricsOf(*off, scenario);
   // The steps from rest: 0 -> 2 V, and 0 -> -2 V, the first motion of that direction.
   for (const std::size_t i : {std::size_t{0}, std::size_t{4}}) {
     const StepMetric& a = m_on.steps.at(i);
@@ -213,10 +212,7 @@ TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
   }, 2);
   ASSERT_TRUE(r);
   EXPECT_NEAR(r->knobs.at("friction"), 0.77, 0.005);
-  const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/sine_4hz_pos3.yaml");
-  MetricsOptions mo;
-  mo.ts = 0.005;
-  const RunMetrics m = ComputeMetrics(r->run.records, sc, mo);
+  const RunMetrics m = MetricsOf(*r, "sine_4hz_pos3.yaml");
   ASSERT_EQ(m.sines.size(), 1u);
   std::printf("seed 2 sample:43 sine_4hz_pos3: size least %.2f, in the sine from %.2f up by %.2f; "
               "4 Hz %.2f dB %.1f deg\n",
@@ -246,10 +242,7 @@ TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
       ADD_FAILURE() << "sample:49 not in the family";
       return std::array<double, 3>{};
     }
-    const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
-    MetricsOptions mo;
-    mo.ts = 0.005;
-    const double overshoot = ComputeMetrics(run->run.records, sc, mo).steps.at(0).overshoot_pct;
+    const double overshoot = MetricsOf(*run, scenario).steps.at(0).overshoot_pct;
     std::printf("sample:49 0 -> 1 V%s: least d %.3f V, largest |y - y_hat| %.3f V, overshoot %.1f %%\n",
                 set.front().ends_with("true") ? " (late_change_update)" : "", least_d, worst_gap, overshoot);
     EXPECT_NEAR(run->knobs.at("command_delay_ticks"), 1.0, 1e-9);

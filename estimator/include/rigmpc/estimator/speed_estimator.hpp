@@ -33,9 +33,9 @@
 // the speed by e times the change's effect: on a tick where that is at least half the uncertain
 // input's std, the filter takes (late_change_update, on by default) the exact update with it in
 // the speed's variance, e at least half a tick until the delay is learnt (its estimate then comes
-// from the very transient and can be off by more than its std), none after. The speed then follows the tachometer, and d
-// does not learn the error of a command step taken a tick late (on a plant one tick later than
-// stated, 2.5 V of braking: 0.4 V of d).
+// from the very transient and can be off by more than its std), none after. The speed then
+// follows the tachometer, and d does not learn the error of a command step taken a tick late (on
+// a plant one tick later than stated, 2.5 V of braking: 0.4 V of d).
 //
 // At rest (two samples in a row inside FrictionModel::kMotionSignBand) stiction holds the shaft
 // against any torque below breakaway; the model knows no stiction, d is not observable and keeps
