@@ -23,7 +23,8 @@ EstimatorConfig Shipped(double threshold) {
 }
 
 struct BrakeRun {
-  double settle_s{};     // from the brake step until |d^ - d_true| stays within 10 % of the step
+  double settle_s{};     // from the brake step until d^ stays within 10 % of the step of its end
+  double share_30ms{};   // d^'s change 6 ticks into the step, of the step's
   long changes_before{}; // detections before the brake step
   long changes{};        // ... and in all
   double last_change{};
@@ -53,35 +54,44 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
     if (k == kBrake - 1) out.changes_before = est.changes();
     cmd.u1 = std::clamp(hold - est.disturbance() + 5.0 * (3.0 - est.speed()), -2.5, 2.5);
   }
-  // Settled: d^ within 10 % of the brake's effect of where it ends (its change over the step).
-  const auto before = static_cast<std::size_t>(kBrake - 1);
-  out.effect = d_hat.back() - d_hat[before];
+  // Settled: d^ within 10 % of the brake's effect of where it ends (its change over the step),
+  // both taken as means over a quarter second: a single sample carries d^'s noise (+-0.012 V), a
+  // third of the band of a 0.3 V brake.
+  constexpr int kMean = 50;
+  const auto mean_before = [&](int k) {
+    double sum = 0.0;
+    for (int j = k - kMean; j < k; ++j) sum += d_hat[static_cast<std::size_t>(j)];
+    return sum / kMean;
+  };
+  const double end = mean_before(kTicks);
+  out.effect = end - mean_before(kBrake);
   int last_bad = kBrake - 1;
   for (int k = kBrake; k < kTicks; ++k)
-    if (std::abs(d_hat[static_cast<std::size_t>(k)] - d_hat.back()) > 0.1 * std::abs(out.effect)) last_bad = k;
+    if (std::abs(d_hat[static_cast<std::size_t>(k)] - end) > 0.1 * std::abs(out.effect)) last_bad = k;
   out.settle_s = (last_bad + 1 - kBrake) * plant.ts;
+  out.share_30ms = (d_hat[static_cast<std::size_t>(kBrake + 5)] - mean_before(kBrake)) / out.effect;
   out.changes = est.changes();
   out.last_change = est.last_change();
   return out;
 }
 
 TEST(StepDetector, ABrakeStepMovesDAtOnce) {
-  // The step is estimated from two or three ticks of innovations (about 0.07 V of d at the
-  // tachometer's 0.01 V); the filter learns the rest.
-  double with_sum = 0.0, without_sum = 0.0;
+  // The step is estimated from two to six ticks of innovations (fewer the larger the step, at the
+  // tachometer's 0.01 V); the filter learns the rest. d's random walk alone has moved 40 % of the
+  // way after 6 ticks.
   for (double b : {0.3, 0.5, 0.8}) {
     const BrakeRun with = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), b);
     const BrakeRun without = RunBrakeStep(test::ShippedEmulator(), Shipped(0.0), b);
-    std::printf("brake step %.1f V at 3 V: d (%.3f) within 10 %% after %.3f s with the detector (its step %.3f), "
-                "%.3f s without\n", b, with.effect, with.settle_s, with.last_change, without.settle_s);
+    std::printf("brake step %.1f V at 3 V: d (%.3f) at %.2f of it after 30 ms and within 10 %% after %.3f s with "
+                "the detector (its step %.3f); %.2f and %.3f s without\n", b, with.effect, with.share_30ms,
+                with.settle_s, with.last_change, without.share_30ms, without.settle_s);
     EXPECT_EQ(with.changes_before, 0);
     EXPECT_GE(with.changes, 1);
     EXPECT_NEAR(with.last_change, with.effect, 0.35 * std::abs(with.effect));
+    EXPECT_NEAR(with.share_30ms, 1.0, 0.35);
+    EXPECT_LT(without.share_30ms, 0.5);
     EXPECT_LT(with.settle_s, without.settle_s);
-    with_sum += with.settle_s;
-    without_sum += without.settle_s;
   }
-  EXPECT_LT(with_sum, 0.5 * without_sum);
 }
 
 TEST(StepDetector, NoiseAloneIsNoStep) {
