@@ -46,7 +46,7 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
   friction_structure_process_std: 0.002  # its random-walk step per tick
   learn_friction_size: true # friction size: smaller from a d aiding the motion (to 25 %), wider from weak braking (150 %;
                             # needs friction_structure_std and command_delay_std above 0)
-  friction_size_std: 0.0    # the size's std at start (of the config's) for the first pushes of a run to learn a smaller one at once; 0 = not (docs/estimator.md)
+  friction_size_std: 0.2    # the size's std at start (of the config's) for the first pushes of a run to learn a smaller one at once; 0 = not (docs/estimator.md)
   late_change_update: true  # until the delay is learnt, a command change's effect half a tick off goes into
                             # the speed, not d (docs/estimator.md)
   change_threshold: 40.0    # step detector: likelihood ratio of a step of d (brake) that moves the estimate at once; 0 = off

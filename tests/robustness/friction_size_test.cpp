@@ -113,7 +113,9 @@ TEST(FrictionSize, MoreFrictionPerDriveIsLearntFromTheBrakingAndTheSineKeepsItsP
                 last, m_on.sines[0].gain_db, m_on.sines[0].phase_deg, m_off.sines[0].gain_db, m_off.sines[0].phase_deg);
     EXPECT_GT(last, 1.1) << scenario;
     EXPECT_LT(last, 1.35) << scenario;
-    EXPECT_LT(std::abs(m_on.sines[0].phase_deg), 6.0) << scenario;
+    // R4's 10 deg, and more than half of what the config's size loses taken back.
+    EXPECT_LT(std::abs(m_on.sines[0].phase_deg), 10.0) << scenario;
+    EXPECT_LT(std::abs(m_on.sines[0].phase_deg), 0.5 * std::abs(m_off.sines[0].phase_deg)) << scenario;
     EXPECT_LT(std::abs(m_on.sines[0].gain_db), 1.0) << scenario;
     EXPECT_LT(m_off.sines[0].phase_deg, -10.0) << scenario;
   }
@@ -248,8 +250,9 @@ TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
     EXPECT_NEAR(run->knobs.at("command_delay_ticks"), 1.0, 1e-9);
     return std::array<double, 3>{least_d, worst_gap, overshoot};
   };
-  const auto off = measure({"estimator.late_change_update=false"});
-  const auto on = measure({"estimator.late_change_update=true"});
+  // The first pushes take part of the same error into the friction's size: off in both arms.
+  const auto off = measure({"estimator.late_change_update=false", "estimator.friction_size_std=0"});
+  const auto on = measure({"estimator.late_change_update=true", "estimator.friction_size_std=0"});
   EXPECT_LT(off[0], -0.3);
   EXPECT_GT(on[0], -0.05);
   EXPECT_LT(on[1], 0.5 * off[1]);

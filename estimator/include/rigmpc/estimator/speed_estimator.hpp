@@ -140,7 +140,7 @@ struct EstimatorConfig {
   bool learn_friction_size{true};
   // ... and the first pushes of a run, before d has learnt anything, learn a smaller one at once:
   // the std of the friction's size at Reset (of the config's) that they start from; 0: not.
-  double friction_size_std{0.0};
+  double friction_size_std{0.2};
   // Until the command delay is learnt, a command change's effect half a tick early or late goes
   // into the speed's variance (the exact update on such a tick), not into d; false: not.
   bool late_change_update{true};
