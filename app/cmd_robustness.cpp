@@ -36,6 +36,7 @@ struct RobustnessCliOptions {
   int jobs{0};
   int stated_delay{0};
   int unstated_delay{0};
+  std::string warm;             // a scenario name or file; empty: every run starts from the config
   std::string out{"out/robustness"};
   std::string json;
   bool no_plots{false};
@@ -203,13 +204,15 @@ int Run(RobustnessCliOptions opt) {
   const unsigned cores = std::max(std::thread::hardware_concurrency(), 1u);
   ro.stated_delay_ticks = opt.stated_delay;
   ro.unstated_delay_ticks = opt.unstated_delay;
+  if (!opt.warm.empty()) ro.warm_scenario = FindScenario(files, opt.warm);
   ro.jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(cores);
   std::atomic<long> done{0};
   ro.ticks_done = &done;
   const long total = RobustnessTicks(family, ro);
   std::cerr << "robustness: " << family.plants.size() << " plants (samples drawn with seed " << family.seed
             << ") x " << ro.controllers.size() << " controllers x "
-            << ro.scenarios.size() << " scenarios on " << ro.jobs << " threads\n";
+            << ro.scenarios.size() << " scenarios on " << ro.jobs << " threads"
+            << (ro.warm_scenario.empty() ? "" : ", each warm from " + ro.warm_scenario) << "\n";
 
   Progress progress(total, "robustness");
   const auto t0 = std::chrono::steady_clock::now();
@@ -268,6 +271,11 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--stated-delay", opt->stated_delay,
                  "ticks of command delay added to every plant and stated in the rig config (predicted through)")
       ->check(CLI::Range(0, 8));
+  CLI::Option* warm = sub.add_option("--warm", opt->warm,
+                 "warm start: each controller first runs this scenario (demo without a value) on each plant, and "
+                 "every scenario starts from what the estimator learnt there, as `rigmpc run --learnt` does from "
+                 "run to run on a rig")
+      ->expected(0, 1);
   sub.add_option("--out", opt->out, "output directory: report.json, distributions.png")->capture_default_str();
   sub.add_option("--json", opt->json, "the report (default OUT/report.json; - for stdout)");
   sub.add_flag("--no-plots", opt->no_plots, "skip distributions.png");
@@ -278,8 +286,12 @@ Runner SetUp(CLI::App& sub) {
       "The metrics and requirements per plant are those of `rigmpc compare` (control/metrics.hpp); R5 counts\n"
       "motor 2 only where |u1| < 2.3 V. Example:\n"
       "  rigmpc robustness --samples 10 --controllers mpc,lqi --out out/rob\n"
-      "  rigmpc robustness --stated-delay 2   # every plant 2 ticks slower, and the config says so");
-  return [opt] { return Run(*opt); };
+      "  rigmpc robustness --stated-delay 2   # every plant 2 ticks slower, and the config says so\n"
+      "  rigmpc robustness --warm             # the second run on each plant: what the first learnt kept");
+  return [opt, warm] {
+    if (warm->count() > 0 && opt->warm.empty()) opt->warm = "demo";
+    return Run(*opt);
+  };
 }
 
 const Registration kRegistration{"robustness", "Run the controllers on a family of plants and measure R1-R5 on each",

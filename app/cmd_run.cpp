@@ -12,6 +12,7 @@
 #include "json_out.hpp"
 #include "live_status.hpp"
 #include "run_console.hpp"
+#include "run_learnt.hpp"
 #include "rigmpc/model/hard_limits.hpp"
 #include "metrics_json.hpp"
 #include "plant_factory.hpp"
@@ -50,6 +51,7 @@ struct RunOptions {
   std::string log;
   std::string plot;
   std::string json;
+  std::string learnt;            // start from it when it exists, write it at the end
   int cpu = -1;
   bool quiet = false;
   bool console = false;          // --console given
@@ -147,7 +149,7 @@ int Run(RunOptions opt) {
   const ConfigFiles files = ResolveConfig(opt.config, &opt.emulator_config);
   opt.scenario = FindScenario(files, opt.scenario);
   opt.family = Companion(files, opt.family, "plants/family.yaml");
-  for (const std::string* p : {&opt.log, &opt.plot, &opt.json}) MakeParentDirectory(*p);
+  for (const std::string* p : {&opt.log, &opt.plot, &opt.json, &opt.learnt}) MakeParentDirectory(*p);
   std::vector<ConfigOverride> overrides;
   for (const std::string& s : opt.sets) overrides.push_back(ParseConfigOverride(s));
   const RigConfigFile rig = LoadRigConfig(opt.config, overrides);
@@ -172,6 +174,7 @@ int Run(RunOptions opt) {
   }
   ClosedLoop loop(setup.plant, setup.estimator,
                   scenario.open_loop ? OpenLoopSupervisor(setup.supervisor) : setup.supervisor, *controller);
+  loop.estimator().set_learnt_prior(ReadLearnt(opt.learnt, std::cerr));
 
   const long ticks = scenario.Ticks(setup.plant.ts);
   VectorSink memory(static_cast<std::size_t>(ticks) + 2000);
@@ -245,6 +248,7 @@ int Run(RunOptions opt) {
               << Num(est.unstated_delay_std(), 2) << "; plant.command_delay_ticks: " << setup.plant.command_delay_ticks
               << ")\n";
   if (est.config().change_threshold > 0) std::cout << "disturbance changes detected: " << est.changes() << "\n";
+  WriteLearnt(opt.learnt, est, result.reason, std::cout);
   if (logger)
     std::cout << "log: " << opt.log << " (" << logger->written() << " rows, " << logger->dropped() << " dropped)\n";
 
@@ -298,6 +302,10 @@ Runner SetUp(CLI::App& sub) {
   sub.add_option("--log", opt->log, "CSV log, one row per tick");
   sub.add_option("--plot", opt->plot, "PNG: speed and reference, u1 and u2, compute time");
   sub.add_option("--json", opt->json, "run summary and metrics as JSON (FILE or -)");
+  sub.add_option("--learnt", opt->learnt,
+                 "YAML of what the estimator learnt about the rig (command delay, friction structure and size): "
+                 "the run starts from it when it exists and writes it at the end (not after a fault), so the "
+                 "next run need not learn it again in its first approach (docs/estimator.md)");
   sub.add_option("--cpu", opt->cpu, "pin the loop to this CPU (realtime clock)");
   sub.add_flag("--quiet", opt->quiet, "no live status line");
   CLI::Option* console = sub.add_option("--console", opt->console_address,
@@ -317,7 +325,8 @@ Runner SetUp(CLI::App& sub) {
       "  rigmpc run --clock fast --controller lqi --scenario config/scenarios/sine_4hz_pos3.yaml\n"
       "  rigmpc run --clock fast --scenario experiments/step_G1p --log out/g1p.csv  # open loop: u1, u2 given\n"
       "  rigmpc run --plant udp:127.0.0.1:15701,127.0.0.1:15710 --clock lockstep  # with rigmpc emulate\n"
-      "  rigmpc run --scenario long/operator --console --log out/run.csv   # then open http://127.0.0.1:8080/");
+      "  rigmpc run --scenario long/operator --console --log out/run.csv   # then open http://127.0.0.1:8080/\n"
+      "  rigmpc run --plant can:can0 --learnt rig.learnt.yaml   # every run from what the last one learnt");
   const CLI::Option* controller = sub.get_option("--controller");
   return [opt, controller, console] {
     opt->controller_given = controller->count() > 0;

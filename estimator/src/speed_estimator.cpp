@@ -475,6 +475,37 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   last_push_u1_ = 0.0;
   turn_run_ = 0;
   turn_sign_ = 0.0;
+  ApplyLearntPrior();
+}
+
+void SpeedEstimator::ApplyLearntPrior() noexcept {
+  if (!learnt_prior_) return;
+  const LearntPlant& l = *learnt_prior_;
+  if (cfg_.command_delay_std > 0) {
+    unstated_delay_ = std::clamp(l.command_delay_ticks - delay_, -static_cast<double>(delay_),
+                                 static_cast<double>(kMaxUnstatedDelayTicks));
+    unstated_delay_var_ = std::min(l.command_delay_std * l.command_delay_std, cfg_.command_delay_std * cfg_.command_delay_std);
+  }
+  if (!cfg_.friction_model) return;
+  if (cfg_.friction_structure_std > 0) {
+    friction_.set_shaft_fraction(l.shaft_fraction);
+    shaft_fraction_var_ = std::min(l.shaft_fraction_std * l.shaft_fraction_std,
+                                   cfg_.friction_structure_std * cfg_.friction_structure_std);
+  }
+  if (cfg_.learn_friction_size) {
+    friction_.set_friction_scale(l.friction_size);
+    first_push_var_ = 0.0;
+  }
+}
+
+LearntPlant SpeedEstimator::learnt() const noexcept {
+  LearntPlant l;
+  l.command_delay_ticks = command_delay();
+  l.command_delay_std = unstated_delay_std();
+  l.shaft_fraction = shaft_fraction();
+  l.shaft_fraction_std = shaft_fraction_std();
+  l.friction_size = friction_scale();
+  return l;
 }
 
 double SpeedEstimator::speed_std() const noexcept { return std::sqrt(std::max(P_(kW, kW), 0.0)); }

@@ -28,6 +28,7 @@ SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, con
   RigEmulator emulator(setup.emulator, setup.plant.ts);
   EmulatorPlant plant(emulator);
   ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, controller);
+  loop.estimator().set_learnt_prior(setup.learnt);
   LoopOptions opt;
   opt.clock = ClockMode::kFast;
   opt.truth = &emulator;
@@ -38,6 +39,7 @@ SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, con
   run.records = sink.records();
   run.disturbance_changes = loop.estimator().changes();
   run.friction_scale = loop.estimator().friction_scale();
+  run.learnt = loop.estimator().learnt();
   return run;
 }
 

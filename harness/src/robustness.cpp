@@ -5,6 +5,7 @@
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "rigmpc/harness/closed_loop.hpp"
@@ -41,6 +42,54 @@ void WorstSigned(double& acc, double v) {
 struct Job {
   std::size_t plant, controller, scenario;
 };
+
+// One thread's own config (yaml-cpp nodes are not shared across threads) and simulation setup.
+struct Worker {
+  RigConfigFile config;
+  SimulationSetup setup;
+  MetricsOptions metrics;
+  std::size_t bound_plant;  // the plant metrics.step_bound is for
+};
+
+// body(i, worker) for every i in [0, n) on options.jobs threads; the first exception stops them all
+// and is rethrown.
+template <class Body>
+void ParallelFor(std::size_t n, const RobustnessOptions& options, const PlantFamily& family, const Body& body) {
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto run = [&] {
+    try {
+      Worker w{LoadRigConfig(options.rig_config, options.overrides), {}, {}, family.plants.size()};
+      w.setup = LoadSimulationSetup(w.config, family.base);
+      w.metrics.ts = w.setup.plant.ts;
+      for (std::size_t i; (i = next.fetch_add(1)) < n;) body(i, w);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      next = n;
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < std::max(options.jobs, 1); ++t) threads.emplace_back(run);
+  for (std::thread& t : threads) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+// What each (plant, controller)'s estimator learnt on the warm-up scenario, plant-major.
+std::vector<std::optional<LearntPlant>> WarmUp(const PlantFamily& family, const RobustnessOptions& options) {
+  const std::size_t pairs = family.plants.size() * options.controllers.size();
+  std::vector<std::optional<LearntPlant>> learnt(pairs);
+  if (options.warm_scenario.empty()) return learnt;
+  const Scenario warm = LoadScenario(options.warm_scenario);
+  ParallelFor(pairs, options, family, [&](std::size_t i, Worker& w) {
+    w.setup.emulator = family.plants[i / options.controllers.size()].emulator;
+    const auto controller = MakeController(options.controllers[i % options.controllers.size()], w.config);
+    learnt[i] = Simulate(*controller, w.setup, warm).learnt;
+    if (options.ticks_done) options.ticks_done->fetch_add(warm.Ticks(w.setup.plant.ts));
+  });
+  return learnt;
+}
 
 }  // namespace
 
@@ -105,6 +154,7 @@ long RobustnessTicks(const PlantFamily& family, const RobustnessOptions& options
   const RigConfigFile rig = LoadRigConfig(options.rig_config, options.overrides);
   long per_plant = 0;
   for (const std::string& f : options.scenarios) per_plant += LoadScenario(f).Ticks(rig.plant.ts);
+  if (!options.warm_scenario.empty()) per_plant += LoadScenario(options.warm_scenario).Ticks(rig.plant.ts);
   return per_plant * static_cast<long>(options.controllers.size() * family.plants.size());
 }
 
@@ -134,47 +184,28 @@ RobustnessResult RunRobustness(const PlantFamily& family_in, const RobustnessOpt
       for (std::size_t s = 0; s < result.scenarios.size(); ++s) jobs.push_back({p, c, s});
   result.runs.resize(jobs.size());
 
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    try {
-      // yaml-cpp nodes are not shared across threads: each worker reads the config itself.
-      const RigConfigFile own = LoadRigConfig(options.rig_config, options.overrides);
-      SimulationSetup setup = LoadSimulationSetup(own, family.base);
-      MetricsOptions mo;
-      mo.ts = setup.plant.ts;
-      std::size_t bound_plant = family.plants.size();
-      for (std::size_t i; (i = next.fetch_add(1)) < jobs.size();) {
-        const Job& job = jobs[i];
-        const FamilyPlant& plant = family.plants[job.plant];
-        if (bound_plant != job.plant) {
-          mo.step_bound = MakeTimeOptimalBound(plant.emulator, setup.plant);
-          bound_plant = job.plant;
-        }
-        setup.emulator = plant.emulator;
-        const Scenario& sc = result.scenarios[job.scenario];
-        const std::unique_ptr<Controller> controller = MakeController(options.controllers[job.controller], own);
-        const SimulationRun run = Simulate(*controller, setup, sc);
-        RobustnessRun& out = result.runs[i];
-        out.plant = job.plant;
-        out.controller = options.controllers[job.controller];
-        out.scenario = sc.name;
-        out.metrics = ComputeMetrics(run.records, sc, mo);
-        out.stop = run.loop.reason;
-        out.disturbance_changes = run.disturbance_changes;
-        if (options.ticks_done) options.ticks_done->fetch_add(sc.Ticks(setup.plant.ts));
-      }
-    } catch (...) {
-      const std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-      next = jobs.size();
+  const std::vector<std::optional<LearntPlant>> learnt = WarmUp(family, options);
+  ParallelFor(jobs.size(), options, family, [&](std::size_t i, Worker& w) {
+    const Job& job = jobs[i];
+    const FamilyPlant& plant = family.plants[job.plant];
+    if (w.bound_plant != job.plant) {
+      w.metrics.step_bound = MakeTimeOptimalBound(plant.emulator, w.setup.plant);
+      w.bound_plant = job.plant;
     }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < std::max(options.jobs, 1); ++t) threads.emplace_back(worker);
-  for (std::thread& t : threads) t.join();
-  if (error) std::rethrow_exception(error);
+    w.setup.emulator = plant.emulator;
+    w.setup.learnt = learnt[job.plant * options.controllers.size() + job.controller];
+    const Scenario& sc = result.scenarios[job.scenario];
+    const std::unique_ptr<Controller> controller = MakeController(options.controllers[job.controller], w.config);
+    const SimulationRun run = Simulate(*controller, w.setup, sc);
+    RobustnessRun& out = result.runs[i];
+    out.plant = job.plant;
+    out.controller = options.controllers[job.controller];
+    out.scenario = sc.name;
+    out.metrics = ComputeMetrics(run.records, sc, w.metrics);
+    out.stop = run.loop.reason;
+    out.disturbance_changes = run.disturbance_changes;
+    if (options.ticks_done) options.ticks_done->fetch_add(sc.Ticks(w.setup.plant.ts));
+  });
 
   const std::size_t per_controller = result.scenarios.size();
   for (std::size_t p = 0; p < family.plants.size(); ++p)
@@ -184,8 +215,7 @@ RobustnessResult RunRobustness(const PlantFamily& family_in, const RobustnessOpt
       for (std::size_t s = 0; s < per_controller; ++s) runs.push_back(&result.runs[first + s]);
       result.verdicts.push_back(Judge(p, options.controllers[c], family.plants[p].emulator, runs));
     }
-  for (const Scenario& sc : result.scenarios)
-    result.ticks += sc.Ticks(rig.plant.ts) * static_cast<long>(family.plants.size() * options.controllers.size());
+  result.ticks = RobustnessTicks(family, options);
   return result;
 }
 

@@ -89,7 +89,9 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <optional>
 
+#include "rigmpc/estimator/learnt_plant.hpp"
 #include "rigmpc/model/friction.hpp"
 #include "rigmpc/model/linear_model.hpp"
 #include "rigmpc/model/plant_config.hpp"
@@ -238,6 +240,13 @@ class SpeedEstimator {
   /// (more or, down to none, less) [ticks, fractional], and the error's std.
   double command_delay() const noexcept { return delay_ + unstated_delay_; }
   double unstated_delay_std() const noexcept { return std::sqrt(unstated_delay_var_); }
+  /// Every Reset from now on starts the delay, the friction structure and the friction's size from
+  /// what an earlier run learnt, each where the config learns it at all (its std above 0, the
+  /// friction model on); the first pushes then learn nothing (the size is the run's). std::nullopt:
+  /// from the config's priors.
+  void set_learnt_prior(const std::optional<LearntPlant>& prior) noexcept { learnt_prior_ = prior; }
+  /// What the estimator has learnt since Reset (or, where it learns nothing, what it assumes).
+  LearntPlant learnt() const noexcept;
   /// The steps of d detected since Reset, and the last one's size [motor-1 command V].
   long changes() const noexcept { return changes_; }
   double last_change() const noexcept { return last_change_; }
@@ -321,6 +330,8 @@ class SpeedEstimator {
   long changes_{0};
   double last_change_{0.0};
   bool uncertain_now_{false};
+  std::optional<LearntPlant> learnt_prior_;
+  void ApplyLearntPrior() noexcept;
   int delay_{0};                                   // plant.command_delay_ticks
   static constexpr int kHistory = kMaxCommandDelayTicks + kMaxUnstatedDelayTicks + 2;
   std::array<std::array<double, 2>, kHistory> written_{};  // written commands, ring

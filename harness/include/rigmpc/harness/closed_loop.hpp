@@ -2,6 +2,7 @@
 // Closed-loop runs on the in-process emulator: the tick loop of control/ with the emulator plant
 // and the fast clock. Every closed-loop test, `rigmpc compare` and the benchmarks use this.
 
+#include <optional>
 #include <vector>
 
 #include "rigmpc/control/controller.hpp"
@@ -21,6 +22,7 @@ struct SimulationSetup {
   EstimatorConfig estimator;
   SupervisorConfig supervisor;
   EmulatorConfig emulator;
+  std::optional<LearntPlant> learnt;  // the estimator starts from it (SpeedEstimator::set_learnt_prior)
 };
 
 /// The shipped config/rig.yaml and config/emulator.yaml under `source_dir`.
@@ -35,6 +37,7 @@ struct SimulationRun {
   LoopResult loop;
   long disturbance_changes{0};  // steps of d the estimator's step detector took
   double friction_scale{1.0};   // the friction's size the estimator ended with (of the config's)
+  LearntPlant learnt;           // all that the estimator ended with
 };
 
 /// Runs `controller` on `scenario` against a fresh emulator (fast clock). The estimator's friction

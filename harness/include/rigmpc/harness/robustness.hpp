@@ -42,6 +42,10 @@ struct RobustnessOptions {
   int stated_delay_ticks{0};
   // An unknown one: this many more ticks on every plant that the config does not state.
   int unstated_delay_ticks{0};
+  // A warm start: before the scenarios, each controller runs this scenario file on each plant, and
+  // every scenario then starts from what its estimator learnt there (SpeedEstimator::learnt(), as
+  // `rigmpc run --learnt` carries it from run to run). Empty: every run starts from the config.
+  std::string warm_scenario;
   std::atomic<long>* ticks_done{nullptr};  // progress: emulated ticks finished so far (optional)
 };
 
