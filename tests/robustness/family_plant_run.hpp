@@ -46,11 +46,13 @@ class WatchedMpc final : public Controller {
 /// Runs `scenario` (a file of config/scenarios) on plant `name`, with `stated_delay` more ticks of
 /// command delay on the plant and stated in the config, the rig config's values `overrides`
 /// (KEY=VALUE, as `--set`), and `watch` on the MPC's input of every tick; the samples drawn with
-/// `seed` (the family file's when negative). Empty (and a failure) when the family has no such plant.
+/// `seed` (the family file's when negative); the estimator from `learnt` (an earlier run's) when
+/// given. Empty (and a failure) when the family has no such plant.
 inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, const std::string& scenario,
                                                     int stated_delay = 0,
                                                     const std::vector<std::string>& overrides = {},
-                                                    const TickWatch& watch = {}, long seed = -1) {
+                                                    const TickWatch& watch = {}, long seed = -1,
+                                                    const std::optional<LearntPlant>& learnt = std::nullopt) {
   const std::string source = RIGMPC_SOURCE_DIR;
   const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml", -1, seed);
   std::vector<ConfigOverride> set;
@@ -61,6 +63,7 @@ inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, con
     p.emulator.command_delay_ticks += stated_delay;
     SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
     setup.plant.command_delay_ticks += stated_delay;
+    setup.learnt = learnt;
     MpcController mpc(setup.plant, ParseMpcConfig(rig.root["mpc"]));
     WatchedMpc watched(mpc, watch);
     Controller& controller = watch ? static_cast<Controller&>(watched) : mpc;

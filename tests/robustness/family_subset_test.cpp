@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <string>
@@ -122,6 +123,24 @@ TEST(RobustnessSubset, TheMpcHoldsEveryRequirementOnTheFrictionCorners) {
   EXPECT_EQ(seen, 3);
 }
 
+// The second run on each plant (robustness --warm: the estimator starts from what demo learnt on
+// it): every requirement the first run holds still holds, and the overshoot bound on more plants.
+RobustnessOptions Warm() {
+  RobustnessOptions o;
+  o.controllers = {"mpc"};
+  o.warm_scenario = kSource + "/config/scenarios/demo.yaml";
+  return o;
+}
+
+TEST(RobustnessSubset, TheSecondRunOnEachPlantKeepsEveryRequirementAndOvershootsLess) {
+  const FamilyRun warm = RunFamily(4, 0, -1, Warm());
+  const auto& cold = Subset().summary.at("mpc").pass_rate;
+  const auto& w = warm.summary.at("mpc").pass_rate;
+  std::printf("subset overshoot pass rate: %.2f cold, %.2f warm\n", cold.at("overshoot"), w.at("overshoot"));
+  for (const auto& [r, rate] : w) EXPECT_GE(rate, cold.at(r)) << r << Failures(warm, "mpc", r);
+  EXPECT_GT(w.at("overshoot"), cold.at("overshoot"));
+}
+
 TEST(RobustnessSubset, AStalledOrLimitCyclingPlantIsCaught) {
   // The verdicts can fail: the PI, which crawls on small steps, fails R1 on every plant.
   EXPECT_EQ(Subset().summary.at("pi").pass_rate.at("R1"), 0.0);
@@ -133,6 +152,14 @@ TEST(RobustnessFull, DISABLED_TheWholeFamily) {
   const FamilyRun run = RunFamily(-1);
   ExpectFamilyClaims(run);
   ExpectMpcPassRates(run, 0.95);
+}
+
+// Measured warm (robustness --warm): overshoot 88 % instead of 66 %, every other requirement 100 %.
+TEST(RobustnessFull, DISABLED_TheWholeFamilyWarm) {
+  const FamilyRun run = RunFamily(-1, 0, -1, Warm());
+  ExpectMpcPassRates(run, 0.95);
+  EXPECT_GE(run.summary.at("mpc").pass_rate.at("overshoot"), 0.85) << Failures(run, "mpc", "overshoot");
+  EXPECT_EQ(run.summary.at("mpc").pass_rate.at("R5"), 1.0);
 }
 
 // The shipped draw is one of many of the same ranges: the claims hold on others too (seeds 1, 2, 3

@@ -1,0 +1,144 @@
+// What the estimator learnt, carried to the next run (estimator/learnt_plant.hpp): the file round
+// trip, every bad value against its error, and a Reset that starts from it where the config learns.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "estimator_test_util.hpp"
+#include "rigmpc/estimator/learnt_plant.hpp"
+#include "rigmpc/model/yaml_node.hpp"
+
+namespace rigmpc {
+namespace {
+
+namespace fs = std::filesystem;
+
+LearntPlant Sample() { return {1.04, 0.08, 0.75, 0.05, 0.8}; }
+
+std::string Text(const LearntPlant& l) {
+  return "command_delay_ticks: " + std::to_string(l.command_delay_ticks) +
+         "\ncommand_delay_std: " + std::to_string(l.command_delay_std) +
+         "\nshaft_fraction: " + std::to_string(l.shaft_fraction) +
+         "\nshaft_fraction_std: " + std::to_string(l.shaft_fraction_std) +
+         "\nfriction_size: " + std::to_string(l.friction_size) + "\n";
+}
+
+TEST(LearntPlant, WhatIsWrittenIsReadBack) {
+  const fs::path dir = fs::temp_directory_path() / "rigmpc_learnt_test";
+  fs::create_directories(dir);
+  const std::string path = (dir / "rig.learnt.yaml").string();
+  SaveLearntPlant({9.0, 1.0, 0.0, 0.5, 1.5}, path);
+  SaveLearntPlant(Sample(), path);  // over the old one
+  const LearntPlant l = LoadLearntPlant(path);
+  EXPECT_NEAR(l.command_delay_ticks, 1.04, 1e-9);
+  EXPECT_NEAR(l.command_delay_std, 0.08, 1e-9);
+  EXPECT_NEAR(l.shaft_fraction, 0.75, 1e-9);
+  EXPECT_NEAR(l.shaft_fraction_std, 0.05, 1e-9);
+  EXPECT_NEAR(l.friction_size, 0.8, 1e-9);
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  fs::remove_all(dir);
+}
+
+TEST(LearntPlant, AnUnwritablePathIsAnError) {
+  EXPECT_THROW(SaveLearntPlant(Sample(), "/nonexistent_dir_of_rigmpc/rig.learnt.yaml"), std::runtime_error);
+}
+
+struct BadLearnt {
+  std::string text;
+  std::string where;  // "line:col: field"
+  std::string what;
+};
+
+class LearntPlantBad : public ::testing::TestWithParam<BadLearnt> {};
+
+TEST_P(LearntPlantBad, NamesTheLineAndTheField) {
+  const BadLearnt& c = GetParam();
+  try {
+    (void)ParseLearntPlant(c.text, "rig.learnt.yaml");
+    FAIL() << "accepted: " << c.text;
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("rig.learnt.yaml:" + c.where), std::string::npos) << msg;
+    EXPECT_NE(msg.find(c.what), std::string::npos) << msg;
+  }
+}
+
+std::string With(const std::string& key, const std::string& value) {
+  std::string t = Text(Sample());
+  const auto at = t.find(key + ": ");
+  const auto end = t.find('\n', at);
+  return t.replace(at, end - at, key + ": " + value);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryField, LearntPlantBad,
+    ::testing::Values(BadLearnt{With("command_delay_ticks", "-0.5"), "1:22: command_delay_ticks", "must be in [0, 10]"},
+                      BadLearnt{With("command_delay_ticks", "11"), "1:22: command_delay_ticks", "must be in [0, 10]"},
+                      BadLearnt{With("command_delay_ticks", ".nan"), "1:22: command_delay_ticks", "finite"},
+                      BadLearnt{With("command_delay_std", "3"), "2:20: command_delay_std", "must be in [0, 2]"},
+                      BadLearnt{With("shaft_fraction", "1.2"), "3:17: shaft_fraction", "must be in [0, 1]"},
+                      BadLearnt{With("shaft_fraction_std", "-1"), "4:21: shaft_fraction_std", "must be in [0, 1]"},
+                      BadLearnt{With("friction_size", "0.1"), "5:16: friction_size", "must be in [0.25, 1.5]"},
+                      BadLearnt{With("friction_size", "big"), "5:16: friction_size", "expected a number"},
+                      BadLearnt{Text(Sample()) + "gain: 1.1\n", "6:1: gain", "unknown key"},
+                      BadLearnt{"command_delay_ticks: 1\n", "1:1: ", "missing key"},
+                      BadLearnt{"[1, 2]\n", "1:1: ", "expected a map"}));
+
+TEST(LearntPlant, AMissingFileIsAnError) {
+  EXPECT_THROW((void)LoadLearntPlant("/nonexistent_dir_of_rigmpc/rig.learnt.yaml"), ConfigError);
+}
+
+TEST(LearntPrior, EveryResetStartsFromItWhereTheConfigLearns) {
+  PlantConfig plant = test::ShippedPlant();
+  plant.command_delay_ticks = 2;  // stated: the file's 1.04 ticks is 0.96 less
+  SpeedEstimator est(plant, test::ShippedEstimatorWithFrictionModel());
+  est.Reset(0.0);
+  EXPECT_EQ(est.command_delay(), 2.0);
+  EXPECT_EQ(est.shaft_fraction(), 0.0);  // plant.friction: per_drive
+  EXPECT_EQ(est.friction_scale(), 1.0);
+  est.set_learnt_prior(Sample());
+  for (int run = 0; run < 2; ++run) {
+    est.Reset(0.0);
+    EXPECT_NEAR(est.command_delay(), 1.04, 1e-12);
+    EXPECT_NEAR(est.unstated_delay_std(), 0.08, 1e-12);
+    EXPECT_NEAR(est.shaft_fraction(), 0.75, 1e-12);
+    EXPECT_NEAR(est.shaft_fraction_std(), 0.05, 1e-12);
+    EXPECT_NEAR(est.friction_scale(), 0.8, 1e-12);
+    const LearntPlant l = est.learnt();
+    EXPECT_NEAR(l.command_delay_ticks, 1.04, 1e-12);
+    EXPECT_NEAR(l.friction_size, 0.8, 1e-12);
+    for (int k = 0; k < 50; ++k) est.Update(0.0, true, 0.0, 0.0);  // at rest: nothing to learn
+  }
+  est.set_learnt_prior(std::nullopt);
+  est.Reset(0.0);
+  EXPECT_EQ(est.command_delay(), 2.0);
+  EXPECT_EQ(est.friction_scale(), 1.0);
+}
+
+TEST(LearntPrior, WhatTheConfigDoesNotLearnStaysTheConfigs) {
+  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
+  c.command_delay_std = 0.0;
+  c.friction_structure_std = 0.0;
+  c.learn_friction_size = false;
+  SpeedEstimator est(test::ShippedPlant(), c);
+  est.set_learnt_prior(Sample());
+  est.Reset(0.0);
+  EXPECT_EQ(est.command_delay(), 0.0);
+  EXPECT_EQ(est.shaft_fraction(), 0.0);
+  EXPECT_EQ(est.friction_scale(), 1.0);
+}
+
+TEST(LearntPrior, AStdAboveTheConfigsIsTheConfigs) {
+  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
+  SpeedEstimator est(test::ShippedPlant(), c);
+  est.set_learnt_prior(LearntPlant{0.5, 2.0, 0.5, 1.0, 1.0});
+  est.Reset(0.0);
+  EXPECT_NEAR(est.unstated_delay_std(), c.command_delay_std, 1e-12);
+  EXPECT_NEAR(est.shaft_fraction_std(), c.friction_structure_std, 1e-12);
+}
+
+}  // namespace
+}  // namespace rigmpc

@@ -1,0 +1,45 @@
+// A run that starts from what the last run on the same plant learnt (rigmpc run --learnt,
+// rigmpc robustness --warm): the first approach of a run no longer learns the delay and the
+// friction while it lands.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+
+#include "family_plant_run.hpp"
+#include "rigmpc/control/metrics.hpp"
+
+namespace rigmpc {
+namespace {
+
+double FirstStepOvershoot(const SimulationRun& run, const std::string& scenario) {
+  MetricsOptions mo;
+  const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
+  return ComputeMetrics(run.records, sc, mo).steps.at(0).overshoot_pct;
+}
+
+// sample:49: a tick of delay the config does not state, 0.81 x the friction, all on the shaft. Cold,
+// its first step from rest to 1 V overshoots 5.2 % (the approach brakes a tick late and d takes the
+// late command change); after the main job (demo) on the same plant the run starts from the delay,
+// the structure and the size that one learnt.
+TEST(LearntStart, TheFirstStepOfTheNextRunLandsWithinTheBound) {
+  const std::string scenario = "steps_from_rest.yaml";
+  const auto first = testing::RunFamilyPlant("sample:49", "demo.yaml");
+  ASSERT_TRUE(first);
+  const LearntPlant& l = first->run.learnt;
+  std::printf("sample:49 after demo: delay %.2f ticks (std %.2f), %.0f %% on the shaft, size %.2f\n",
+              l.command_delay_ticks, l.command_delay_std, 100.0 * l.shaft_fraction, l.friction_size);
+  EXPECT_NEAR(l.command_delay_ticks, 1.0, 0.25);
+  EXPECT_GT(l.shaft_fraction, 0.5);
+  EXPECT_LT(l.friction_size, 0.95);
+  const auto cold = testing::RunFamilyPlant("sample:49", scenario);
+  const auto warm = testing::RunFamilyPlant("sample:49", scenario, 0, {}, {}, -1, l);
+  ASSERT_TRUE(cold && warm);
+  const double os_cold = FirstStepOvershoot(cold->run, scenario), os_warm = FirstStepOvershoot(warm->run, scenario);
+  std::printf("sample:49 0 -> 1 V: overshoot %.1f %% cold, %.1f %% from what demo learnt\n", os_cold, os_warm);
+  EXPECT_GT(os_cold, 2.5);  // the bound: max(2 %, 0.025 V) of a 1 V step
+  EXPECT_LT(os_warm, 2.5);
+}
+
+}  // namespace
+}  // namespace rigmpc
