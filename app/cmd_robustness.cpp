@@ -137,7 +137,7 @@ void PrintFailures(const PlantFamily& family, const RobustnessResult& result, co
   if (failed == 0) os << "\n" << controller << " met every requirement on every plant\n";
 }
 
-nlohmann::json ReportJson(const PlantFamily& family, const RobustnessResult& result) {
+nlohmann::json ReportJson(const PlantFamily& family, const RobustnessResult& result, const std::string& warm) {
   nlohmann::json plants = nlohmann::json::array(), runs = nlohmann::json::array(),
                  verdicts = nlohmann::json::array(), summary = nlohmann::json::object();
   for (const FamilyPlant& p : family.plants) plants.push_back({{"name", p.name}, {"description", p.description}, {"params", p.knobs}});
@@ -157,7 +157,8 @@ nlohmann::json ReportJson(const PlantFamily& family, const RobustnessResult& res
     for (const auto& [m, x] : s.median) js["median"][m] = Num(x);
     for (const auto& [m, x] : s.worst) js["worst"][m] = Num(x);
   }
-  return {{"seed", family.seed}, {"plants", plants}, {"runs", runs}, {"verdicts", verdicts}, {"summary", summary}};
+  return {{"seed", family.seed}, {"warm", warm},      {"plants", plants},
+          {"runs", runs},        {"verdicts", verdicts}, {"summary", summary}};
 }
 
 // One panel per metric: each controller's values over the plants, sorted (an empirical distribution:
@@ -240,7 +241,7 @@ int Run(RobustnessCliOptions opt) {
     if (c == "mpc" || ro.controllers.size() == 1) PrintFailures(family, result, c, std::cout);
   fs::create_directories(opt.out);
   const std::string json = opt.json.empty() ? (fs::path(opt.out) / "report.json").string() : opt.json;
-  WriteJson(ReportJson(family, result), json);
+  WriteJson(ReportJson(family, result, ro.warm_scenario), json);
   std::cout << "\nwrote " << json;
   if (!opt.no_plots) {
     const std::string png = (fs::path(opt.out) / "distributions.png").string();

@@ -149,7 +149,7 @@ int Run(RunOptions opt) {
   const ConfigFiles files = ResolveConfig(opt.config, &opt.emulator_config);
   opt.scenario = FindScenario(files, opt.scenario);
   opt.family = Companion(files, opt.family, "plants/family.yaml");
-  for (const std::string* p : {&opt.log, &opt.plot, &opt.json, &opt.learnt}) MakeParentDirectory(*p);
+  for (const std::string* p : {&opt.log, &opt.plot, &opt.json}) MakeParentDirectory(*p);
   std::vector<ConfigOverride> overrides;
   for (const std::string& s : opt.sets) overrides.push_back(ParseConfigOverride(s));
   const RigConfigFile rig = LoadRigConfig(opt.config, overrides);
@@ -174,7 +174,7 @@ int Run(RunOptions opt) {
   }
   ClosedLoop loop(setup.plant, setup.estimator,
                   scenario.open_loop ? OpenLoopSupervisor(setup.supervisor) : setup.supervisor, *controller);
-  loop.estimator().set_learnt_prior(ReadLearnt(opt.learnt, std::cerr));
+  loop.estimator().set_learnt_prior(ReadLearnt(opt.learnt, setup.plant.ts, std::cerr));
 
   const long ticks = scenario.Ticks(setup.plant.ts);
   VectorSink memory(static_cast<std::size_t>(ticks) + 2000);
@@ -248,7 +248,7 @@ int Run(RunOptions opt) {
               << Num(est.unstated_delay_std(), 2) << "; plant.command_delay_ticks: " << setup.plant.command_delay_ticks
               << ")\n";
   if (est.config().change_threshold > 0) std::cout << "disturbance changes detected: " << est.changes() << "\n";
-  WriteLearnt(opt.learnt, est, result.reason, std::cout);
+  WriteLearnt(opt.learnt, est, result.reason, std::cout, std::cerr);
   if (logger)
     std::cout << "log: " << opt.log << " (" << logger->written() << " rows, " << logger->dropped() << " dropped)\n";
 

@@ -16,8 +16,10 @@ namespace {
 
 LearntPlant FromNode(const YamlNode& root) {
   if (!root.IsMap()) root.Fail("expected a map of the learnt values (rigmpc run --learnt writes one)");
-  root.CheckKeys({"command_delay_ticks", "command_delay_std", "shaft_fraction", "shaft_fraction_std", "friction_size"});
+  root.CheckKeys({"ts", "command_delay_ticks", "command_delay_std", "shaft_fraction", "shaft_fraction_std",
+                  "friction_size"});
   LearntPlant l;
+  l.ts = ReadInRange(root, "ts", 1e-6, 1.0);
   l.command_delay_ticks = ReadInRange(root, "command_delay_ticks", 0.0, kMaxCommandDelayTicks + kMaxUnstatedDelayTicks);
   l.command_delay_std = ReadInRange(root, "command_delay_std", 0.0, kMaxUnstatedDelayTicks);
   l.shaft_fraction = ReadInRange(root, "shaft_fraction", 0.0, 1.0);
@@ -39,6 +41,7 @@ void SaveLearntPlant(const LearntPlant& l, const std::string& path) {
   out << std::setprecision(6)
       << "# What rigmpc's estimator learnt about this rig in a run (rigmpc run --learnt): the next run\n"
          "# starts from it. Delete the file to learn from the config again.\n"
+      << "ts: " << l.ts << "   # the sample time [s] the delay is counted in\n"
       << "command_delay_ticks: " << l.command_delay_ticks << "   # the whole command delay, stated and learnt\n"
       << "command_delay_std: " << l.command_delay_std << "\n"
       << "shaft_fraction: " << l.shaft_fraction << "   # of the friction on the shaft (0: per drive)\n"

@@ -119,6 +119,7 @@ SpeedEstimator::SpeedEstimator(const PlantConfig& plant, const EstimatorConfig& 
   Validate(cfg_);
   n_ = cfg_.position.enabled ? 3 : 2;
   delay_ = std::clamp(plant.command_delay_ticks, 0, kMaxCommandDelayTicks);
+  ts_ = plant.ts;
   double uncertain_var = 0.0;
   for (Region r : {Region::kPositive, Region::kNegative}) {
     regions_[Index(r)] = MakeRegion(plant, cfg_, r, n_);
@@ -221,8 +222,7 @@ void SpeedEstimator::WidenFriction(double innovation, double h_f, double innovat
   const double h = -h_f / k0;
   const double gain = friction_width_var_ * h / (h * h * friction_width_var_ + innovation_var);
   // At most as wide as leaves motor 1 a push past its band within its command limit.
-  const double widest = std::min(FrictionModel::kMaxFrictionScale, kWidthHeadroom * u_hi_[0] / unit);
-  const double k1 = std::clamp(k0 + gain * innovation, std::min(k0, 1.0), std::max(widest, 1.0));
+  const double k1 = std::clamp(k0 + gain * innovation, std::min(k0, 1.0), std::max(WidestFrictionScale(), 1.0));
   if (k1 == k0) return;
   friction_width_var_ = std::max(friction_width_var_ - gain * h * friction_width_var_, 0.0);
   const double w = x_(kW);
@@ -492,19 +492,32 @@ void SpeedEstimator::ApplyLearntPrior() noexcept {
     shaft_fraction_var_ = std::min(l.shaft_fraction_std * l.shaft_fraction_std,
                                    cfg_.friction_structure_std * cfg_.friction_structure_std);
   }
-  if (cfg_.learn_friction_size) {
-    friction_.set_friction_scale(l.friction_size);
+  // The size as this config bounds it: wider only per drive (the widening's f = 0) and as wide as
+  // leaves motor 1 a push. The config's size exactly is none learnt: the first pushes still run.
+  if (cfg_.learn_friction_size && l.friction_size != 1.0) {
+    const double widest = friction_.shaft_fraction() > 0.0 ? 1.0 : std::max(WidestFrictionScale(), 1.0);
+    friction_.set_friction_scale(std::min(l.friction_size, widest));
     first_push_var_ = 0.0;
   }
 }
 
+double SpeedEstimator::WidestFrictionScale() const noexcept {
+  const double unit = friction_.shaft_friction();
+  return unit > 0.0 ? std::min(FrictionModel::kMaxFrictionScale, kWidthHeadroom * u_hi_[0] / unit)
+                    : FrictionModel::kMaxFrictionScale;
+}
+
 LearntPlant SpeedEstimator::learnt() const noexcept {
+  // What this config does not learn goes out as the widest std the file takes: the next run, if it
+  // learns it, starts from its own config's std.
   LearntPlant l;
+  l.ts = ts_;
   l.command_delay_ticks = command_delay();
-  l.command_delay_std = unstated_delay_std();
+  l.command_delay_std = cfg_.command_delay_std > 0 ? unstated_delay_std() : kMaxUnstatedDelayTicks;
   l.shaft_fraction = shaft_fraction();
-  l.shaft_fraction_std = shaft_fraction_std();
-  l.friction_size = friction_scale();
+  const bool structure = cfg_.friction_model && cfg_.friction_structure_std > 0;
+  l.shaft_fraction_std = structure ? shaft_fraction_std() : 1.0;
+  l.friction_size = cfg_.friction_model && cfg_.learn_friction_size ? friction_scale() : 1.0;
   return l;
 }
 

@@ -76,16 +76,17 @@ void ParallelFor(std::size_t n, const RobustnessOptions& options, const PlantFam
   if (error) std::rethrow_exception(error);
 }
 
-// What each (plant, controller)'s estimator learnt on the warm-up scenario, plant-major.
-std::vector<std::optional<LearntPlant>> WarmUp(const PlantFamily& family, const RobustnessOptions& options) {
+// What each (plant, controller)'s estimator learnt on the warm-up scenario, plant-major; none where
+// the warm-up ended on a fault (that run then starts from the config, as `run --learnt` would).
+std::vector<std::optional<LearntPlant>> WarmUp(const PlantFamily& family, const RobustnessOptions& options,
+                                               const Scenario& warm) {
   const std::size_t pairs = family.plants.size() * options.controllers.size();
   std::vector<std::optional<LearntPlant>> learnt(pairs);
-  if (options.warm_scenario.empty()) return learnt;
-  const Scenario warm = LoadScenario(options.warm_scenario);
   ParallelFor(pairs, options, family, [&](std::size_t i, Worker& w) {
     w.setup.emulator = family.plants[i / options.controllers.size()].emulator;
     const auto controller = MakeController(options.controllers[i % options.controllers.size()], w.config);
-    learnt[i] = Simulate(*controller, w.setup, warm).learnt;
+    const SimulationRun run = Simulate(*controller, w.setup, warm);
+    if (!IsFault(run.loop.reason)) learnt[i] = run.learnt;
     if (options.ticks_done) options.ticks_done->fetch_add(warm.Ticks(w.setup.plant.ts));
   });
   return learnt;
@@ -184,7 +185,13 @@ RobustnessResult RunRobustness(const PlantFamily& family_in, const RobustnessOpt
       for (std::size_t s = 0; s < result.scenarios.size(); ++s) jobs.push_back({p, c, s});
   result.runs.resize(jobs.size());
 
-  const std::vector<std::optional<LearntPlant>> learnt = WarmUp(family, options);
+  const long pairs = static_cast<long>(family.plants.size() * options.controllers.size());
+  std::vector<std::optional<LearntPlant>> learnt(static_cast<std::size_t>(pairs));
+  if (!options.warm_scenario.empty()) {
+    const Scenario warm = LoadScenario(options.warm_scenario);
+    learnt = WarmUp(family, options, warm);
+    result.ticks += warm.Ticks(rig.plant.ts) * pairs;
+  }
   ParallelFor(jobs.size(), options, family, [&](std::size_t i, Worker& w) {
     const Job& job = jobs[i];
     const FamilyPlant& plant = family.plants[job.plant];
@@ -215,7 +222,7 @@ RobustnessResult RunRobustness(const PlantFamily& family_in, const RobustnessOpt
       for (std::size_t s = 0; s < per_controller; ++s) runs.push_back(&result.runs[first + s]);
       result.verdicts.push_back(Judge(p, options.controllers[c], family.plants[p].emulator, runs));
     }
-  result.ticks = RobustnessTicks(family, options);
+  for (const Scenario& sc : result.scenarios) result.ticks += sc.Ticks(rig.plant.ts) * pairs;
   return result;
 }
 

@@ -16,10 +16,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-LearntPlant Sample() { return {1.04, 0.08, 0.75, 0.05, 0.8}; }
+LearntPlant Sample() { return {0.005, 1.04, 0.08, 0.75, 0.05, 0.8}; }
 
 std::string Text(const LearntPlant& l) {
-  return "command_delay_ticks: " + std::to_string(l.command_delay_ticks) +
+  return "ts: " + std::to_string(l.ts) + "\ncommand_delay_ticks: " + std::to_string(l.command_delay_ticks) +
          "\ncommand_delay_std: " + std::to_string(l.command_delay_std) +
          "\nshaft_fraction: " + std::to_string(l.shaft_fraction) +
          "\nshaft_fraction_std: " + std::to_string(l.shaft_fraction_std) +
@@ -30,9 +30,10 @@ TEST(LearntPlant, WhatIsWrittenIsReadBack) {
   const fs::path dir = fs::temp_directory_path() / "rigmpc_learnt_test";
   fs::create_directories(dir);
   const std::string path = (dir / "rig.learnt.yaml").string();
-  SaveLearntPlant({9.0, 1.0, 0.0, 0.5, 1.5}, path);
+  SaveLearntPlant({0.01, 9.0, 1.0, 0.0, 0.5, 1.5}, path);
   SaveLearntPlant(Sample(), path);  // over the old one
   const LearntPlant l = LoadLearntPlant(path);
+  EXPECT_NEAR(l.ts, 0.005, 1e-12);
   EXPECT_NEAR(l.command_delay_ticks, 1.04, 1e-9);
   EXPECT_NEAR(l.command_delay_std, 0.08, 1e-9);
   EXPECT_NEAR(l.shaft_fraction, 0.75, 1e-9);
@@ -75,16 +76,17 @@ std::string With(const std::string& key, const std::string& value) {
 
 INSTANTIATE_TEST_SUITE_P(
     EveryField, LearntPlantBad,
-    ::testing::Values(BadLearnt{With("command_delay_ticks", "-0.5"), "1:22: command_delay_ticks", "must be in [0, 10]"},
-                      BadLearnt{With("command_delay_ticks", "11"), "1:22: command_delay_ticks", "must be in [0, 10]"},
-                      BadLearnt{With("command_delay_ticks", ".nan"), "1:22: command_delay_ticks", "finite"},
-                      BadLearnt{With("command_delay_std", "3"), "2:20: command_delay_std", "must be in [0, 2]"},
-                      BadLearnt{With("shaft_fraction", "1.2"), "3:17: shaft_fraction", "must be in [0, 1]"},
-                      BadLearnt{With("shaft_fraction_std", "-1"), "4:21: shaft_fraction_std", "must be in [0, 1]"},
-                      BadLearnt{With("friction_size", "0.1"), "5:16: friction_size", "must be in [0.25, 1.5]"},
-                      BadLearnt{With("friction_size", "big"), "5:16: friction_size", "expected a number"},
-                      BadLearnt{Text(Sample()) + "gain: 1.1\n", "6:1: gain", "unknown key"},
-                      BadLearnt{"command_delay_ticks: 1\n", "1:1: ", "missing key"},
+    ::testing::Values(BadLearnt{With("ts", "0"), "1:5: ts", "must be in [1e-06, 1]"},
+                      BadLearnt{With("command_delay_ticks", "-0.5"), "2:22: command_delay_ticks", "must be in [0, 10]"},
+                      BadLearnt{With("command_delay_ticks", "11"), "2:22: command_delay_ticks", "must be in [0, 10]"},
+                      BadLearnt{With("command_delay_ticks", ".nan"), "2:22: command_delay_ticks", "finite"},
+                      BadLearnt{With("command_delay_std", "3"), "3:20: command_delay_std", "must be in [0, 2]"},
+                      BadLearnt{With("shaft_fraction", "1.2"), "4:17: shaft_fraction", "must be in [0, 1]"},
+                      BadLearnt{With("shaft_fraction_std", "-1"), "5:21: shaft_fraction_std", "must be in [0, 1]"},
+                      BadLearnt{With("friction_size", "0.1"), "6:16: friction_size", "must be in [0.25, 1.5]"},
+                      BadLearnt{With("friction_size", "big"), "6:16: friction_size", "expected a number"},
+                      BadLearnt{Text(Sample()) + "gain: 1.1\n", "7:1: gain", "unknown key"},
+                      BadLearnt{"ts: 0.005\ncommand_delay_ticks: 1\n", "1:1: ", "missing key"},
                       BadLearnt{"[1, 2]\n", "1:1: ", "expected a map"}));
 
 TEST(LearntPlant, AMissingFileIsAnError) {
@@ -118,6 +120,47 @@ TEST(LearntPrior, EveryResetStartsFromItWhereTheConfigLearns) {
   EXPECT_EQ(est.friction_scale(), 1.0);
 }
 
+TEST(LearntPrior, ItHoldsBeforeTheFirstResetAndWithinTheDelaysRange) {
+  SpeedEstimator est(test::ShippedPlant(), test::ShippedEstimatorWithFrictionModel());
+  LearntPlant l = Sample();
+  l.command_delay_ticks = 3.0;  // the config states none: at most kMaxUnstatedDelayTicks learnt
+  est.set_learnt_prior(l);
+  EXPECT_NEAR(est.command_delay(), 2.0, 1e-12);
+  EXPECT_NEAR(est.learnt().friction_size, 0.8, 1e-12);
+}
+
+TEST(LearntPrior, AWiderSizeOnlyPerDriveAndWithinTheConfigsBound) {
+  SpeedEstimator est(test::ShippedPlant(), test::ShippedEstimatorWithFrictionModel());
+  LearntPlant l = Sample();
+  l.friction_size = 1.5;
+  est.set_learnt_prior(l);  // 75 % on the shaft: a wider friction is one per drive
+  EXPECT_EQ(est.friction_scale(), 1.0);
+  l.shaft_fraction = 0.0;
+  est.set_learnt_prior(l);
+  EXPECT_GT(est.friction_scale(), 1.0);
+  EXPECT_LE(est.friction_scale(), 1.5);
+}
+
+TEST(LearntPrior, WhatAConfigDoesNotLearnGoesOutAsUnknown) {
+  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
+  c.command_delay_std = 0.0;
+  c.friction_structure_std = 0.0;
+  c.learn_friction_size = false;
+  SpeedEstimator off(test::ShippedPlant(), c);
+  off.Reset(0.0);
+  const LearntPlant l = off.learnt();
+  EXPECT_EQ(l.command_delay_std, 2.0);
+  EXPECT_EQ(l.shaft_fraction_std, 1.0);
+  EXPECT_EQ(l.friction_size, 1.0);
+  // A config that learns them starts from its own priors' stds.
+  const EstimatorConfig on = test::ShippedEstimatorWithFrictionModel();
+  SpeedEstimator next(test::ShippedPlant(), on);
+  next.set_learnt_prior(l);
+  next.Reset(0.0);
+  EXPECT_NEAR(next.unstated_delay_std(), on.command_delay_std, 1e-12);
+  EXPECT_NEAR(next.shaft_fraction_std(), on.friction_structure_std, 1e-12);
+}
+
 TEST(LearntPrior, WhatTheConfigDoesNotLearnStaysTheConfigs) {
   EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
   c.command_delay_std = 0.0;
@@ -134,7 +177,7 @@ TEST(LearntPrior, WhatTheConfigDoesNotLearnStaysTheConfigs) {
 TEST(LearntPrior, AStdAboveTheConfigsIsTheConfigs) {
   EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
   SpeedEstimator est(test::ShippedPlant(), c);
-  est.set_learnt_prior(LearntPlant{0.5, 2.0, 0.5, 1.0, 1.0});
+  est.set_learnt_prior(LearntPlant{0.005, 0.5, 2.0, 0.5, 1.0, 1.0});
   est.Reset(0.0);
   EXPECT_NEAR(est.unstated_delay_std(), c.command_delay_std, 1e-12);
   EXPECT_NEAR(est.shaft_fraction_std(), c.friction_structure_std, 1e-12);

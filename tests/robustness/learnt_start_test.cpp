@@ -1,6 +1,6 @@
 // A run that starts from what the last run on the same plant learnt (rigmpc run --learnt,
-// rigmpc robustness --warm): the first approach of a run no longer learns the delay and the
-// friction while it lands.
+// rigmpc robustness --warm): the run's first approach lands with the delay and the friction that
+// run learnt.
 #include <gtest/gtest.h>
 
 #include <cstdio>

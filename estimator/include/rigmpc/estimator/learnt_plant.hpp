@@ -1,6 +1,6 @@
 #pragma once
-// What the estimator learnt about the rig in a run, kept for the next one: the whole command delay,
-// where the friction acts and its size, each with how sure the estimate is. A run that starts from
+// What the estimator learnt about the rig in a run, kept for the next one: the whole command delay
+// and where the friction acts, each with its std, and the friction's size. A run that starts from
 // it (`rigmpc run --learnt FILE`) predicts through the rig's delay and compensates its friction
 // from the first tick, instead of learning them again in the first approach.
 #include <string>
@@ -8,6 +8,7 @@
 namespace rigmpc {
 
 struct LearntPlant {
+  double ts{0.005};                 // the sample time the delay is counted in [s], in (0, 1]
   double command_delay_ticks{0.0};  // stated + learnt [ticks], in [0, kMaxCommandDelayTicks + kMaxUnstatedDelayTicks]
   double command_delay_std{0.5};    // [ticks], in [0, kMaxUnstatedDelayTicks]
   double shaft_fraction{0.0};       // of the friction on the shaft, in [0, 1]

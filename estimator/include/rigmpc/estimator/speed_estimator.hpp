@@ -242,9 +242,13 @@ class SpeedEstimator {
   double unstated_delay_std() const noexcept { return std::sqrt(unstated_delay_var_); }
   /// Every Reset from now on starts the delay, the friction structure and the friction's size from
   /// what an earlier run learnt, each where the config learns it at all (its std above 0, the
-  /// friction model on); the first pushes then learn nothing (the size is the run's). std::nullopt:
-  /// from the config's priors.
-  void set_learnt_prior(const std::optional<LearntPlant>& prior) noexcept { learnt_prior_ = prior; }
+  /// friction model on; the carried std at most the config's, the size within this config's
+  /// bounds); a size other than the config's exactly stops the first pushes. std::nullopt: from the
+  /// config's priors. The caller checks that the prior's ts is the plant's.
+  void set_learnt_prior(const std::optional<LearntPlant>& prior) noexcept {
+    learnt_prior_ = prior;
+    ApplyLearntPrior();  // learnt() gives it back even before the first Reset
+  }
   /// What the estimator has learnt since Reset (or, where it learns nothing, what it assumes).
   LearntPlant learnt() const noexcept;
   /// The steps of d detected since Reset, and the last one's size [motor-1 command V].
@@ -332,7 +336,10 @@ class SpeedEstimator {
   bool uncertain_now_{false};
   std::optional<LearntPlant> learnt_prior_;
   void ApplyLearntPrior() noexcept;
+  // The widest friction size that leaves motor 1 a push past its band within its command limit.
+  double WidestFrictionScale() const noexcept;
   int delay_{0};                                   // plant.command_delay_ticks
+  double ts_{0.005};                               // plant.ts [s]
   static constexpr int kHistory = kMaxCommandDelayTicks + kMaxUnstatedDelayTicks + 2;
   std::array<std::array<double, 2>, kHistory> written_{};  // written commands, ring
   int written_head_{0};                            // the slot of the newest

@@ -74,7 +74,7 @@ struct RobustnessResult {
   std::vector<Scenario> scenarios;
   std::vector<RobustnessRun> runs;          // plant-major, then controller, then scenario
   std::vector<RobustnessVerdict> verdicts;  // plant-major, then controller
-  long ticks{};
+  long ticks{};                             // emulated, warm-ups included
 };
 
 /// Total emulated ticks the run will take (for a progress bar).
