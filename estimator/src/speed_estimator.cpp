@@ -394,7 +394,10 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   }
   if (best < cfg_.change_threshold) {
     if (quiet) innovation_var_ += (innovation * innovation - innovation_var_) / kNoiseTicks;
-    if (quiet && quiet_before_[0] > 0) {
+    // Over two quiet innovations in a row, and not in the settling after a detected step: the
+    // step's innovation and the remainder the filter then learns are the step's, not the noise's.
+    if (since_change_ < kSettledTicks) ++since_change_;
+    if (quiet && quiet_before_[0] > 0 && since_change_ >= kSettledTicks) {
       // A correlation rho from one tick to the next makes the variance of a sum of n innovations
       // about (1 + rho) / (1 - rho) times n of theirs.
       innovation_lag_ += (innovation * innovations_[1] - innovation_lag_) / kNoiseTicks;
@@ -413,6 +416,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   quiet_run_ = kSettledTicks;
   motion_run_ = 0;  // d is not settled: no friction size from it for a while
   ++changes_;
+  since_change_ = 0;
   last_change_ = best_size;
 }
 
@@ -442,6 +446,7 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   innovations_held_ = quiet_run_ = 0;
   innovation_var_ = 0.0;
   innovation_lag_ = 0.0;
+  since_change_ = kSettledTicks;
   innovation_colour_ = 1.0;
   changes_ = 0;
   last_change_ = 0.0;

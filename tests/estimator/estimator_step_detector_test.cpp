@@ -25,6 +25,7 @@ EstimatorConfig Shipped(double threshold) {
 struct BrakeRun {
   double settle_s{};     // from the brake step until d^ stays within 10 % of the step of its end
   double share_30ms{};   // d^'s change 6 ticks into the step, of the step's
+  double colour_before{}, colour{};  // the detector's correlation factor before the step, at the end
   long changes_before{}; // detections before the brake step
   long changes{};        // ... and in all
   double last_change{};
@@ -51,7 +52,10 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
     emu.Step(cmd);
     est.Update(emu.Measure().speed + (extra ? extra() : 0.0), true, cmd.u1, 0.0);
     d_hat.push_back(est.disturbance());
-    if (k == kBrake - 1) out.changes_before = est.changes();
+    if (k == kBrake - 1) {
+      out.changes_before = est.changes();
+      out.colour_before = est.innovation_colour();
+    }
     cmd.u1 = std::clamp(hold - est.disturbance() + 5.0 * (3.0 - est.speed()), -2.5, 2.5);
   }
   // Settled: d^ within 10 % of the brake's effect of where it ends (its change over the step),
@@ -72,6 +76,7 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
   out.share_30ms = (d_hat[static_cast<std::size_t>(kBrake + 5)] - mean_before(kBrake)) / out.effect;
   out.changes = est.changes();
   out.last_change = est.last_change();
+  out.colour = est.innovation_colour();
   return out;
 }
 
@@ -91,6 +96,17 @@ TEST(StepDetector, ABrakeStepMovesDAtOnce) {
     EXPECT_NEAR(with.share_30ms, 1.0, 0.35);
     EXPECT_LT(without.share_30ms, 0.5);
     EXPECT_LT(with.settle_s, without.settle_s);
+  }
+}
+
+TEST(StepDetector, ADetectedStepIsNoCorrelationOfTheInnovations) {
+  // The innovation a detected step explained is the step's, not the noise's: the tick after it
+  // must not pair it with its own successor (which the step's remainder makes the same sign).
+  for (double b : {0.5, 0.8}) {
+    const BrakeRun run = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), b);
+    std::printf("brake step %.1f V: correlation factor %.3f before, %.3f after\n", b, run.colour_before, run.colour);
+    EXPECT_GE(run.changes, 1);
+    EXPECT_LT(run.colour, run.colour_before + 0.05);
   }
 }
 

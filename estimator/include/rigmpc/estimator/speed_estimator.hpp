@@ -253,6 +253,9 @@ class SpeedEstimator {
   LearntPlant learnt() const noexcept;
   /// The steps of d detected since Reset, and the last one's size [motor-1 command V].
   long changes() const noexcept { return changes_; }
+  /// The step detector's factor on its variance for the innovations' tick-to-tick correlation:
+  /// (1 + rho) / (1 - rho), 1 for white innovations.
+  double innovation_colour() const noexcept { return innovation_colour_; }
   double last_change() const noexcept { return last_change_; }
   /// Whether the last Update ran in the uncertain-input regime.
   bool input_uncertain() const noexcept { return uncertain_now_; }
@@ -330,6 +333,7 @@ class SpeedEstimator {
   int quiet_run_{0};   // consecutive steady ticks with the innovation within 3 std
   double innovation_var_{0.0};     // measured in the quiet ticks (EWMA), at least the design's
   double innovation_lag_{0.0};     // EWMA of nu_k nu_k-1 over consecutive quiet ticks
+  int since_change_{0};            // ticks since the last detected step, up to kSettledTicks
   double innovation_colour_{1.0};  // (1 + rho) / (1 - rho), rho = lag / var in [0, kMaxLagCorrelation]
   long changes_{0};
   double last_change_{0.0};
