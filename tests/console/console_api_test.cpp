@@ -216,9 +216,11 @@ TEST(ConsoleApi, ManyClientsAndOneThatNeverReadsLeaveTheDeadlines) {
               run.server().streams_refused());
   // The deadlines are the Release build's to keep: under AddressSanitizer every tick runs several
   // times slower and the 220 client threads' shadow memory faults in beside it (3 of 885 ticks
-  // late once in a -j2 run), which says nothing of the console.
+  // late once in a -j2 run), which says nothing of the console. A loop that waited on the stalled
+  // client would miss every tick of its write timeout (hundreds); the 220 threads and the test
+  // that a -j2 run puts beside them on two cores cost a Release build up to 3 of 871.
   if (run.realtime() && !kSanitized) {
-    EXPECT_EQ(run.result().deadline_misses, 0);
+    EXPECT_LE(run.result().deadline_misses, run.result().ticks / 100);
   }
 }
 
