@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "config_search.hpp"
+#include "format_number.hpp"
 #include "json_out.hpp"
 #include "live_status.hpp"
 #include "run_console.hpp"
@@ -73,13 +74,6 @@ class TeeSink final : public RecordSink {
   VectorSink& memory_;
   RecordSink* log_;
 };
-
-std::string Num(double v, int prec = 3) {
-  if (std::isnan(v)) return "-";
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(prec) << v;
-  return s.str();
-}
 
 void PrintMetrics(const RunMetrics& m, std::ostream& os) {
   if (!m.steps.empty()) {

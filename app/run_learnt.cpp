@@ -1,24 +1,18 @@
 #include "run_learnt.hpp"
 
+#include "format_number.hpp"
+
 #include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <iomanip>
 #include <ostream>
-#include <sstream>
 #include <stdexcept>
 
 namespace rigmpc::app {
 namespace {
-
-std::string Num(double v, int prec) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(prec) << v;
-  return s.str();
-}
 
 std::string Describe(const LearntPlant& l) {
   return "delay " + Num(l.command_delay_ticks, 2) + " ticks, " + Num(100.0 * l.shaft_fraction, 0) +

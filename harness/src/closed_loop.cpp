@@ -38,7 +38,6 @@ SimulationRun Simulate(Controller& controller, const SimulationSetup& setup, con
   run.loop = loop.Run(plant, scenario, opt, sink);
   run.records = sink.records();
   run.disturbance_changes = loop.estimator().changes();
-  run.friction_scale = loop.estimator().friction_scale();
   run.learnt = loop.estimator().learnt();
   return run;
 }

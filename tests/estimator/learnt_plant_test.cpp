@@ -16,6 +16,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The shipped estimator learning none of the delay, the friction structure and its size.
+EstimatorConfig NotLearning() {
+  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
+  c.command_delay_std = 0.0;
+  c.friction_structure_std = 0.0;
+  c.learn_friction_size = false;
+  return c;
+}
+
 LearntPlant Sample() { return {0.005, 1.04, 0.08, 0.75, 0.05, 0.8}; }
 
 std::string Text(const LearntPlant& l) {
@@ -142,11 +151,7 @@ TEST(LearntPrior, AWiderSizeOnlyPerDriveAndWithinTheConfigsBound) {
 }
 
 TEST(LearntPrior, WhatAConfigDoesNotLearnGoesOutAsUnknown) {
-  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
-  c.command_delay_std = 0.0;
-  c.friction_structure_std = 0.0;
-  c.learn_friction_size = false;
-  SpeedEstimator off(test::ShippedPlant(), c);
+  SpeedEstimator off(test::ShippedPlant(), NotLearning());
   off.Reset(0.0);
   const LearntPlant l = off.learnt();
   EXPECT_EQ(l.command_delay_std, 2.0);
@@ -162,11 +167,7 @@ TEST(LearntPrior, WhatAConfigDoesNotLearnGoesOutAsUnknown) {
 }
 
 TEST(LearntPrior, WhatTheConfigDoesNotLearnStaysTheConfigs) {
-  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
-  c.command_delay_std = 0.0;
-  c.friction_structure_std = 0.0;
-  c.learn_friction_size = false;
-  SpeedEstimator est(test::ShippedPlant(), c);
+  SpeedEstimator est(test::ShippedPlant(), NotLearning());
   est.set_learnt_prior(Sample());
   est.Reset(0.0);
   EXPECT_EQ(est.command_delay(), 0.0);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "rigmpc/control/metrics.hpp"
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/model/plant_family.hpp"
@@ -71,6 +72,14 @@ inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, con
   }
   ADD_FAILURE() << "no " << name << " in the family";
   return std::nullopt;
+}
+
+/// The metrics of a run of `scenario` (a file of config/scenarios), as `rigmpc robustness` takes them.
+inline RunMetrics MetricsOf(const FamilyPlantRun& r, const std::string& scenario) {
+  const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
+  MetricsOptions mo;
+  mo.ts = 0.005;
+  return ComputeMetrics(r.run.records, sc, mo);
 }
 
 }  // namespace rigmpc::testing

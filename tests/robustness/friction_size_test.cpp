@@ -16,17 +16,9 @@
 namespace rigmpc {
 namespace {
 
-// The metrics of a run of `scenario` (a file of config/scenarios), as `rigmpc robustness` takes them.
-RunMetrics MetricsOf(const testing::FamilyPlantRun& r, const std::string& scenario) {
-  const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
-  MetricsOptions mo;
-  mo.ts = 0.005;
-  return ComputeMetrics(r.run.records, sc, mo);
-}
-
 // The steady RMS(y - r) over the tachometer noise, the limit-cycle measure of `rigmpc robustness`.
 double RmsOverNoise(const testing::FamilyPlantRun& r, const std::string& scenario) {
-  return MetricsOf(r, scenario).rms_error_steady / (0.01 * r.knobs.at("noise"));
+  return testing::MetricsOf(r, scenario).rms_error_steady / (0.01 * r.knobs.at("noise"));
 }
 
 TEST(FrictionSize, LessFrictionThanTheConfigIsLearntAndTheLoopHoldsWithoutHunting) {
@@ -41,8 +33,8 @@ TEST(FrictionSize, LessFrictionThanTheConfigIsLearntAndTheLoopHoldsWithoutHuntin
     EXPECT_EQ(on->knobs.at("friction_on_shaft"), 0.0);
     EXPECT_EQ(on->run.loop.reason, StopReason::kScenarioEnd);
     std::printf("sample:30 %s: rms/noise %.2f learnt (friction %.2f), %.2f as the config's\n", scenario,
-                RmsOverNoise(*on, scenario), on->run.friction_scale, RmsOverNoise(*off, scenario));
-    EXPECT_NEAR(on->run.friction_scale, 0.742, 0.06) << scenario;
+                RmsOverNoise(*on, scenario), on->run.learnt.friction_size, RmsOverNoise(*off, scenario));
+    EXPECT_NEAR(on->run.learnt.friction_size, 0.742, 0.06) << scenario;
     EXPECT_LT(RmsOverNoise(*on, scenario), 1.3) << scenario;
     EXPECT_GT(RmsOverNoise(*off, scenario), 1.5) << scenario;
   }
@@ -107,7 +99,7 @@ TEST(FrictionSize, MoreFrictionPerDriveIsLearntFromTheBrakingAndTheSineKeepsItsP
                                              {"estimator.learn_friction_size=false"});
     ASSERT_TRUE(on && off);
     EXPECT_EQ(on->knobs.at("friction"), 1.2);
-    const RunMetrics m_on = MetricsOf(*on, scenario), m_off = MetricsOf(*off, scenario);
+    const RunMetrics m_on = testing::MetricsOf(*on, scenario), m_off = testing::MetricsOf(*off, scenario);
     ASSERT_EQ(m_on.sines.size(), 1u);
     std::printf("weak_slow_delayed %s: size %.2f, 4 Hz %.2f dB %.1f deg; as the config's %.2f dB %.1f deg\n", scenario,
                 last, m_on.sines[0].gain_db, m_on.sines[0].phase_deg, m_off.sines[0].gain_db, m_off.sines[0].phase_deg);
@@ -184,7 +176,7 @@ TEST(FrictionSize, TheFirstPushesOfARunLearnASmallerFrictionBeforeTheApproachLan
   const auto off = testing::RunFamilyPlant("sample:6", scenario, 0, {"estimator.friction_size_std=0"});
   ASSERT_TRUE(on && off);
   EXPECT_NEAR(on->knobs.at("friction"), 0.77, 0.005);
-  const RunMetrics m_on = MetricsOf(*on, scenario), m_off = MetricsOf(*off, scenario);
+  const RunMetrics m_on = testing::MetricsOf(*on, scenario), m_off = testing::MetricsOf(*off, scenario);
   // The steps from rest: 0 -> 2 V, and 0 -> -2 V, the first motion of that direction.
   for (const std::size_t i : {std::size_t{0}, std::size_t{4}}) {
     const StepMetric& a = m_on.steps.at(i);
@@ -214,7 +206,7 @@ TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
   }, 2);
   ASSERT_TRUE(r);
   EXPECT_NEAR(r->knobs.at("friction"), 0.77, 0.005);
-  const RunMetrics m = MetricsOf(*r, "sine_4hz_pos3.yaml");
+  const RunMetrics m = testing::MetricsOf(*r, "sine_4hz_pos3.yaml");
   ASSERT_EQ(m.sines.size(), 1u);
   std::printf("seed 2 sample:43 sine_4hz_pos3: size least %.2f, in the sine from %.2f up by %.2f; "
               "4 Hz %.2f dB %.1f deg\n",
@@ -244,7 +236,7 @@ TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
       ADD_FAILURE() << "sample:49 not in the family";
       return std::array<double, 3>{};
     }
-    const double overshoot = MetricsOf(*run, scenario).steps.at(0).overshoot_pct;
+    const double overshoot = testing::MetricsOf(*run, scenario).steps.at(0).overshoot_pct;
     std::printf("sample:49 0 -> 1 V%s: least d %.3f V, largest |y - y_hat| %.3f V, overshoot %.1f %%\n",
                 set.front().ends_with("true") ? " (late_change_update)" : "", least_d, worst_gap, overshoot);
     EXPECT_NEAR(run->knobs.at("command_delay_ticks"), 1.0, 1e-9);

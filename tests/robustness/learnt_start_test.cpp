@@ -7,16 +7,9 @@
 #include <string>
 
 #include "family_plant_run.hpp"
-#include "rigmpc/control/metrics.hpp"
 
 namespace rigmpc {
 namespace {
-
-double FirstStepOvershoot(const SimulationRun& run, const std::string& scenario) {
-  MetricsOptions mo;
-  const Scenario sc = LoadScenario(std::string(RIGMPC_SOURCE_DIR) + "/config/scenarios/" + scenario);
-  return ComputeMetrics(run.records, sc, mo).steps.at(0).overshoot_pct;
-}
 
 // sample:49: a tick of delay the config does not state, 0.81 x the friction, all on the shaft. Cold,
 // its first step from rest to 1 V overshoots 5.2 % (the approach brakes a tick late and d takes the
@@ -35,7 +28,8 @@ TEST(LearntStart, TheFirstStepOfTheNextRunLandsWithinTheBound) {
   const auto cold = testing::RunFamilyPlant("sample:49", scenario);
   const auto warm = testing::RunFamilyPlant("sample:49", scenario, 0, {}, {}, -1, l);
   ASSERT_TRUE(cold && warm);
-  const double os_cold = FirstStepOvershoot(cold->run, scenario), os_warm = FirstStepOvershoot(warm->run, scenario);
+  const double os_cold = testing::MetricsOf(*cold, scenario).steps.at(0).overshoot_pct;
+  const double os_warm = testing::MetricsOf(*warm, scenario).steps.at(0).overshoot_pct;
   std::printf("sample:49 0 -> 1 V: overshoot %.1f %% cold, %.1f %% from what demo learnt\n", os_cold, os_warm);
   EXPECT_GT(os_cold, 2.5);  // the bound: max(2 %, 0.025 V) of a 1 V step
   EXPECT_LT(os_warm, 2.5);

@@ -36,8 +36,7 @@ struct SimulationRun {
   std::vector<TickRecord> records;
   LoopResult loop;
   long disturbance_changes{0};  // steps of d the estimator's step detector took
-  double friction_scale{1.0};   // the friction's size the estimator ended with (of the config's)
-  LearntPlant learnt;           // all that the estimator ended with
+  LearntPlant learnt;           // the delay, friction structure and size the estimator ended with
 };
 
 /// Runs `controller` on `scenario` against a fresh emulator (fast clock). The estimator's friction
