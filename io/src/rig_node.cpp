@@ -171,12 +171,24 @@ bool RigNode::Poll(std::int64_t deadline_ns) noexcept {
   const std::int64_t now = MonotonicNs();
   if (r == ReceiveStatus::kError) return false;
   if (r == ReceiveStatus::kFrame) {
-    last_frame_ns_ = now;
     const DecodedFrame d = codec_.Decode(f);
+    if (FromController(d)) last_frame_ns_ = now;
     Serve(d, now);
   }
   Periodic(now);
   return true;
+}
+
+// What a controller sends. Only these hold off the idle timeout: a node whose peer address is its
+// own hears its heartbeat and sensor frames, and would otherwise never be idle.
+bool RigNode::FromController(const DecodedFrame& d) const noexcept {
+  switch (d.kind) {
+    case FrameKind::kSync:
+    case FrameKind::kCommands:
+    case FrameKind::kNmt: return true;
+    case FrameKind::kHeartbeat: return d.node == io_.controller_node;
+    default: return false;
+  }
 }
 
 RigNodeExit RigNode::Run(const std::atomic<bool>& stop) {

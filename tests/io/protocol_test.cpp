@@ -2,6 +2,10 @@
 // frames are served, and that rejected frames are never applied.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <thread>
+
 #include "fake_transport.hpp"
 #include "rigmpc/io/can_plant.hpp"
 #include "rigmpc/io/rig_node.hpp"
@@ -234,6 +238,30 @@ TEST_F(NodeFixture, LockstepAdvancesOneTsPerSyncAfterTheFirst) {
   Deliver(codec.EncodeSync(3));
   EXPECT_NEAR(emu.time(), 0.010, 1e-12);
   EXPECT_GT(emu.speed(), 0.0);
+}
+
+TEST(RigNodeIdle, ANodeThatHearsOnlyItselfStillTimesOut) {
+  // Its peer address its own: every heartbeat it sends comes back. Only a controller's frames
+  // count as activity, so the idle timeout still ends Run(); the guard ends a Run() that would not.
+  RigEmulator emu(DefaultEmulatorConfig(), 0.005);
+  auto t = std::make_unique<FakeTransport>();
+  t->responder = [](const CanFrame& f, FakeTransport& self) { self.Inject(f); };
+  FakeTransport* fake = t.get();
+  RigNodeOptions opt;
+  opt.idle_exit = 0.3;
+  RigNode node(emu, std::move(t), IoConfig{}, opt);
+  node.Open();
+  std::atomic<bool> stop{false};
+  std::thread guard([&] {
+    for (int i = 0; i < 500 && !stop.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    stop.store(true);
+  });
+  const RigNodeExit exit = node.Run(stop);
+  const bool guard_ended_it = stop.exchange(true);
+  guard.join();
+  EXPECT_EQ(exit, RigNodeExit::kIdle);
+  EXPECT_FALSE(guard_ended_it);
+  EXPECT_GE(fake->stats().received, 3u);  // its own heartbeats did come back
 }
 
 }  // namespace

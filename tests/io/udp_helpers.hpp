@@ -42,12 +42,20 @@ inline std::uint16_t FreeUdpPort() {
   return ntohs(a.sin_port);
 }
 
+// A free port other than `taken`: the kernel may hand out a port just released again, and a rig
+// node whose peer address is its own talks to itself.
+inline std::uint16_t OtherFreeUdpPort(std::uint16_t taken) {
+  std::uint16_t p = FreeUdpPort();
+  while (p == taken) p = FreeUdpPort();
+  return p;
+}
+
 inline UdpEndpoint Loopback(std::uint16_t port) { return UdpEndpoint{"127.0.0.1", port}; }
 
 /// Controller and rig ports for one test.
 struct Ports {
   std::uint16_t controller{FreeUdpPort()};
-  std::uint16_t rig{FreeUdpPort()};
+  std::uint16_t rig{OtherFreeUdpPort(controller)};
   std::string controller_spec() const {
     return "udp:127.0.0.1:" + std::to_string(controller) + ",127.0.0.1:" + std::to_string(rig);
   }
@@ -95,6 +103,8 @@ class EmulatorProcess {
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, 2, stderr_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    // Not the test's stdout: a child that outlives a crashed test would hold CTest's pipe open.
+    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
     if (posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&actions);
   }

@@ -26,7 +26,7 @@ namespace rigmpc {
 
 struct RigNodeOptions {
   bool lockstep{true};
-  double idle_exit{0.0};        // exit Run() after this long without any frame [s]; 0 = never
+  double idle_exit{0.0};        // exit Run() after this long without a controller's frame [s]; 0 = never
   bool reset_on_start{true};    // NMT start resets the emulator to rest at t = 0
 };
 
@@ -73,6 +73,7 @@ class RigNode {
 
  private:
   void Serve(const DecodedFrame& d, std::int64_t now) noexcept;
+  bool FromController(const DecodedFrame& d) const noexcept;
   void Periodic(std::int64_t now) noexcept;
   void SetState(NmtState s) noexcept;
   std::int64_t NextWake(std::int64_t now) const noexcept;
