@@ -152,7 +152,12 @@ bool SpeedEstimator::InputUncertain(double u1, double u2, double v1, double v2, 
   const bool at_limit = u1 <= u_lo_[0] + kAtLimit || u1 >= u_hi_[0] - kAtLimit || u2 <= u_lo_[1] + kAtLimit ||
                         u2 >= u_hi_[1] - kAtLimit;
   const bool two_drives = cfg_.friction_model && v1 != 0.0 && v2 != 0.0;
-  return at_limit || two_drives || stepped;
+  // A drive braking a changing speed (a deceleration) acts on the other side of its dead band and
+  // characteristic than the push that holds the motion, whose error d carries: d learnt from it
+  // would carry the other side's error into the push that follows. (Not in a hold, where a braking
+  // tick is the friction inverse changing sides on the noise.)
+  const bool decelerating = Braking(u1, u2, x_(kW)) && std::abs(predicted_change_) > kSteadyChange;
+  return at_limit || two_drives || stepped || decelerating;
 }
 
 // A command step whose effect the delay makes uncertain: a delay off by e ticks applies e of the

@@ -146,9 +146,33 @@ TEST(EstimatorRegime, ACommandStepIsAnUncertainTick) {
   EXPECT_FALSE(est.input_uncertain());
   est.Update(3.0, true, h.u1 - 0.5, 0.0);
   EXPECT_FALSE(est.input_uncertain());
-  est.Update(3.0, true, h.u1 - 0.5 - 2.0 * c.input_uncertainty_std - 0.1, 0.0);
+  // Up (down would brake the shaft: uncertain for as long as it does, EstimatorRegime.ABrakingDriveIsUncertain).
+  const double stepped = h.u1 - 0.5 + 2.0 * c.input_uncertainty_std + 0.1;
+  est.Update(3.0, true, stepped, 0.0);
   EXPECT_TRUE(est.input_uncertain());
-  est.Update(3.0, true, h.u1 - 0.5 - 2.0 * c.input_uncertainty_std - 0.1, 0.0);
+  est.Update(3.0, true, stepped, 0.0);
+  EXPECT_FALSE(est.input_uncertain());
+}
+
+TEST(EstimatorRegime, ABrakingDriveIsUncertain) {
+  // Motor 1 against the rotation works on the other side of its dead band than the push whose
+  // error d carries: uncertain on every such tick, not only on the step into it; motor 2 too.
+  Holding h;
+  EstimatorConfig c = test::ShippedEstimator();
+  c.command_delay_std = 0.0;
+  SpeedEstimator est = h.Make(c);
+  for (int k = 0; k < 5; ++k) {
+    est.Update(3.0, true, -0.3, 0.0);
+    EXPECT_TRUE(est.input_uncertain()) << k;
+  }
+  est.Update(3.0, true, h.u1, 0.0);
+  est.Update(3.0, true, h.u1, 0.0);
+  EXPECT_FALSE(est.input_uncertain());
+  est.Update(3.0, true, h.u1, -0.3);
+  EXPECT_TRUE(est.input_uncertain());
+  // Within 0.05 V of zero is no push either way.
+  est.Update(3.0, true, -0.04, 0.0);
+  est.Update(3.0, true, -0.04, 0.0);
   EXPECT_FALSE(est.input_uncertain());
 }
 

@@ -132,13 +132,28 @@ RobustnessOptions Warm() {
   return o;
 }
 
+// The steps of `controller` past the overshoot bound, max(2 %, 0.025 V), over every plant and scenario.
+int OvershootingSteps(const FamilyRun& run, const std::string& controller) {
+  int n = 0;
+  for (const RobustnessRun& r : run.result.runs) {
+    if (r.controller != controller) continue;
+    for (const StepMetric& s : r.metrics.steps) {
+      const double size = std::abs(s.to - s.from);
+      if (s.overshoot_pct > 2.0 && s.overshoot_pct / 100.0 * size > 0.025) ++n;
+    }
+  }
+  return n;
+}
+
 TEST(RobustnessSubset, TheSecondRunOnEachPlantKeepsEveryRequirementAndOvershootsLess) {
   const FamilyRun warm = RunFamily(4, 0, -1, Warm());
   const auto& cold = Subset().summary.at("mpc").pass_rate;
   const auto& w = warm.summary.at("mpc").pass_rate;
-  std::printf("subset overshoot pass rate: %.2f cold, %.2f warm\n", cold.at("overshoot"), w.at("overshoot"));
+  const int cold_steps = OvershootingSteps(Subset(), "mpc"), warm_steps = OvershootingSteps(warm, "mpc");
+  std::printf("subset overshoot pass rate: %.2f cold, %.2f warm; steps past the bound %d, %d\n",
+              cold.at("overshoot"), w.at("overshoot"), cold_steps, warm_steps);
   for (const auto& [r, rate] : w) EXPECT_GE(rate, cold.at(r)) << r << Failures(warm, "mpc", r);
-  EXPECT_GT(w.at("overshoot"), cold.at("overshoot"));
+  EXPECT_LT(warm_steps, cold_steps);
 }
 
 TEST(RobustnessSubset, AStalledOrLimitCyclingPlantIsCaught) {

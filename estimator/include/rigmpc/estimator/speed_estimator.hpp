@@ -17,12 +17,14 @@
 // enabled, else u_i itself; then d also carries the dead zones (about -1 V * sign(u)), the gain error
 // and every other offset of the linear model: a static inverse u1 = u1_model(r) - d is offset-free.
 //
-// Uncertain input: while a drive is at its command limit or both drives push (with the friction
-// model), and on the tick after a command step whose effect the delay makes uncertain by more than
-// input_uncertainty_std (a delay off by e ticks applies e of the old command; e is half a tick until
-// the delay is learnt, then its std), the effective command that reaches the shaft is known only
-// roughly: at full command the drives run into their back-EMF headroom, two drives may lose two
-// dead zones or one friction on the shaft. Then the filter uses a second gain, designed with the
+// Uncertain input: while a drive is at its command limit, both drives push (with the friction
+// model) or a drive brakes (pushes against the rotation), and on the tick after a command step
+// whose effect the delay makes uncertain by more than input_uncertainty_std (a delay off by e ticks
+// applies e of the old command; e is half a tick until the delay is learnt, then its std), the
+// effective command that reaches the shaft is known only roughly: at full command the drives run
+// into their back-EMF headroom, two drives may lose two dead zones or one friction on the shaft,
+// and a braking drive works on the other side of its dead band and characteristic than the push
+// whose error d carries. Then the filter uses a second gain, designed with the
 // speed's process noise raised by B1 * input_uncertainty_std per tick: it follows the tachometer
 // closely and d learns little, so that d does not wind up on a model error that holds only in that
 // regime (the disturbance state is the controller's integrator; this is its anti-windup). A
