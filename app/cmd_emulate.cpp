@@ -44,7 +44,7 @@ Runner SetUp(CLI::App& sub) {
                  "lockstep: advance one Ts per SYNC (the k-th SYNC is time k Ts); realtime: advance every Ts")
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
-  sub.add_option("--idle-exit", opt->idle_exit, "exit after this many seconds without a frame (0: never)")
+  sub.add_option("--idle-exit", opt->idle_exit, "exit after this many seconds without a frame from the controller (0: never)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   sub.add_option("--seed", opt->seed, "override the emulator's seed");

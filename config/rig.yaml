@@ -41,7 +41,7 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
   initial_speed_std: 0.0100 # time-varying start [V]
   initial_disturbance_std: 1.0    # time-varying start [command V]
   region_blend: 0.05        # |speed| band [V] over which the +/- models and gains are blended (no jump)
-  input_uncertainty_std: 0.5  # [V] of effective command while a drive is at its limit, both push, one brakes, or after a command step that the delay makes this uncertain (a step of 2x this until the delay is learnt): d learns little then
+  input_uncertainty_std: 0.5  # [V] of effective command while a drive is at its limit, both push, one brakes a changing speed, or after a command step that the delay makes this uncertain (a step of 2x this until the delay is learnt): d learns little then
   friction_structure_std: 0.5 # std of the learnt shaft fraction of the friction at start (from plant.friction); 0 = fixed
   friction_structure_process_std: 0.002  # its random-walk step per tick
   learn_friction_size: true # friction size: smaller from a d aiding the motion (to 25 %), wider from weak braking (150 %;

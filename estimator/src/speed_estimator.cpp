@@ -152,12 +152,12 @@ bool SpeedEstimator::InputUncertain(double u1, double u2, double v1, double v2, 
   const bool at_limit = u1 <= u_lo_[0] + kAtLimit || u1 >= u_hi_[0] - kAtLimit || u2 <= u_lo_[1] + kAtLimit ||
                         u2 >= u_hi_[1] - kAtLimit;
   const bool two_drives = cfg_.friction_model && v1 != 0.0 && v2 != 0.0;
-  // A drive braking a changing speed (a deceleration) acts on the other side of its dead band and
-  // characteristic than the push that holds the motion, whose error d carries: d learnt from it
-  // would carry the other side's error into the push that follows. (Not in a hold, where a braking
-  // tick is the friction inverse changing sides on the noise.)
-  const bool decelerating = Braking(u1, u2, x_(kW)) && std::abs(predicted_change_) > kSteadyChange;
-  return at_limit || two_drives || stepped || decelerating;
+  // A drive braking while the speed changes (this tick's prediction) works on the other side of its
+  // dead band and characteristic than the push that holds the motion, whose error d carries: d
+  // learnt from it would carry the other side's error into the push that follows. Not in a hold,
+  // where a braking tick is the friction inverse changing sides on the noise.
+  const bool braking_transient = Braking(u1, u2, x_(kW)) && std::abs(predicted_change_) > kSteadyChange;
+  return at_limit || two_drives || stepped || braking_transient;
 }
 
 // A command step whose effect the delay makes uncertain: a delay off by e ticks applies e of the
@@ -468,6 +468,7 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   position_rejected_ = 0;
   friction_.set_shaft_fraction(shaft_fraction_prior_);
   friction_.set_friction_scale(1.0);
+  predicted_change_ = 0.0;
   motion_run_ = 0;
   motion_sign_ = 0.0;
   last_applied_ = {0.0, 0.0};
@@ -562,16 +563,18 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   const std::array<double, 2> va = EffectiveOf(ua, s), vb = EffectiveOf(ub, s);
   const double v1 = (1.0 - frac) * va[0] + frac * vb[0] - (cfg_.friction_model ? friction_.MotionFriction(x_(kW)) : 0.0);
   const double v2 = (1.0 - frac) * va[1] + frac * vb[1];
+  // The two regimes share the model (they differ in the gain): this tick's prediction first, the
+  // regime from it.
+  const Mat3 A = s * regions_[0].A + (1.0 - s) * regions_[1].A;
+  const Eigen::Matrix<double, 3, 2> Bu = s * regions_[0].Bu + (1.0 - s) * regions_[1].Bu;
+  const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
+  predicted_change_ = x_pred(kW) - x_(kW);
   const bool stepped = CommandStepped(u1, u2);
   uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
   last_applied_ = {u1, u2};
   const auto& gains = uncertain_now_ ? uncertain_ : regions_;
   const RegionData& pos = gains[0];
   const RegionData& neg = gains[1];
-  const Mat3 A = s * pos.A + (1.0 - s) * neg.A;
-  const Eigen::Matrix<double, 3, 2> Bu = s * pos.Bu + (1.0 - s) * neg.Bu;
-  const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
-  predicted_change_ = x_pred(kW) - x_(kW);
   command_move_ = std::abs(Bu(kW, 0) * (v1 - last_effective_[0]) + Bu(kW, 1) * (v2 - last_effective_[1]));
   last_effective_ = {v1, v2};
   // The step detector looks at a turning shaft only: at rest stiction holds it whatever d is.

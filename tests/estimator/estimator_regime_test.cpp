@@ -146,7 +146,7 @@ TEST(EstimatorRegime, ACommandStepIsAnUncertainTick) {
   EXPECT_FALSE(est.input_uncertain());
   est.Update(3.0, true, h.u1 - 0.5, 0.0);
   EXPECT_FALSE(est.input_uncertain());
-  // Up (down would brake the shaft: uncertain for as long as it does, EstimatorRegime.ABrakingDriveIsUncertain).
+  // Up: down would brake the shaft, uncertain while it does (EstimatorRegime.ADriveBrakingAChangingSpeedIsUncertain).
   const double stepped = h.u1 - 0.5 + 2.0 * c.input_uncertainty_std + 0.1;
   est.Update(3.0, true, stepped, 0.0);
   EXPECT_TRUE(est.input_uncertain());
@@ -154,26 +154,30 @@ TEST(EstimatorRegime, ACommandStepIsAnUncertainTick) {
   EXPECT_FALSE(est.input_uncertain());
 }
 
-TEST(EstimatorRegime, ABrakingDriveIsUncertain) {
-  // Motor 1 against the rotation works on the other side of its dead band than the push whose
-  // error d carries: uncertain on every such tick, not only on the step into it; motor 2 too.
+TEST(EstimatorRegime, ADriveBrakingAChangingSpeedIsUncertain) {
+  // A drive against the rotation works on the other side of its dead band than the push whose
+  // error d carries: uncertain on every tick it brakes a changing speed, not only on the step into
+  // it, and for either drive; not where the speed holds, where a braking tick is the friction
+  // inverse changing sides on the noise.
   Holding h;
   EstimatorConfig c = test::ShippedEstimator();
   c.command_delay_std = 0.0;
   SpeedEstimator est = h.Make(c);
   for (int k = 0; k < 5; ++k) {
-    est.Update(3.0, true, -0.3, 0.0);
+    est.Update(3.0, true, -0.3, 0.0);  // the first is the step into it
     EXPECT_TRUE(est.input_uncertain()) << k;
   }
-  est.Update(3.0, true, h.u1, 0.0);
-  est.Update(3.0, true, h.u1, 0.0);
+  // The shaft holds 3 V on the braking command (a disturbance drives it): d learns that, and the
+  // prediction holds too.
+  for (int k = 0; k < 4000; ++k) est.Update(3.0, true, -0.3, 0.0);
   EXPECT_FALSE(est.input_uncertain());
-  est.Update(3.0, true, h.u1, -0.3);
+  // Motor 2 past its dead band against the rotation, motor 1 inside its own (so not both pushing).
+  for (int k = 0; k < 4000; ++k) est.Update(3.0, true, h.u1, 0.0);
+  EXPECT_FALSE(est.input_uncertain());
+  est.Update(3.0, true, 0.0, -1.5);  // the step
   EXPECT_TRUE(est.input_uncertain());
-  // Within 0.05 V of zero is no push either way.
-  est.Update(3.0, true, -0.04, 0.0);
-  est.Update(3.0, true, -0.04, 0.0);
-  EXPECT_FALSE(est.input_uncertain());
+  est.Update(3.0, true, 0.0, -1.5);
+  EXPECT_TRUE(est.input_uncertain());
 }
 
 TEST(EstimatorRegime, AnUncertainTickKeepsTheUncertainSpeedGainWhileDReturns) {

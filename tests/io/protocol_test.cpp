@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <thread>
 
 #include "fake_transport.hpp"
@@ -240,12 +241,16 @@ TEST_F(NodeFixture, LockstepAdvancesOneTsPerSyncAfterTheFirst) {
   EXPECT_GT(emu.speed(), 0.0);
 }
 
-TEST(RigNodeIdle, ANodeThatHearsOnlyItselfStillTimesOut) {
-  // Its peer address its own: every heartbeat it sends comes back. Only a controller's frames
-  // count as activity, so the idle timeout still ends Run(); the guard ends a Run() that would not.
+// A rig node with a 0.3 s idle timeout, run until it ends or a guard stops it after 0.6 s;
+// `responder` answers each frame it sends.
+struct IdleRun {
+  RigNodeExit exit{RigNodeExit::kStopRequest};
+  std::uint64_t received{};
+};
+IdleRun RunIdleNode(std::function<void(const CanFrame&, FakeTransport&)> responder) {
   RigEmulator emu(DefaultEmulatorConfig(), 0.005);
   auto t = std::make_unique<FakeTransport>();
-  t->responder = [](const CanFrame& f, FakeTransport& self) { self.Inject(f); };
+  t->responder = std::move(responder);
   FakeTransport* fake = t.get();
   RigNodeOptions opt;
   opt.idle_exit = 0.3;
@@ -253,15 +258,34 @@ TEST(RigNodeIdle, ANodeThatHearsOnlyItselfStillTimesOut) {
   node.Open();
   std::atomic<bool> stop{false};
   std::thread guard([&] {
-    for (int i = 0; i < 500 && !stop.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    for (int i = 0; i < 60 && !stop.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     stop.store(true);
   });
-  const RigNodeExit exit = node.Run(stop);
-  const bool guard_ended_it = stop.exchange(true);
+  IdleRun r;
+  r.exit = node.Run(stop);
+  stop.store(true);
   guard.join();
-  EXPECT_EQ(exit, RigNodeExit::kIdle);
-  EXPECT_FALSE(guard_ended_it);
-  EXPECT_GE(fake->stats().received, 3u);  // its own heartbeats did come back
+  r.received = fake->stats().received;
+  return r;
+}
+
+TEST(RigNodeIdle, ANodeThatHearsOnlyItselfStillTimesOut) {
+  // Its peer address its own: every heartbeat it sends comes back. Only a controller's frames
+  // count as activity, so the idle timeout still ends Run() before the guard does.
+  const IdleRun r = RunIdleNode([](const CanFrame& f, FakeTransport& self) { self.Inject(f); });
+  EXPECT_EQ(r.exit, RigNodeExit::kIdle);
+  EXPECT_GE(r.received, 3u);  // its own heartbeats did come back
+}
+
+TEST(RigNodeIdle, AControllersHeartbeatKeepsItServing) {
+  // The controller answers each of the node's heartbeats (every 0.1 s) with its own: the idle
+  // timeout never runs out, and the guard's stop request ends Run().
+  const FrameCodec codec{IoConfig{}};
+  const IdleRun r = RunIdleNode([&codec](const CanFrame& f, FakeTransport& self) {
+    if (f.id == 0x710) self.Inject(codec.EncodeHeartbeat(0x01, NmtState::kOperational));
+  });
+  EXPECT_EQ(r.exit, RigNodeExit::kStopRequest);
+  EXPECT_GE(r.received, 4u);  // about six answered heartbeats
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -29,33 +30,36 @@ extern char** environ;
 
 namespace rigmpc::test {
 
-/// A UDP port on 127.0.0.1 that was free a moment ago.
-inline std::uint16_t FreeUdpPort() {
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-  socklen_t len = sizeof(a);
-  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  close(fd);
-  return ntohs(a.sin_port);
+/// `n` UDP ports on 127.0.0.1 that were free a moment ago, all bound at once so that they differ
+/// (one port twice would be a rig node whose peer address is its own); 0 where a socket failed.
+template <std::size_t n>
+std::array<std::uint16_t, n> FreeUdpPorts() {
+  std::array<int, n> fds{};
+  std::array<std::uint16_t, n> ports{};
+  for (std::size_t i = 0; i < n; ++i) {
+    fds[i] = socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof(a);
+    if (fds[i] >= 0 && bind(fds[i], reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0 &&
+        getsockname(fds[i], reinterpret_cast<sockaddr*>(&a), &len) == 0)
+      ports[i] = ntohs(a.sin_port);
+  }
+  for (int fd : fds)
+    if (fd >= 0) close(fd);
+  return ports;
 }
 
-// A free port other than `taken`: the kernel may hand out a port just released again, and a rig
-// node whose peer address is its own talks to itself.
-inline std::uint16_t OtherFreeUdpPort(std::uint16_t taken) {
-  std::uint16_t p = FreeUdpPort();
-  while (p == taken) p = FreeUdpPort();
-  return p;
-}
+inline std::uint16_t FreeUdpPort() { return FreeUdpPorts<1>()[0]; }
 
 inline UdpEndpoint Loopback(std::uint16_t port) { return UdpEndpoint{"127.0.0.1", port}; }
 
 /// Controller and rig ports for one test.
 struct Ports {
-  std::uint16_t controller{FreeUdpPort()};
-  std::uint16_t rig{OtherFreeUdpPort(controller)};
+  std::array<std::uint16_t, 2> free{FreeUdpPorts<2>()};
+  std::uint16_t controller{free[0]};
+  std::uint16_t rig{free[1]};
   std::string controller_spec() const {
     return "udp:127.0.0.1:" + std::to_string(controller) + ",127.0.0.1:" + std::to_string(rig);
   }

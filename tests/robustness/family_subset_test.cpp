@@ -124,7 +124,7 @@ TEST(RobustnessSubset, TheMpcHoldsEveryRequirementOnTheFrictionCorners) {
 }
 
 // The second run on each plant (robustness --warm: the estimator starts from what demo learnt on
-// it): every requirement the first run holds still holds, and the overshoot bound on more plants.
+// it): every requirement the first run holds still holds, and fewer steps overshoot the bound.
 RobustnessOptions Warm() {
   RobustnessOptions o;
   o.controllers = {"mpc"};
@@ -138,8 +138,9 @@ int OvershootingSteps(const FamilyRun& run, const std::string& controller) {
   for (const RobustnessRun& r : run.result.runs) {
     if (r.controller != controller) continue;
     for (const StepMetric& s : r.metrics.steps) {
-      const double size = std::abs(s.to - s.from);
-      if (s.overshoot_pct > 2.0 && s.overshoot_pct / 100.0 * size > 0.025) ++n;
+      // As the verdicts count it: a step without an overshoot (NaN) fails too.
+      const double v = s.overshoot_pct / 100.0 * std::abs(s.to - s.from);
+      if (!(s.overshoot_pct <= 2.0 || v <= 0.025)) ++n;
     }
   }
   return n;

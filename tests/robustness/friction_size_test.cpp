@@ -104,7 +104,7 @@ TEST(FrictionSize, MoreFrictionPerDriveIsLearntFromTheBrakingAndTheSineKeepsItsP
     std::printf("weak_slow_delayed %s: size %.2f, 4 Hz %.2f dB %.1f deg; as the config's %.2f dB %.1f deg\n", scenario,
                 last, m_on.sines[0].gain_db, m_on.sines[0].phase_deg, m_off.sines[0].gain_db, m_off.sines[0].phase_deg);
     EXPECT_GT(last, 1.1) << scenario;
-    EXPECT_LT(last, 1.4) << scenario;  // the weaker drives' braking reads as part of the width
+    EXPECT_LT(last, 1.35) << scenario;
     // R4's 10 deg, and more than half of what the config's size loses taken back.
     EXPECT_LT(std::abs(m_on.sines[0].phase_deg), 10.0) << scenario;
     EXPECT_LT(std::abs(m_on.sines[0].phase_deg), 0.5 * std::abs(m_off.sines[0].phase_deg)) << scenario;

@@ -18,18 +18,19 @@
 // and every other offset of the linear model: a static inverse u1 = u1_model(r) - d is offset-free.
 //
 // Uncertain input: while a drive is at its command limit, both drives push (with the friction
-// model) or a drive brakes (pushes against the rotation), and on the tick after a command step
-// whose effect the delay makes uncertain by more than input_uncertainty_std (a delay off by e ticks
-// applies e of the old command; e is half a tick until the delay is learnt, then its std), the
-// effective command that reaches the shaft is known only roughly: at full command the drives run
-// into their back-EMF headroom, two drives may lose two dead zones or one friction on the shaft,
-// and a braking drive works on the other side of its dead band and characteristic than the push
-// whose error d carries. Then the filter uses a second gain, designed with the
-// speed's process noise raised by B1 * input_uncertainty_std per tick: it follows the tachometer
-// closely and d learns little, so that d does not wind up on a model error that holds only in that
-// regime (the disturbance state is the controller's integrator; this is its anti-windup). A
-// correction that takes d back towards zero moves d by the certain gain's step (up to zero): a
-// brake released while the drives are saturated is unlearned at once instead of at the slow rate.
+// model) or a drive brakes (pushes against the rotation) while the speed changes, and on the tick
+// after a command step whose effect the delay makes uncertain by more than input_uncertainty_std (a
+// delay off by e ticks applies e of the old command; e is half a tick until the delay is learnt,
+// then its std), the effective command that reaches the shaft is known only roughly: at full
+// command the drives run into their back-EMF headroom, two drives may lose two dead zones or one
+// friction on the shaft, and a braking drive works on the other side of its dead band and
+// characteristic than the push whose error d carries. Then the filter uses a second gain, designed
+// with the speed's process noise raised by B1 * input_uncertainty_std per tick: it follows the
+// tachometer closely and d learns little, so that d does not wind up on a model error that holds
+// only in that regime (the disturbance state is the controller's integrator; this is its
+// anti-windup). A correction that takes d back towards zero moves d by the certain gain's step (up
+// to zero): a brake released while the drives are saturated is unlearned at once instead of at the
+// slow rate. The step detector and the friction size's learning pause on those ticks.
 //
 // A command change applied a fraction of a tick early or late (the unstated delay off by e) moves
 // the speed by e times the change's effect: on a tick where that is at least half the uncertain
@@ -291,7 +292,8 @@ class SpeedEstimator {
   };
 
   EstimatorEvent Step(const EstimatorSample& sample, double u1, double u2) noexcept;
-  // A drive at its limit, both drives pushing, or `stepped` (CommandStepped of this tick).
+  // A drive at its limit, both drives pushing, a drive braking while the speed changes
+  // (predicted_change_ of this tick), or `stepped` (CommandStepped of this tick).
   bool InputUncertain(double u1, double u2, double v1, double v2, bool stepped) const noexcept;
   bool CommandStepped(double u1, double u2) const noexcept;
   // The speed's variance from the delay's uncertainty in the last command change's effect.
