@@ -94,6 +94,11 @@ std::vector<std::optional<LearntPlant>> WarmUp(const PlantFamily& family, const 
 
 }  // namespace
 
+bool WithinOvershootBound(const StepMetric& s) noexcept {
+  const double overshoot_v = s.overshoot_pct / 100.0 * std::abs(s.to - s.from);
+  return s.overshoot_pct <= kOvershootPct || overshoot_v <= kOvershootV;
+}
+
 const std::vector<std::string>& RobustnessMetricNames() {
   static const std::vector<std::string> names{"settling_s", "overshoot_pct", "rms_noise", "recovery_s", "peak_dev",
                                               "gain_db",    "phase_deg",     "u_tv",      "motor2_headroom"};
@@ -122,8 +127,7 @@ RobustnessVerdict Judge(std::size_t plant, const std::string& controller, const 
     for (const StepMetric& s : m.steps) {
       Worst(settle, std::isfinite(s.settling_s) ? s.settling_s : kInf);
       Worst(overshoot, s.overshoot_pct);
-      const double overshoot_v = s.overshoot_pct / 100.0 * std::abs(s.to - s.from);
-      if (!(s.overshoot_pct <= kOvershootPct || overshoot_v <= kOvershootV)) overshoot_ok = false;
+      if (!WithinOvershootBound(s)) overshoot_ok = false;
     }
     for (const BrakeMetric& b : m.brakes) {
       Worst(recovery, std::isfinite(b.recovery_s) ? b.recovery_s : kInf);

@@ -137,11 +137,8 @@ int OvershootingSteps(const FamilyRun& run, const std::string& controller) {
   int n = 0;
   for (const RobustnessRun& r : run.result.runs) {
     if (r.controller != controller) continue;
-    for (const StepMetric& s : r.metrics.steps) {
-      // As the verdicts count it: a step without an overshoot (NaN) fails too.
-      const double v = s.overshoot_pct / 100.0 * std::abs(s.to - s.from);
-      if (!(s.overshoot_pct <= 2.0 || v <= 0.025)) ++n;
-    }
+    for (const StepMetric& s : r.metrics.steps)
+      if (!WithinOvershootBound(s)) ++n;
   }
   return n;
 }

@@ -82,6 +82,10 @@ long RobustnessTicks(const PlantFamily& family, const RobustnessOptions& options
 /// Runs everything; throws what the config and scenario loaders throw.
 RobustnessResult RunRobustness(const PlantFamily& family, const RobustnessOptions& options);
 
+/// A step keeps the overshoot bound: max(2 % of the step, 0.025 V); a step without an overshoot (NaN)
+/// does not.
+bool WithinOvershootBound(const StepMetric& s) noexcept;
+
 /// One plant's and controller's verdict from its runs.
 RobustnessVerdict Judge(std::size_t plant, const std::string& controller, const EmulatorConfig& emulator,
                         const std::vector<const RobustnessRun*>& runs);
