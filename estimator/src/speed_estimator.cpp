@@ -363,7 +363,11 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   quiet_before_[0] = quiet_run_;
   command_moves_[0] = command_move_;
   const bool quiet = std::abs(innovation) < kQuietSigmas * std::sqrt(innovation_var_);
-  quiet_run_ = quiet ? quiet_run_ + 1 : 0;
+  // A settled estimate is ended by two loud innovations in a row, as a transient gives: one alone
+  // is the noise's (one tick in 370 at 3 std), and ending the quiet run on it left the detector
+  // blind to a brake for the next kSettledTicks.
+  quiet_run_ = quiet ? quiet_run_ + 1 : (loud_last_ ? 0 : quiet_run_);
+  loud_last_ = !quiet;
   innovations_held_ = std::min(innovations_held_ + 1, cfg_.change_window);
   const StepSignature& pos = regions_[0].step;
   const StepSignature& neg = regions_[1].step;
@@ -372,8 +376,9 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   for (std::size_t j = 0; j < static_cast<std::size_t>(innovations_held_); ++j)
     g[j] = s * pos.innovation[j] + (1.0 - s) * neg.innovation[j];
   // The step n ticks ago that explains the last n innovations best, and its likelihood ratio.
-  double best = 0.0, best_size = 0.0;
-  int best_n = 0;
+  double best = 0.0;
+  std::array<double, kMaxChangeWindow + 1> llr_of{}, size_of{};  // per hypothesis n; 0: not tested
+  std::array<bool, kMaxChangeWindow + 1> tested{};
   double S2 = g[0] * g[0];  // sum of g_j^2 over the hypothesis' n ticks
   const double noise = std::sqrt(innovation_var_);
   // From two ticks on: on one tick alone the step's onset is ambiguous by a tick, and its size by
@@ -390,12 +395,10 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     // The innovation of tick j after the onset is innovations_[n - 1 - j] (newest first).
     double S1 = 0.0;
     for (std::size_t j = 0; j < nu; ++j) S1 += g[j] * innovations_[nu - 1 - j];
-    const double llr = S1 * S1 / (S2 * innovation_var_ * innovation_colour_);
-    if (llr > best) {
-      best = llr;
-      best_size = S1 / S2;
-      best_n = n;
-    }
+    llr_of[nu] = S1 * S1 / (S2 * innovation_var_ * innovation_colour_);
+    size_of[nu] = S1 / S2;
+    tested[nu] = true;
+    best = std::max(best, llr_of[nu]);
   }
   if (best < cfg_.change_threshold) {
     if (quiet) innovation_var_ += (innovation * innovation - innovation_var_) / kNoiseTicks;
@@ -411,9 +414,22 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     }
     return;
   }
-  const auto last = static_cast<std::size_t>(best_n - 1);
-  x_(kW) += best_size * (s * pos.error[last][0] + (1.0 - s) * neg.error[last][0]);
-  x_(kD) += best_size * (s * pos.error[last][1] + (1.0 - s) * neg.error[last][1]);
+  // The correction is the step's posterior mean over its onsets (each onset's likelihood ratio
+  // weighs its own size and error signature), not the likeliest onset's alone: a sample of noise
+  // that hides a step's first tick makes a later onset likeliest, and a step that began a tick
+  // earlier explained by fewer ticks comes out up to twice its size.
+  double weights = 0.0, size = 0.0, dw = 0.0, dd = 0.0;
+  for (std::size_t n = 2; n <= static_cast<std::size_t>(innovations_held_); ++n) {
+    if (!tested[n]) continue;
+    const double w = std::exp(0.5 * (llr_of[n] - best));
+    const double step = w * size_of[n];
+    weights += w;
+    size += step;
+    dw += step * (s * pos.error[n - 1][0] + (1.0 - s) * neg.error[n - 1][0]);
+    dd += step * (s * pos.error[n - 1][1] + (1.0 - s) * neg.error[n - 1][1]);
+  }
+  x_(kW) += dw / weights;
+  x_(kD) += dd / weights;
   // The corrected estimate is settled: what the step's estimate missed is found as a step again.
   // The tick was a surprise: the command change that answers it teaches no delay.
   last_quiet_ = false;
@@ -422,7 +438,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   motion_run_ = 0;  // d is not settled: no friction size from it for a while
   ++changes_;
   since_change_ = 0;
-  last_change_ = best_size;
+  last_change_ = size / weights;
 }
 
 double SpeedEstimator::BlendWeight(double w) const noexcept {
@@ -449,6 +465,7 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   unstated_delay_regressor_ = 0.0;
   last_quiet_ = false;
   innovations_held_ = quiet_run_ = 0;
+  loud_last_ = false;
   innovation_var_ = 0.0;
   innovation_lag_ = 0.0;
   since_change_ = kSettledTicks;

@@ -29,8 +29,17 @@ struct BrakeRun {
   long changes_before{}; // detections before the brake step
   long changes{};        // ... and in all
   double last_change{};
+  double first_change{};  // the first step detected from the brake step on
+  double first_drop{};    // the true speed's change over the brake step's first tick
   double effect{};       // d^'s change over the brake step
 };
+
+constexpr int kBrake = 400;  // the brake step's tick in RunBrakeStep
+
+// A reading error of `e` on the tachometer's sample of tick `k` alone.
+std::function<double()> OneSample(int k, double e) {
+  return [k, e, tick = 0]() mutable { return tick++ == k ? e : 0.0; };
+}
 
 // At 3 V under a proportional loop on the estimate with d fed forward: 2 s steady, then a brake
 // step of b V for 1 s.
@@ -43,14 +52,18 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
   const double hold = test::HoldingCommand(emu, 3.0);
   SpeedEstimator est(plant, c);
   est.Reset(3.0);
-  constexpr int kBrake = 400, kTicks = 600;
+  constexpr int kTicks = 600;
   std::vector<double> d_hat;
   BrakeRun out;
   RigCommand cmd{hold, 0.0, 0.0, true};
   for (int k = 0; k < kTicks; ++k) {
     if (k >= kBrake) cmd.brake = b;
+    const double before = emu.speed();
     emu.Step(cmd);
+    if (k == kBrake) out.first_drop = emu.speed() - before;
+    const long changes = est.changes();
     est.Update(emu.Measure().speed + (extra ? extra() : 0.0), true, cmd.u1, 0.0);
+    if (k >= kBrake && changes == out.changes_before && est.changes() > changes) out.first_change = est.last_change();
     d_hat.push_back(est.disturbance());
     if (k == kBrake - 1) {
       out.changes_before = est.changes();
@@ -136,6 +149,36 @@ TEST(StepDetector, CorrelatedInnovationsAreNoStep) {
   EXPECT_EQ(brake.changes_before, 0);
   EXPECT_EQ(brake.changes, 1);
   EXPECT_NEAR(brake.last_change, brake.effect, 0.35 * std::abs(brake.effect));
+}
+
+TEST(StepDetector, ALoneLoudSampleLeavesTheEstimateSettled) {
+  // One sample 4 std off (0.042 V at 0.0105 V of innovation std: one tick in 16,000 of the noise,
+  // and far inside the outlier gate) 8 ticks before a brake step: a transient gives two loud
+  // innovations in a row, a lone one is the noise's and the estimate before the step is settled.
+  const BrakeRun clean = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), 0.5);
+  const BrakeRun loud = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), 0.5, OneSample(kBrake - 8, 0.042));
+  std::printf("0.5 V brake step 8 ticks after a lone 4-std sample: d at %.2f of it after 30 ms (%.2f without the "
+              "sample), %ld steps\n", loud.share_30ms, clean.share_30ms, loud.changes);
+  EXPECT_EQ(loud.changes_before, 0);
+  EXPECT_GE(loud.changes, 1);
+  EXPECT_NEAR(loud.share_30ms, clean.share_30ms, 0.1);
+  EXPECT_NEAR(loud.share_30ms, 1.0, 0.35);
+}
+
+TEST(StepDetector, AStepWhoseFirstTickTheNoiseHidesIsNotTakenLarger) {
+  // The brake's first tick read as no change at all (a reading error that cancels its drop): the
+  // likeliest onset is then a tick late, and alone it explains the step at up to twice its size;
+  // the correction weighs every onset by its likelihood ratio.
+  for (double b : {0.5, 0.8}) {
+    const BrakeRun clean = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), b);
+    const BrakeRun hidden = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), b, OneSample(kBrake, -clean.first_drop));
+    std::printf("%.1f V brake step, first tick hidden: first step %.3f against the effect %.3f (clean %.3f)\n", b,
+                hidden.first_change, hidden.effect, clean.first_change);
+    // The likeliest onset alone: 0.96 V for the 0.66 V of the 0.8 V brake (1.44 x).
+    EXPECT_EQ(hidden.changes_before, 0);
+    EXPECT_LT(std::abs(hidden.first_change), 1.3 * std::abs(hidden.effect));
+    EXPECT_GT(std::abs(hidden.first_change), 0.6 * std::abs(hidden.effect));
+  }
 }
 
 TEST(StepDetector, NotAtRestNorInTheStartAfterABreakaway) {

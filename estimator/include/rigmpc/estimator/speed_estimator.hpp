@@ -334,7 +334,8 @@ class SpeedEstimator {
   double command_move_{0.0};              // ... of this tick's prediction
   int rest_run_{0};                       // consecutive samples at rest (d is held)
   std::array<double, 2> last_effective_{};  // the applied effective commands of the last prediction
-  int quiet_run_{0};   // consecutive steady ticks with the innovation within 3 std
+  int quiet_run_{0};       // steady ticks with the innovation within 3 std, but for a lone one beyond
+  bool loud_last_{false};  // the last innovation was beyond kQuietSigmas
   double innovation_var_{0.0};     // measured in the quiet ticks (EWMA), at least the design's
   double innovation_lag_{0.0};     // EWMA of nu_k nu_k-1 over consecutive quiet ticks
   int since_change_{0};            // ticks since the last detected step, up to kSettledTicks
