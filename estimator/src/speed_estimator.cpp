@@ -195,6 +195,9 @@ void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var
     WidenFriction(innovation, h, innovation_var);
     return;
   }
+  // What the delay's uncertainty leaves in the effect of the last command change.
+  const double delay_error = unstated_delay_regressor_ * std::sqrt(unstated_delay_var_);
+  innovation_var += delay_error * delay_error;
   const double k = shaft_fraction_var_ * h / (h * h * shaft_fraction_var_ + innovation_var);
   const double f0 = friction_.shaft_fraction(), f1 = f0 + k * innovation;
   friction_.set_shaft_fraction(f1);
@@ -616,8 +619,14 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     const double p = cfg_.friction_structure_process_std;
     shaft_fraction_var_ = std::min(shaft_fraction_var_ + p * p, cfg_.friction_structure_std * cfg_.friction_structure_std);
     friction_width_var_ = std::min(friction_width_var_ + p * p, kFrictionWidthStd * kFrictionWidthStd);
-    // Only from ticks whose braking command is certain: not right after a step.
-    if (Braking(u1, u2, x_(kW)) && !stepped) {
+    // Also right after a command step, whose effect the delay's uncertainty leaves uncertain (in
+    // the innovation's variance, LearnShaftFraction): the first landings of a run brake with a new
+    // command every tick, and they show the structure first. Then only on a shaft that has turned
+    // one way for a while and that the tachometer sees turning: a push from rest whose estimate
+    // drifted past zero is no braking.
+    const bool measured_turning = std::isfinite(last_y_) && last_y_ * x_(kW) > 0.0 &&
+                                  std::abs(last_y_) >= kTurningForBraking;
+    if (Braking(u1, u2, x_(kW)) && (!stepped || (turn_run_ >= kTurnedTicks && measured_turning))) {
       const auto per_f = [&](int i, double c) {
         return s * friction_.EffectivePerShaftFraction(i, c, Region::kPositive) +
                (1.0 - s) * friction_.EffectivePerShaftFraction(i, c, Region::kNegative);

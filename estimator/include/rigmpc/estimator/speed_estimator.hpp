@@ -379,6 +379,8 @@ class SpeedEstimator {
   static constexpr double kLearntDelayStd = 0.1;  // the delay's std below which it counts as learnt [ticks]
   // The share of the uncertain input's speed variance past which a late change takes the exact update.
   static constexpr double kLateChangeShare = 0.25;
+  static constexpr int kTurnedTicks = 5;              // one way, before a stepped braking tick counts
+  static constexpr double kTurningForBraking = 0.15;  // [V] the tachometer's reading, ditto
   static constexpr int kSettledReversalTicks = 20;  // ticks after a reversal before the friction widens
   static constexpr double kWidthHeadroom = 0.8;     // the widest dead band, of motor 1's command limit
   double friction_width_var_{0.0};
