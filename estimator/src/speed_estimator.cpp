@@ -179,7 +179,6 @@ double SpeedEstimator::LateChangeVariance() const noexcept {
 
 // A drive pushes against the rotation (outside the band where the rotation's sign is not known).
 bool SpeedEstimator::Braking(double u1, double u2, double w) const noexcept {
-  constexpr double kRotationBand = 3.0 * FrictionModel::kMotionSignBand;  // [V]
   constexpr double kPush = 0.05;                                         // [V]
   if (std::abs(w) < kRotationBand) return false;
   const double against = w > 0 ? -1.0 : 1.0;
@@ -367,8 +366,9 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   command_moves_[0] = command_move_;
   const bool quiet = std::abs(innovation) < kQuietSigmas * std::sqrt(innovation_var_);
   // A settled estimate is ended by two loud innovations in a row, as a transient gives: one alone
-  // is the noise's (one tick in 370 at 3 std), and ending the quiet run on it left the detector
-  // blind to a brake for the next kSettledTicks.
+  // is the noise's (one tick in 370 at 3 std), and the detector would be blind to a brake for the
+  // next kSettledTicks. (The tick that detects a step is loud: a loud remainder right after it ends
+  // the quiet run.)
   quiet_run_ = quiet ? quiet_run_ + 1 : (loud_last_ ? 0 : quiet_run_);
   loud_last_ = !quiet;
   innovations_held_ = std::min(innovations_held_ + 1, cfg_.change_window);
@@ -380,8 +380,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     g[j] = s * pos.innovation[j] + (1.0 - s) * neg.innovation[j];
   // The step n ticks ago that explains the last n innovations best, and its likelihood ratio.
   double best = 0.0;
-  std::array<double, kMaxChangeWindow + 1> llr_of{}, size_of{};  // per hypothesis n; 0: not tested
-  std::array<bool, kMaxChangeWindow + 1> tested{};
+  OnsetHypotheses h;
   double S2 = g[0] * g[0];  // sum of g_j^2 over the hypothesis' n ticks
   const double noise = std::sqrt(innovation_var_);
   // From two ticks on: on one tick alone the step's onset is ambiguous by a tick, and its size by
@@ -398,10 +397,10 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     // The innovation of tick j after the onset is innovations_[n - 1 - j] (newest first).
     double S1 = 0.0;
     for (std::size_t j = 0; j < nu; ++j) S1 += g[j] * innovations_[nu - 1 - j];
-    llr_of[nu] = S1 * S1 / (S2 * innovation_var_ * innovation_colour_);
-    size_of[nu] = S1 / S2;
-    tested[nu] = true;
-    best = std::max(best, llr_of[nu]);
+    h.llr[nu] = S1 * S1 / (S2 * innovation_var_ * innovation_colour_);
+    h.size[nu] = S1 / S2;
+    h.tested[nu] = true;
+    best = std::max(best, h.llr[nu]);
   }
   if (best < cfg_.change_threshold) {
     if (quiet) innovation_var_ += (innovation * innovation - innovation_var_) / kNoiseTicks;
@@ -417,22 +416,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     }
     return;
   }
-  // The correction is the step's posterior mean over its onsets (each onset's likelihood ratio
-  // weighs its own size and error signature), not the likeliest onset's alone: a sample of noise
-  // that hides a step's first tick makes a later onset likeliest, and a step that began a tick
-  // earlier explained by fewer ticks comes out up to twice its size.
-  double weights = 0.0, size = 0.0, dw = 0.0, dd = 0.0;
-  for (std::size_t n = 2; n <= static_cast<std::size_t>(innovations_held_); ++n) {
-    if (!tested[n]) continue;
-    const double w = std::exp(0.5 * (llr_of[n] - best));
-    const double step = w * size_of[n];
-    weights += w;
-    size += step;
-    dw += step * (s * pos.error[n - 1][0] + (1.0 - s) * neg.error[n - 1][0]);
-    dd += step * (s * pos.error[n - 1][1] + (1.0 - s) * neg.error[n - 1][1]);
-  }
-  x_(kW) += dw / weights;
-  x_(kD) += dd / weights;
+  last_change_ = CorrectByStep(h, best, s);
   // The corrected estimate is settled: what the step's estimate missed is found as a step again.
   // The tick was a surprise: the command change that answers it teaches no delay.
   last_quiet_ = false;
@@ -441,7 +425,29 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   motion_run_ = 0;  // d is not settled: no friction size from it for a while
   ++changes_;
   since_change_ = 0;
-  last_change_ = size / weights;
+}
+
+// The correction is the step's posterior mean over its onsets: each tested onset's size and the
+// error it leaves, weighed by exp(LR / 2). The likeliest onset alone comes out too large when a
+// sample of noise hides a step's first tick: a later onset then explains the step with fewer
+// ticks, at up to twice its size. Returns the step's size (the same mean).
+double SpeedEstimator::CorrectByStep(const OnsetHypotheses& h, double best, double s) noexcept {
+  const StepSignature& pos = regions_[0].step;
+  const StepSignature& neg = regions_[1].step;
+  double weights = 0.0, size = 0.0, dw = 0.0, dd = 0.0;
+  for (std::size_t n = 2; n <= static_cast<std::size_t>(innovations_held_); ++n) {
+    if (!h.tested[n] || !(h.llr[n] >= 0.0)) continue;
+    const double w = std::exp(0.5 * (h.llr[n] - best));
+    const double step = w * h.size[n];
+    weights += w;
+    size += step;
+    dw += step * (s * pos.error[n - 1][0] + (1.0 - s) * neg.error[n - 1][0]);
+    dd += step * (s * pos.error[n - 1][1] + (1.0 - s) * neg.error[n - 1][1]);
+  }
+  if (!(weights > 0.0)) return 0.0;
+  x_(kW) += dw / weights;
+  x_(kD) += dd / weights;
+  return size / weights;
 }
 
 double SpeedEstimator::BlendWeight(double w) const noexcept {
@@ -619,14 +625,16 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     const double p = cfg_.friction_structure_process_std;
     shaft_fraction_var_ = std::min(shaft_fraction_var_ + p * p, cfg_.friction_structure_std * cfg_.friction_structure_std);
     friction_width_var_ = std::min(friction_width_var_ + p * p, kFrictionWidthStd * kFrictionWidthStd);
-    // Also right after a command step, whose effect the delay's uncertainty leaves uncertain (in
-    // the innovation's variance, LearnShaftFraction): the first landings of a run brake with a new
-    // command every tick, and they show the structure first. Then only on a shaft that has turned
-    // one way for a while and that the tachometer sees turning: a push from rest whose estimate
-    // drifted past zero is no braking.
+    // A tick right after a command step counts with what the delay's uncertainty leaves in the
+    // step's effect (in the innovation's variance, LearnShaftFraction): a run's first landing brakes
+    // with a new command every tick, and shows the structure first. Only where the delay is learnt
+    // (with it fixed nothing bounds that error), and on a shaft that has turned one way for a while
+    // and that the tachometer sees turning: a push from rest whose estimate drifted past zero is
+    // no braking.
     const bool measured_turning = std::isfinite(last_y_) && last_y_ * x_(kW) > 0.0 &&
-                                  std::abs(last_y_) >= kTurningForBraking;
-    if (Braking(u1, u2, x_(kW)) && (!stepped || (turn_run_ >= kTurnedTicks && measured_turning))) {
+                                  std::abs(last_y_) >= kRotationBand;
+    const bool step_counts = cfg_.command_delay_std > 0 && turn_run_ >= kTurnedTicks && measured_turning;
+    if (Braking(u1, u2, x_(kW)) && (!stepped || step_counts)) {
       const auto per_f = [&](int i, double c) {
         return s * friction_.EffectivePerShaftFraction(i, c, Region::kPositive) +
                (1.0 - s) * friction_.EffectivePerShaftFraction(i, c, Region::kNegative);

@@ -62,32 +62,36 @@ TEST(FrictionStructure, WithoutBrakingNothingIsLearnt) {
 // Once: the spin-up as above, then a landing's braking of 4 ticks that changes by 2.3 V every tick
 // (-2.5 and -0.2 in turn), as a near time-optimal approach does: each braking tick follows a
 // command step whose effect the delay, not learnt yet, makes uncertain.
-double LearntShaftFractionFromAChangingBraking(const EmulatorConfig& ec, int pulses) {
+double LearntShaftFractionFromALanding(const EmulatorConfig& ec) {
   const PlantConfig plant = test::ShippedPlant();
   RigEmulator emu(ec, plant.ts);
   SpeedEstimator est(plant, test::ShippedEstimatorWithFrictionModel());
   est.Reset(0.0);
   RigCommand cmd{0.0, 0.0, 0.0, true};
-  for (int pulse = 0; pulse < pulses; ++pulse) {
-    for (int k = 0; k < 140; ++k) {
-      cmd.u1 = k < 60 ? 1.6 : (k < 64 ? (k % 2 ? -0.2 : -2.5) : 0.0);
-      emu.Step(cmd);
-      est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
-    }
+  for (int k = 0; k < 140; ++k) {
+    cmd.u1 = k < 60 ? 1.6 : (k < 64 ? (k % 2 ? -0.2 : -2.5) : 0.0);
+    emu.Step(cmd);
+    est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
   }
   return est.shaft_fraction();
 }
 
 TEST(FrictionStructure, ABrakingThatChangesEveryTickTeachesItToo) {
-  // The delay's uncertainty is part of such a tick's innovation variance, not a reason to skip it:
-  // skipped, this landing taught nothing (0.000 on the shaft).
+  // Such a tick counts (with the delay's uncertainty in its innovation variance; what that term is
+  // worth shows on the family, docs/plant_family.md item 14): skipped, this landing taught nothing
+  // (0.000 on the shaft).
   const EmulatorConfig shaft = ApplyKnobs(test::ShippedEmulator(), {{"friction_on_shaft", 1.0}});
-  const double on_shaft = LearntShaftFractionFromAChangingBraking(shaft, 1);
-  const double per_drive = LearntShaftFractionFromAChangingBraking(test::ShippedEmulator(), 1);
-  std::printf("learnt shaft fraction from a braking that changes every tick: %.3f on the shaft, %.3f per drive\n",
-              on_shaft, per_drive);
+  const double on_shaft = LearntShaftFractionFromALanding(shaft);
+  const double per_drive = LearntShaftFractionFromALanding(test::ShippedEmulator());
+  // A tick of delay the config does not state: each braking command acts a tick late, which reads
+  // as a structure; the delay's uncertainty in the variance keeps f near the prior.
+  const EmulatorConfig late = ApplyKnobs(test::ShippedEmulator(), {{"command_delay_ticks", 1.0}});
+  const double per_drive_late = LearntShaftFractionFromALanding(late);
+  std::printf("learnt shaft fraction from a braking that changes every tick: %.3f on the shaft, %.3f per drive, "
+              "%.3f per drive a tick late\n", on_shaft, per_drive, per_drive_late);
   EXPECT_GT(on_shaft, 0.5);
   EXPECT_LT(per_drive, 0.15);
+  EXPECT_LT(per_drive_late, 0.15);
 }
 
 TEST(FrictionStructure, AZeroStdFixesItAtTheConfigsStructure) {

@@ -47,7 +47,8 @@
 // Friction structure: with the friction model the filter also learns the shaft fraction f of the
 // friction (model/friction.hpp: 0 a dead band per drive, 1 one Coulomb friction on the shaft),
 // a scalar Kalman filter on the tachometer's innovation with the regressor B (dv/df) over the ticks
-// where a drive brakes against the rotation (but not on the tick after a command step): there the
+// where a drive brakes against the rotation (on the tick after a command step with what the
+// delay's uncertainty leaves in the step's effect added to the innovation variance): there the
 // two structures differ by twice the dead zone, and nowhere else by as much. It starts from plant.friction with friction_structure_std and
 // walks by friction_structure_process_std per tick; the controller reads it (shaft_fraction()).
 //
@@ -312,6 +313,12 @@ class SpeedEstimator {
   // Takes this tick's innovation into the step detector (after the update) and, on a detection,
   // moves the state by the estimated step.
   void DetectStep(double innovation, double S, double s) noexcept;
+  // The step detector's hypotheses "d stepped n ticks ago" (n = 2 .. the held innovations).
+  struct OnsetHypotheses {
+    std::array<double, kMaxChangeWindow + 1> llr{}, size{};
+    std::array<bool, kMaxChangeWindow + 1> tested{};  // passed the settled and command-move tests
+  };
+  double CorrectByStep(const OnsetHypotheses& h, double best, double s) noexcept;
   // The command written `ago` ticks before the one passed to this Update.
   const std::array<double, 2>& Written(int ago) const noexcept;
   // The effective commands of `u` (the friction map blended over the regions with weight s).
@@ -379,9 +386,11 @@ class SpeedEstimator {
   static constexpr double kLearntDelayStd = 0.1;  // the delay's std below which it counts as learnt [ticks]
   // The share of the uncertain input's speed variance past which a late change takes the exact update.
   static constexpr double kLateChangeShare = 0.25;
-  static constexpr int kTurnedTicks = 5;              // one way, before a stepped braking tick counts
-  static constexpr double kTurningForBraking = 0.15;  // [V] the tachometer's reading, ditto
+  // A rotation whose sign the estimate knows: outside the motion-sign band by a margin [V].
+  static constexpr double kRotationBand = 3.0 * FrictionModel::kMotionSignBand;
+  static constexpr int kTurnedTicks = 5;  // one way, before a braking tick after a command step counts
   static constexpr int kSettledReversalTicks = 20;  // ticks after a reversal before the friction widens
+  static_assert(kTurnedTicks <= kSettledReversalTicks, "turn_run_ counts up to kSettledReversalTicks");
   static constexpr double kWidthHeadroom = 0.8;     // the widest dead band, of motor 1's command limit
   double friction_width_var_{0.0};
   double last_push_u1_{0.0};
