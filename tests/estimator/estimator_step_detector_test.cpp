@@ -178,7 +178,9 @@ TEST(StepDetector, AStepWhoseFirstTickTheNoiseHidesIsNotTakenLarger) {
     EXPECT_GT(std::abs(hidden.first_change), 0.6 * std::abs(hidden.effect));
     // The likeliest onset alone: 0.96 V for the 0.66 V of the 0.8 V brake (1.44 x); the 0.5 V brake
     // comes out right either way.
-    if (b == 0.8) EXPECT_LT(std::abs(hidden.first_change), 1.3 * std::abs(hidden.effect));
+    if (b == 0.8) {
+      EXPECT_LT(std::abs(hidden.first_change), 1.3 * std::abs(hidden.effect));
+    }
   }
 }
 
