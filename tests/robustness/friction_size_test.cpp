@@ -168,7 +168,7 @@ TEST(FrictionSize, TheConfigsFrictionOrMoreKeepsTheConfigsSize) {
 // the run (holding +2 V), learning the size from the innovation itself
 // (estimator.friction_size_std), have it when the reference first steps on from there: the step
 // 2 -> 2.5 V lands within 2 %, where d alone leaves it 3.7 % past. (On sample:6, all on the shaft
-// too, the first landing's braking now teaches the structure, and its steps no longer depend on
+// too, the first landing's braking teaches the structure, and its steps do not depend on
 // the first pushes.)
 TEST(FrictionSize, TheFirstPushesOfARunLearnASmallerFrictionBeforeTheApproachLands) {
   const std::string scenario = "steps_small.yaml";
