@@ -177,6 +177,11 @@ double SpeedEstimator::LateChangeVariance() const noexcept {
   return unstated_delay_regressor_ * unstated_delay_regressor_ * e * e;
 }
 
+double SpeedEstimator::CommandChangeDelayVariance() const noexcept {
+  const double delay_error = unstated_delay_regressor_ * std::sqrt(unstated_delay_var_);
+  return delay_error * delay_error;
+}
+
 // A drive pushes against the rotation (outside the band where the rotation's sign is not known).
 bool SpeedEstimator::Braking(double u1, double u2, double w) const noexcept {
   constexpr double kPush = 0.05;                                         // [V]
@@ -194,9 +199,7 @@ void SpeedEstimator::LearnShaftFraction(double innovation, double innovation_var
     WidenFriction(innovation, h, innovation_var);
     return;
   }
-  // What the delay's uncertainty leaves in the effect of the last command change.
-  const double delay_error = unstated_delay_regressor_ * std::sqrt(unstated_delay_var_);
-  innovation_var += delay_error * delay_error;
+  innovation_var += CommandChangeDelayVariance();
   const double k = shaft_fraction_var_ * h / (h * h * shaft_fraction_var_ + innovation_var);
   const double f0 = friction_.shaft_fraction(), f1 = f0 + k * innovation;
   friction_.set_shaft_fraction(f1);
@@ -261,8 +264,7 @@ void SpeedEstimator::LearnFirstPush(double innovation, double innovation_var) no
   }
   // The innovation also carries the noise as measured, and what the delay's uncertainty leaves in
   // the effect of the last command change.
-  const double delay_error = unstated_delay_regressor_ * std::sqrt(unstated_delay_var_);
-  const double var = std::max(innovation_var, innovation_var_) + delay_error * delay_error;
+  const double var = std::max(innovation_var, innovation_var_) + CommandChangeDelayVariance();
   const double gain = first_push_var_ * h / (h * h * first_push_var_ + var);
   // The model's size moves by the offset's lower bound (its estimate less one std), where that
   // makes the friction smaller than the config's.

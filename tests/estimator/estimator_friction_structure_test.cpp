@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 
 #include "estimator_test_util.hpp"
 #include "rigmpc/model/plant_family.hpp"
@@ -12,22 +13,27 @@
 namespace rigmpc {
 namespace {
 
-// Three times: motor 1 spins the shaft up from rest to about 2.5 V in 0.3 s, then brakes at -1.5 V
-// for 0.1 s (or keeps pushing), then lets go.
-double LearntShaftFraction(const EmulatorConfig& ec, bool brake) {
+// Motor 1 at u1(k) for 140 ticks, `runs` times over, from rest; the shaft fraction learnt.
+double LearntShaftFraction(const EmulatorConfig& ec, int runs, const std::function<double(int)>& u1) {
   const PlantConfig plant = test::ShippedPlant();
   RigEmulator emu(ec, plant.ts);
   SpeedEstimator est(plant, test::ShippedEstimatorWithFrictionModel());
   est.Reset(0.0);
   RigCommand cmd{0.0, 0.0, 0.0, true};
-  for (int pulse = 0; pulse < 3; ++pulse) {
+  for (int run = 0; run < runs; ++run) {
     for (int k = 0; k < 140; ++k) {
-      cmd.u1 = k < 60 ? 1.6 : (k < 80 ? (brake ? -1.5 : 1.6) : 0.0);
+      cmd.u1 = u1(k);
       emu.Step(cmd);
       est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
     }
   }
   return est.shaft_fraction();
+}
+
+// Three times: motor 1 spins the shaft up from rest to about 2.5 V in 0.3 s, then brakes at -1.5 V
+// for 0.1 s (or keeps pushing), then lets go.
+double LearntShaftFraction(const EmulatorConfig& ec, bool brake) {
+  return LearntShaftFraction(ec, 3, [brake](int k) { return k < 60 ? 1.6 : (k < 80 ? (brake ? -1.5 : 1.6) : 0.0); });
 }
 
 TEST(FrictionStructure, PerDriveStaysPerDrive) {
@@ -63,17 +69,7 @@ TEST(FrictionStructure, WithoutBrakingNothingIsLearnt) {
 // (-2.5 and -0.2 in turn), as a near time-optimal approach does: each braking tick follows a
 // command step whose effect the delay, not learnt yet, makes uncertain.
 double LearntShaftFractionFromALanding(const EmulatorConfig& ec) {
-  const PlantConfig plant = test::ShippedPlant();
-  RigEmulator emu(ec, plant.ts);
-  SpeedEstimator est(plant, test::ShippedEstimatorWithFrictionModel());
-  est.Reset(0.0);
-  RigCommand cmd{0.0, 0.0, 0.0, true};
-  for (int k = 0; k < 140; ++k) {
-    cmd.u1 = k < 60 ? 1.6 : (k < 64 ? (k % 2 ? -0.2 : -2.5) : 0.0);
-    emu.Step(cmd);
-    est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
-  }
-  return est.shaft_fraction();
+  return LearntShaftFraction(ec, 1, [](int k) { return k < 60 ? 1.6 : (k < 64 ? (k % 2 ? -0.2 : -2.5) : 0.0); });
 }
 
 TEST(FrictionStructure, ABrakingThatChangesEveryTickTeachesItToo) {

@@ -299,6 +299,9 @@ class SpeedEstimator {
   bool CommandStepped(double u1, double u2) const noexcept;
   // The speed's variance from the delay's uncertainty in the last command change's effect.
   double LateChangeVariance() const noexcept;
+  // The same at the learnt delay's std (0 with the delay not learnt): what the learners of the
+  // friction add to their innovation variance.
+  double CommandChangeDelayVariance() const noexcept;
   bool Braking(double u1, double u2, double w) const noexcept;
   void LearnShaftFraction(double innovation, double innovation_var) noexcept;
   void LearnUnstatedDelay(double innovation, double innovation_var) noexcept;
