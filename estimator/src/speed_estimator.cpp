@@ -32,6 +32,7 @@ void Validate(const EstimatorConfig& c) {
   Require(c.input_uncertainty_std >= 0 && c.input_uncertainty_std <= 5.0, "input_uncertainty_std must be in [0, 5]");
   Require(c.friction_structure_std >= 0 && c.friction_structure_std <= 1.0, "friction_structure_std must be in [0, 1]");
   Require(c.friction_size_std >= 0 && c.friction_size_std <= 1.0, "friction_size_std must be in [0, 1]");
+  Require(c.disturbance_trend_gain >= 0 && c.disturbance_trend_gain <= 0.2, "disturbance_trend_gain must be in [0, 0.2]");
   Require(c.friction_structure_process_std >= 0 && c.friction_structure_process_std <= 0.1,
           "friction_structure_process_std must be in [0, 0.1]");
   Require(c.change_threshold >= 0 && c.change_threshold <= 1000.0, "change_threshold must be in [0, 1000]");
@@ -426,6 +427,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   quiet_run_ = kSettledTicks;
   motion_run_ = 0;  // d is not settled: no friction size from it for a while
   ++changes_;
+  trend_ = 0.0;
   since_change_ = 0;
 }
 
@@ -459,6 +461,8 @@ double SpeedEstimator::BlendWeight(double w) const noexcept {
 
 void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   x_ << 0.0, speed, disturbance;
+  trend_ = 0.0;
+  since_command_move_ = 0;
   if (cfg_.gain == KalmanGainMode::kTimeVarying) {
     P_ = P0_;
   } else {
@@ -595,7 +599,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   // regime from it.
   const Mat3 A = s * regions_[0].A + (1.0 - s) * regions_[1].A;
   const Eigen::Matrix<double, 3, 2> Bu = s * regions_[0].Bu + (1.0 - s) * regions_[1].Bu;
-  const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
+  Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
   predicted_change_ = x_pred(kW) - x_(kW);
   const bool stepped = CommandStepped(u1, u2);
   uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
@@ -608,6 +612,12 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   // The step detector looks at a turning shaft only: at rest stiction holds it whatever d is.
   constexpr double kTurning = 0.2;  // [V]
   const bool turning = std::abs(x_(kW)) >= kTurning;
+  // d's trend carries it on where it learns freely at a held speed (a ramped brake), and fades elsewhere.
+  since_command_move_ = command_move_ > std::sqrt(r2_(0)) ? 0 : std::min(since_command_move_ + 1, kSettledTicks);
+  const bool trend_learns = cfg_.disturbance_trend_gain > 0.0 && !uncertain_now_ && turning &&
+                            std::abs(predicted_change_) <= kSteadyChange && since_command_move_ >= kSettledTicks;
+  if (trend_learns) x_pred(kD) += trend_;
+  else trend_ *= kTrendFade;
   const double turn_sign = turning ? (x_(kW) > 0.0 ? 1.0 : -1.0) : 0.0;
   turn_run_ = turning && turn_sign == turn_sign_ ? std::min(turn_run_ + 1, kSettledReversalTicks) : 0;
   turn_sign_ = turn_sign;
@@ -772,6 +782,10 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     // band within one tick, and d follows it through. (Steady-state gain only: the time-varying
     // filter and the ticks with a channel rejected update d as usual.)
     if (rest_run_ >= 2) dx(kD) = 0.0;
+    if (trend_learns) {
+      const double max_trend = kMaxTrendRate * ts_;
+      trend_ = std::clamp(trend_ + cfg_.disturbance_trend_gain * dx(kD), -max_trend, max_trend);
+    }
     x_ += dx;  // x_pred, and what a widening of the friction moved d by (LearnShaftFraction)
     if (!uncertain_now_ && turning) ScaleFriction(u1, u2);
     else motion_run_ = 0;
@@ -800,7 +814,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
 }
 
 EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
-  n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "outlier_sigmas",
+  n.CheckKeys({"measurement_std", "speed_process_std", "disturbance_process_std", "disturbance_trend_gain", "outlier_sigmas",
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
                "friction_structure_process_std", "learn_friction_size", "friction_size_std", "late_change_update",
@@ -810,6 +824,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
   if (n.Has("speed_process_std")) c.speed_process_std = ReadNonNegative(n, "speed_process_std");
   if (n.Has("disturbance_process_std")) c.disturbance_process_std = ReadPositive(n, "disturbance_process_std");
+  c.disturbance_trend_gain = ReadInRange(n, "disturbance_trend_gain", 0.0, 0.2, c.disturbance_trend_gain);
   c.outlier_sigmas = ReadInRange(n, "outlier_sigmas", 1.0, 1000.0, c.outlier_sigmas);
   if (const auto f = n.Optional("fault_after_rejections")) {
     const long v = f->AsInt();

@@ -28,6 +28,7 @@ TEST(EstimatorConfig, ShippedConfigParsesAndMatchesTheDefaults) {
   EXPECT_EQ(c.measurement_std, d.measurement_std);
   EXPECT_EQ(c.speed_process_std, d.speed_process_std);
   EXPECT_EQ(c.disturbance_process_std, d.disturbance_process_std);
+  EXPECT_EQ(c.disturbance_trend_gain, d.disturbance_trend_gain);
   EXPECT_EQ(c.outlier_sigmas, d.outlier_sigmas);
   EXPECT_EQ(c.fault_after_rejections, d.fault_after_rejections);
   EXPECT_EQ(c.gain, d.gain);
@@ -84,6 +85,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"  measurement_std: abc\n", "2:20: estimator.measurement_std", "expected a number"},
         BadCase{"  speed_process_std: -1\n", "2:22: estimator.speed_process_std", "must be >= 0"},
         BadCase{"  disturbance_process_std: 0\n", "2:28: estimator.disturbance_process_std", "must be > 0"},
+        BadCase{"  disturbance_trend_gain: 0.5\n", "2:27: estimator.disturbance_trend_gain", "must be in [0, 0.2]"},
+        BadCase{"  disturbance_trend_gain: -0.01\n", "2:27: estimator.disturbance_trend_gain", "must be in [0, 0.2]"},
         BadCase{"  outlier_sigmas: 0.5\n", "2:19: estimator.outlier_sigmas", "must be in [1, 1000]"},
         BadCase{"  outlier_sigmas: 5000\n", "2:19: estimator.outlier_sigmas", "must be in [1, 1000]"},
         BadCase{"  fault_after_rejections: 0\n", "2:27: estimator.fault_after_rejections", "[1, 100000]"},
@@ -120,6 +123,9 @@ TEST(EstimatorConfig, ConstructorRejectsBadValuesToo) {
   EXPECT_THROW(SpeedEstimator(plant, c), std::invalid_argument);
   c = EstimatorConfig{};
   c.friction_size_std = std::nan("");
+  EXPECT_THROW(SpeedEstimator(plant, c), std::invalid_argument);
+  c = EstimatorConfig{};
+  c.disturbance_trend_gain = std::nan("");
   EXPECT_THROW(SpeedEstimator(plant, c), std::invalid_argument);
 }
 

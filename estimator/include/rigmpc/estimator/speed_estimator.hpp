@@ -83,6 +83,15 @@
 // noise. It starts at 0 with command_delay_std and walks by command_delay_process_std;
 // the controller reads it (command_delay()) and predicts through it.
 //
+// Ramped disturbances: d's model is a random walk, and a disturbance that ramps (a brake ramped at
+// 1 V/s) is followed a few ticks late, and the held speed with it. d's trend (its change per tick)
+// takes disturbance_trend_gain of each of d's corrections on the ticks where d learns freely and the
+// shaft holds its speed (the input certain, turning, the predicted change within kSteadyChange), and
+// the prediction carries d on by it there: d follows a ramp without a lag in the steady state (a
+// second-order disturbance model, as a ramp-rejecting servo has). Elsewhere it fades by kTrendFade
+// per tick (a transient's corrections are the model's errors, not a ramp); a detected step of d clears
+// it; |trend| <= kMaxTrendRate.
+//
 // Region switching: the two regions' models and steady-state gains are blended linearly over
 // |w^| < region_blend, so the filter is a continuous function of its state and the estimate never
 // jumps when the speed changes sign (region_blend = 0 switches hard; the state is carried over).
@@ -123,6 +132,9 @@ struct EstimatorConfig {
   double measurement_std{0.0100};          // tachometer: sqrt(0.01^2 + 0.001^2/12) [V]
   double speed_process_std{0.0005};        // model error per tick [V]
   double disturbance_process_std{0.005};   // random-walk step of d per tick [motor-1 command V]
+  // The share of each of d's corrections that its trend (change per tick) learns, where d learns
+  // freely and the shaft holds its speed: a ramped disturbance is then followed without d's lag. 0: off.
+  double disturbance_trend_gain{0.01};
   /// Innovations beyond this many std are rejected. Large on purpose: a brake step of b V makes
   /// innovations up to ~17 b std (they are not Gaussian noise); 30 passes steps up to ~1.7 V and
   /// rejects a 2 V spike (175 std).
@@ -382,6 +394,10 @@ class SpeedEstimator {
   // in an acceleration a drive's gain error, in proportion to the push, aids the motion as well.
   static constexpr double kSteadyChange = 0.005;
   double predicted_change_{0.0};  // the speed's change over the last prediction [V]
+  double trend_{0.0};             // d's learnt change per tick [motor-1 command V]
+  int since_command_move_{0};     // ticks since a command change moved the prediction beyond the noise
+  static constexpr double kTrendFade = 0.9;      // the trend's factor per tick where it is not learnt
+  static constexpr double kMaxTrendRate = 4.0;   // |d's trend| at most [motor-1 command V/s]
   double shaft_fraction_var_{0.0};
   // The variance of a friction's size above the config's (learnt from the braking ticks), its
   // std at Reset the family's spread of friction, and the last push along the motion of motor 1.
