@@ -33,7 +33,7 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
   measurement_std: 0.0100   # tachometer: sqrt(0.01^2 + 0.001^2/12), config/emulator.yaml's noise + 1 mV rounding [V]
   speed_process_std: 0.0005 # model error per tick [V]
   disturbance_process_std: 0.005  # random-walk step of d per tick [command V]: raise for a faster d, costs speed noise
-  disturbance_trend_gain: 0.01  # share of d's corrections its trend learns at a held speed: a ramped brake followed without lag; 0 = off
+  disturbance_trend_gain: 0.01  # share of d's corrections its trend learns at a held speed: a ramped brake followed with less lag; 0 = off
   outlier_sigmas: 30.0      # innovation gate [std]: passes brake steps up to ~1.7 V, rejects a 2 V spike
   fault_after_rejections: 20  # consecutive rejected or missing samples that make a sensor fault
   reacquire_after: 3        # consecutive same-sign out-of-gate samples are a real transient, not a spike

@@ -385,7 +385,6 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   double best = 0.0;
   OnsetHypotheses h;
   double S2 = g[0] * g[0];  // sum of g_j^2 over the hypothesis' n ticks
-  const double noise = std::sqrt(innovation_var_);
   // From two ticks on: on one tick alone the step's onset is ambiguous by a tick, and its size by
   // a factor of two.
   for (int n = 2; n <= innovations_held_; ++n) {
@@ -396,7 +395,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     // Nor one whose onset is a command change beyond the noise: an error in the change's effect
     // (a gain, a dead band, a delay not quite the model's) has that onset too. A fractional delay
     // spreads a change over two ticks: both count.
-    if (command_moves_[nu - 1] + command_moves_[nu - 2] > noise) continue;
+    if (CommandMovedBeyondNoise(command_moves_[nu - 1] + command_moves_[nu - 2])) continue;
     // The innovation of tick j after the onset is innovations_[n - 1 - j] (newest first).
     double S1 = 0.0;
     for (std::size_t j = 0; j < nu; ++j) S1 += g[j] * innovations_[nu - 1 - j];
@@ -599,7 +598,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   // regime from it.
   const Mat3 A = s * regions_[0].A + (1.0 - s) * regions_[1].A;
   const Eigen::Matrix<double, 3, 2> Bu = s * regions_[0].Bu + (1.0 - s) * regions_[1].Bu;
-  Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
+  const Vec3 x_pred = A * x_ + Bu * Eigen::Vector2d(v1, v2);
   predicted_change_ = x_pred(kW) - x_(kW);
   const bool stepped = CommandStepped(u1, u2);
   uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
@@ -612,12 +611,15 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   // The step detector looks at a turning shaft only: at rest stiction holds it whatever d is.
   constexpr double kTurning = 0.2;  // [V]
   const bool turning = std::abs(x_(kW)) >= kTurning;
-  // d's trend carries it on where it learns freely at a held speed (a ramped brake), and fades elsewhere.
-  since_command_move_ = command_move_ > std::sqrt(r2_(0)) ? 0 : std::min(since_command_move_ + 1, kSettledTicks);
-  const bool trend_learns = cfg_.disturbance_trend_gain > 0.0 && !uncertain_now_ && turning &&
-                            std::abs(predicted_change_) <= kSteadyChange && since_command_move_ >= kSettledTicks;
-  if (trend_learns) x_pred(kD) += trend_;
-  else trend_ *= kTrendFade;
+  // The input certain, the shaft turning and holding its speed: where d learns what the model misses.
+  const bool holding = !uncertain_now_ && turning && std::abs(predicted_change_) <= kSteadyChange;
+  // d's trend: learnt and applied while holding, kSettledTicks after a command move beyond the noise
+  // and after a step of d; it fades elsewhere and is the turning shaft's (d flips with the motion).
+  since_command_move_ = CommandMovedBeyondNoise(command_move_) ? 0 : std::min(since_command_move_ + 1, kSettledTicks);
+  const bool trend_learns = cfg_.disturbance_trend_gain > 0.0 && holding && since_command_move_ >= kSettledTicks &&
+                            since_change_ >= kSettledTicks;
+  if (!turning) trend_ = 0.0;
+  else if (!trend_learns) trend_ *= kTrendFade;
   const double turn_sign = turning ? (x_(kW) > 0.0 ? 1.0 : -1.0) : 0.0;
   turn_run_ = turning && turn_sign == turn_sign_ ? std::min(turn_run_ + 1, kSettledReversalTicks) : 0;
   turn_sign_ = turn_sign;
@@ -660,8 +662,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     // Motor 1 alone pushing along the motion, holding the speed; not at the largest unstated
     // delay the learnt one: the plant's may be larger still.
     const bool delay_in_range = unstated_delay_ < kMaxUnstatedDelayTicks - kLearntDelayStd;
-    if (!uncertain_now_ && turning && PushesAlong(u1, u2, x_(kW)) && delay_in_range &&
-        std::abs(predicted_change_) <= kSteadyChange)
+    if (holding && PushesAlong(u1, u2, x_(kW)) && delay_in_range)
       first_push_regressor_ = A(kW, kD) * (x_(kW) > 0.0 ? 1.0 : -1.0);
   }
   x_ = x_pred;
@@ -738,6 +739,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     reject_sign_ = sign;
     if (cfg_.reacquire_after > 0 && reject_run_ >= cfg_.reacquire_after) {
       // Not a spike: the shaft really is there. Take the measurement and go on.
+      if (trend_learns) trend_ *= kTrendFade;
       x_(kW) = z(0);
       last_y_ = last_y_w_ = z(0);
       reject_run_ = 0;
@@ -782,11 +784,14 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     // band within one tick, and d follows it through. (Steady-state gain only: the time-varying
     // filter and the ticks with a channel rejected update d as usual.)
     if (rest_run_ >= 2) dx(kD) = 0.0;
-    if (trend_learns) {
+    x_ += dx;
+    if (trend_learns && rest_run_ < 2) {
+      x_(kD) += trend_;
       const double max_trend = kMaxTrendRate * ts_;
       trend_ = std::clamp(trend_ + cfg_.disturbance_trend_gain * dx(kD), -max_trend, max_trend);
-    }
-    x_ += dx;  // x_pred, and what a widening of the friction moved d by (LearnShaftFraction)
+    } else if (trend_learns) {
+      trend_ *= kTrendFade;
+    }  // x_pred, and what a widening of the friction moved d by (LearnShaftFraction)
     if (!uncertain_now_ && turning) ScaleFriction(u1, u2);
     else motion_run_ = 0;
     if (uncertain_now_ || !turning) innovations_held_ = quiet_run_ = 0;
@@ -796,6 +801,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     return event;
   }
   innovations_held_ = quiet_run_ = motion_run_ = 0;  // a gap: the step detector starts again
+  if (trend_learns) trend_ *= kTrendFade;
   if (late_change) P_(kW, kW) += late_var;
   for (int j = 0; j < channels; ++j) {
     if (!use[static_cast<std::size_t>(j)]) continue;

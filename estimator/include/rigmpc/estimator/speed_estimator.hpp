@@ -84,13 +84,16 @@
 // the controller reads it (command_delay()) and predicts through it.
 //
 // Ramped disturbances: d's model is a random walk, and a disturbance that ramps (a brake ramped at
-// 1 V/s) is followed a few ticks late, and the held speed with it. d's trend (its change per tick)
-// takes disturbance_trend_gain of each of d's corrections on the ticks where d learns freely and the
-// shaft holds its speed (the input certain, turning, the predicted change within kSteadyChange), and
-// the prediction carries d on by it there: d follows a ramp without a lag in the steady state (a
-// second-order disturbance model, as a ramp-rejecting servo has). Elsewhere it fades by kTrendFade
-// per tick (a transient's corrections are the model's errors, not a ramp); a detected step of d clears
-// it; |trend| <= kMaxTrendRate.
+// 1 V/s) is followed a few ticks late, and the held speed with it. A fixed-gain integrator beside
+// the filter (P, the gains and the step detector's signatures stay the random walk's) learns d's
+// trend, its change per tick: disturbance_trend_gain of each of d's corrections, on the ticks of
+// the steady-state update with every channel used where the shaft holds its speed (the input
+// certain, turning, the predicted change within kSteadyChange) kSettledTicks after the last command
+// change beyond the noise and the last detected step of d; there d moves on by the trend as well. Its
+// time constant is ts / disturbance_trend_gain (0.5 s at 0.01): a ramp much longer than that loses
+// its lag, a 1 s ramp a fifth to a third of it, and d runs on past a ramp's end for about as long.
+// Elsewhere the trend fades by kTrendFade per tick, it is cleared where the shaft does not turn (d
+// flips with the motion) and by a detected step, and |trend| <= kMaxTrendRate * ts.
 //
 // Region switching: the two regions' models and steady-state gains are blended linearly over
 // |w^| < region_blend, so the filter is a continuous function of its state and the estimate never
@@ -99,7 +102,9 @@
 // Real-time: Reset() and Update() never allocate, lock or throw (tests/estimator proves it).
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -132,8 +137,8 @@ struct EstimatorConfig {
   double measurement_std{0.0100};          // tachometer: sqrt(0.01^2 + 0.001^2/12) [V]
   double speed_process_std{0.0005};        // model error per tick [V]
   double disturbance_process_std{0.005};   // random-walk step of d per tick [motor-1 command V]
-  // The share of each of d's corrections that its trend (change per tick) learns, where d learns
-  // freely and the shaft holds its speed: a ramped disturbance is then followed without d's lag. 0: off.
+  // The share of each of d's corrections that its trend (change per tick) learns where the shaft
+  // holds its speed ("Ramped disturbances" above): a ramped disturbance is followed with less lag. 0: off.
   double disturbance_trend_gain{0.01};
   /// Innovations beyond this many std are rejected. Large on purpose: a brake step of b V makes
   /// innovations up to ~17 b std (they are not Gaussian noise); 30 passes steps up to ~1.7 V and
@@ -309,6 +314,10 @@ class SpeedEstimator {
   // (predicted_change_ of this tick), or `stepped` (CommandStepped of this tick).
   bool InputUncertain(double u1, double u2, double v1, double v2, bool stepped) const noexcept;
   bool CommandStepped(double u1, double u2) const noexcept;
+  // A change of the applied command moved the prediction by more than the innovations' noise.
+  bool CommandMovedBeyondNoise(double move) const noexcept {
+    return move > std::sqrt(std::max(innovation_var_, r2_(0)));
+  }
   // The speed's variance from the delay's uncertainty in the last command change's effect.
   double LateChangeVariance() const noexcept;
   // The same at the learnt delay's std (0 with the delay not learnt): what the learners of the
@@ -397,7 +406,7 @@ class SpeedEstimator {
   double trend_{0.0};             // d's learnt change per tick [motor-1 command V]
   int since_command_move_{0};     // ticks since a command change moved the prediction beyond the noise
   static constexpr double kTrendFade = 0.9;      // the trend's factor per tick where it is not learnt
-  static constexpr double kMaxTrendRate = 4.0;   // |d's trend| at most [motor-1 command V/s]
+  static constexpr double kMaxTrendRate = 4.0;   // |d's trend| at most kMaxTrendRate * ts [motor-1 command V/s]
   double shaft_fraction_var_{0.0};
   // The variance of a friction's size above the config's (learnt from the braking ticks), its
   // std at Reset the family's spread of friction, and the last push along the motion of motor 1.
