@@ -12,7 +12,7 @@ namespace rigmpc {
 namespace {
 
 // sample:49: a tick of delay the config does not state, 0.81 x the friction, all on the shaft. Cold,
-// its first step from rest to 1 V overshoots 3.3 % (the approach, before the delay is learnt,
+// its first step from rest to 1 V overshoots 3.9 % (the approach, before the delay is learnt,
 // brakes a tick late); after the main job (demo) on the same plant the run starts from the delay,
 // the structure and the size that one learnt.
 TEST(LearntStart, TheFirstStepOfTheNextRunLandsWithinTheBound) {
