@@ -614,12 +614,13 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   // The input certain, the shaft turning and holding its speed: where d learns what the model misses.
   const bool holding = !uncertain_now_ && turning && std::abs(predicted_change_) <= kSteadyChange;
   // d's trend: learnt and applied while holding, kSettledTicks after a command move beyond the noise
-  // and after a step of d; it fades elsewhere and is the turning shaft's (d flips with the motion).
+  // and after a step of d (in the steady-state update, 4.); it fades on every other tick and is the
+  // turning shaft's (d flips with the motion).
   since_command_move_ = CommandMovedBeyondNoise(command_move_) ? 0 : std::min(since_command_move_ + 1, kSettledTicks);
   const bool trend_learns = cfg_.disturbance_trend_gain > 0.0 && holding && since_command_move_ >= kSettledTicks &&
                             since_change_ >= kSettledTicks;
-  if (!turning) trend_ = 0.0;
-  else if (!trend_learns) trend_ *= kTrendFade;
+  const double trend = trend_;
+  trend_ = turning ? kTrendFade * trend_ : 0.0;
   const double turn_sign = turning ? (x_(kW) > 0.0 ? 1.0 : -1.0) : 0.0;
   turn_run_ = turning && turn_sign == turn_sign_ ? std::min(turn_run_ + 1, kSettledReversalTicks) : 0;
   turn_sign_ = turn_sign;
@@ -739,7 +740,6 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     reject_sign_ = sign;
     if (cfg_.reacquire_after > 0 && reject_run_ >= cfg_.reacquire_after) {
       // Not a spike: the shaft really is there. Take the measurement and go on.
-      if (trend_learns) trend_ *= kTrendFade;
       x_(kW) = z(0);
       last_y_ = last_y_w_ = z(0);
       reject_run_ = 0;
@@ -784,14 +784,12 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     // band within one tick, and d follows it through. (Steady-state gain only: the time-varying
     // filter and the ticks with a channel rejected update d as usual.)
     if (rest_run_ >= 2) dx(kD) = 0.0;
-    x_ += dx;
+    x_ += dx;  // x_pred, and what a widening of the friction moved d by (LearnShaftFraction)
     if (trend_learns && rest_run_ < 2) {
-      x_(kD) += trend_;
+      x_(kD) += trend;
       const double max_trend = kMaxTrendRate * ts_;
-      trend_ = std::clamp(trend_ + cfg_.disturbance_trend_gain * dx(kD), -max_trend, max_trend);
-    } else if (trend_learns) {
-      trend_ *= kTrendFade;
-    }  // x_pred, and what a widening of the friction moved d by (LearnShaftFraction)
+      trend_ = std::clamp(trend + cfg_.disturbance_trend_gain * dx(kD), -max_trend, max_trend);
+    }
     if (!uncertain_now_ && turning) ScaleFriction(u1, u2);
     else motion_run_ = 0;
     if (uncertain_now_ || !turning) innovations_held_ = quiet_run_ = 0;
@@ -801,7 +799,6 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     return event;
   }
   innovations_held_ = quiet_run_ = motion_run_ = 0;  // a gap: the step detector starts again
-  if (trend_learns) trend_ *= kTrendFade;
   if (late_change) P_(kW, kW) += late_var;
   for (int j = 0; j < channels; ++j) {
     if (!use[static_cast<std::size_t>(j)]) continue;

@@ -211,9 +211,9 @@ TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {
               with.at("R1"), found.at("R1"), without.at("R1"), with.at("no_limit_cycle"), found.at("no_limit_cycle"),
               without.at("no_limit_cycle"), with.at("R3"), found.at("R3"), without.at("R3"), with.at("R5"),
               found.at("R5"), without.at("R5"));
-  EXPECT_GE(with.at("R1"), 0.95);  // measured 100 %
+  EXPECT_GE(with.at("R1"), 0.95);  // measured 98 %
   EXPECT_GE(with.at("no_limit_cycle"), 0.9);  // measured 100 %
-  EXPECT_GE(with.at("R3"), 0.8);   // measured 86 %: the brake ramps' tracking error, 2 ticks later
+  EXPECT_GE(with.at("R3"), 0.8);   // measured 84 %: the brake ramps' tracking error, 2 ticks later
   // Measured 89 %: with 2 - 3 ticks to learn, the learnt delay's std falls before its mean has
   // arrived, and command steps stop counting as uncertain ticks early (docs/plant_family.md).
   EXPECT_GE(found.at("R1"), 0.85);
