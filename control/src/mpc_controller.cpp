@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace rigmpc {
 
@@ -55,9 +56,13 @@ const std::array<double, 2>& MpcController::Written(int ago) const noexcept {
 }
 
 double MpcController::PredictThroughDelay(double y_hat, double d) const noexcept {
-  // The drives apply the command written delay_ ticks ago over this tick, then the newer ones.
+  return PredictThrough(delay_, 1, y_hat, d);
+}
+
+double MpcController::PredictThrough(int oldest, int newest, double y_hat, double d) const noexcept {
+  // The drives apply the command written `oldest` ticks ago over this tick, then the newer ones.
   double x = y_hat;
-  for (int ago = delay_; ago >= 1; --ago) {
+  for (int ago = oldest; ago >= newest; --ago) {
     const auto& v = Written(ago);
     const DiscreteScalarModel& m = models_[static_cast<std::size_t>(RegionOf(x))];
     x = m.Ad * x + m.Bd(0) * (v[0] + d) + m.Bd(1) * v[1];
@@ -96,6 +101,15 @@ void MpcController::ApplyFriction(double f, double k) noexcept {
   }
 }
 
+double MpcController::LateStart(const ControlInput& in, double d) const noexcept {
+  // A tick later than the delay predicted through is still plausible while it is within
+  // kHedgeSigmas std of the learnt estimate: the speed such a plant has reached once the commands
+  // written delay_ + 1 .. 2 ticks ago are applied (the last one it applies over stage 0).
+  const bool plausible = std::isfinite(in.command_delay) && std::isfinite(in.command_delay_std) &&
+                         delay_ + 1 - in.command_delay < kHedgeSigmas * in.command_delay_std;
+  return plausible ? PredictThrough(delay_ + 1, 2, in.y_hat, d) : std::numeric_limits<double>::quiet_NaN();
+}
+
 ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
   ApplyFriction(in.shaft_fraction, in.friction_scale);
   if (std::isfinite(in.command_delay)) FollowDelay(in.command_delay);
@@ -122,6 +136,7 @@ ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
     x0 = PredictThroughDelay(in.y_hat, d);
     d = disturbance_at(x0);
   }
+  if (CondensedMpc* c = mpc_.condensed()) c->set_late_start(LateStart(in, disturbance_at(in.y_hat)));
   const MpcStep& step = mpc_.Solve(x0, d, preview, last_v_);
   last_step_ = &step;
   // Motor 1's side: it changes once the push is past the band and the smoothing the other way, where

@@ -178,6 +178,7 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
       in.shaft_fraction = estimator.shaft_fraction();
       in.friction_scale = estimator.friction_scale();
       in.command_delay = estimator.command_delay();
+      in.command_delay_std = estimator.unstated_delay_std();
       in.r = rec.r;
       in.preview = preview;
       in.u_prev[0] = command.u1;

@@ -111,9 +111,12 @@ void ShiftActiveSetInto(const QpSolver& from, QpSolver& to, int stage_vars, int 
 
 QpSequence RecordQpSequence(const SimulationSetup& setup, MpcConfig mpc, const std::vector<Scenario>& scenarios) {
   QpSequence seq;
-  // The condensed QPs are what is recorded (on the real-time solver).
+  // The condensed QPs are what is recorded (on the real-time solver), without the delay hedge: the
+  // plain MPC's QP, which every form and backend solves (the hedge's rows are the condensed form's
+  // and act in a run's first approaches only).
   mpc.formulation = MpcFormulation::kCondensed;
   mpc.backend = "dense";
+  mpc.delay_hedge_margin = 0.0;
   MpcController controller(setup.plant, mpc);
   const CondensedMpc& condensed = *controller.mpc().condensed();
   seq.plant = setup.plant;

@@ -24,7 +24,16 @@ CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config) : 
   ts_ = plant.ts;
   speed_limit_ = plant.speed_limit;
   box_ = EffectiveInputBox(plant, cfg_);
+  hedge_ = cfg_.delay_hedge_margin > 0 && N_ >= 2;
   for (Region r : {Region::kPositive, Region::kNegative}) BuildRegion(plant, r, regions_[Index(r)]);
+  if (hedge_) {
+    const QpData& h = regions_[0].hedge_qp;
+    hg_ = h.g;
+    hlb_ = h.lb;
+    hub_ = h.ub;
+    hlbA_ = h.lbA;
+    hubA_ = h.ubA;
+  }
 
   g_v_.setZero(2 * N_);
   g_.setZero(n_);
@@ -53,8 +62,10 @@ void CondensedMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out
   out.qx(N - 1) = out.terminal;
   out.phi.resize(N);
   out.cd.resize(N);
+  out.a_pow.resize(N);
   double a_pow = 1.0, sum = 0.0;
   for (int i = 0; i < N; ++i) {
+    out.a_pow(i) = a_pow;
     sum += a_pow;      // sum_{k<=i} A^k
     a_pow *= A;        // A^{i+1}
     out.phi(i) = a_pow;
@@ -136,11 +147,56 @@ void CondensedMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out
   settings.max_iterations = cfg_.max_iterations;
   out.solver = MakeQpSolver(cfg_.backend, settings);
   out.solver->Setup(qp);
+  if (hedge_) BuildHedge(gammaT, kSplitCurvature * scale, out);
+}
+
+void CondensedMpc::BuildHedge(const Eigen::MatrixXd& gammaT, double slack_curvature, RegionQp& out) {
+  // The plain QP with one more variable (the hedge's slack, last) and two rows per stage 1 .. N-1
+  // after its own: x'_{j+1} - s <= r_j + margin and x'_{j+1} + s >= r_j - margin, where x'_{j+1}
+  // takes v[0 .. j-1] as x_j does (gammaT's row j - 1) plus data.
+  const QpData& qp = out.qp;
+  const int n = n_ + 1, m = m_ + 2 * (N_ - 1);
+  QpData& h = out.hedge_qp;
+  h.H = Eigen::MatrixXd::Zero(n, n);
+  h.H.topLeftCorner(n_, n_) = qp.H;
+  h.H(n_, n_) = slack_curvature;
+  h.g.setZero(n);
+  h.lb.resize(n);
+  h.ub.resize(n);
+  h.lb.head(n_) = qp.lb;
+  h.ub.head(n_) = qp.ub;
+  h.lb(n_) = 0.0;
+  h.ub(n_) = kInf;
+  h.A = Eigen::MatrixXd::Zero(m, n);
+  h.A.topLeftCorner(m_, n_) = qp.A;
+  h.lbA = Eigen::VectorXd::Constant(m, -kInf);
+  h.ubA = Eigen::VectorXd::Constant(m, kInf);
+  h.lbA.head(m_) = qp.lbA;
+  h.ubA.head(m_) = qp.ubA;
+  for (int j = 1; j < N_; ++j) {
+    const int row = m_ + 2 * (j - 1);
+    h.A.row(row).head(n_) = gammaT.row(j - 1);
+    h.A(row, n_) = -1.0;
+    h.A.row(row + 1).head(n_) = gammaT.row(j - 1);
+    h.A(row + 1, n_) = 1.0;
+  }
+  h.stage_vars = stage_vars_;
+  QpSettings settings;
+  settings.max_iterations = cfg_.max_iterations;
+  out.hedge_solver = MakeQpSolver(cfg_.backend, settings);
+  out.hedge_solver->Setup(h);
+}
+
+const QpData& CondensedMpc::hedged_qp(Region r) const noexcept {
+  const RegionQp& reg = regions_[Index(r)];
+  return hedge_ ? reg.hedge_qp : reg.qp;
 }
 
 void CondensedMpc::Reset(double x0) noexcept {
   region_ = RegionOf(x0);
   have_plan_ = false;
+  plan_hedged_ = hedged_ = false;
+  x_late_ = std::numeric_limits<double>::quiet_NaN();
   plan_v_.setZero();
   for (auto& r : regions_) r.solver->ClearWarmStart();
 }
@@ -153,6 +209,26 @@ void CondensedMpc::set_input_range(int i, double lo, double hi) noexcept {
   box_.lo[static_cast<std::size_t>(i)] = lo;
   box_.hi[static_cast<std::size_t>(i)] = hi;
   for (auto& r : regions_) WriteInputBounds(r.qp.lb, r.qp.ub);
+}
+
+bool CondensedMpc::WriteHedgeRows(const RegionQp& reg, double x0, double d, std::span<const double> r,
+                                  const double v_prev[2]) noexcept {
+  const double margin = cfg_.delay_hedge_margin;
+  const double b[2] = {reg.model.Bd(0), reg.model.Bd(1)};
+  const double pushed = b[0] * v_prev[0] + b[1] * v_prev[1];
+  const std::size_t nr = r.size();
+  auto ref = [&](int i) { return nr == 0 ? x0 : r[std::min(static_cast<std::size_t>(i), nr - 1)]; };
+  // x'_{j+1} less its decision part: x'0 and d through j + 1 ticks, v_prev through j.
+  auto data = [&](int j) { return reg.phi(j) * x_late_ + reg.cd(j) * d + reg.a_pow(j) * pushed; };
+  const double x1 = data(0);
+  if (ref(0) >= x0 ? x1 > ref(0) + margin : x1 < ref(0) - margin) return false;
+  for (int j = 1; j < N_; ++j) {
+    const int row = m_ + 2 * (j - 1);
+    const double c = data(j);
+    hubA_(row) = ref(j) >= x0 ? ref(j) + margin - c : kInf;
+    hlbA_(row + 1) = ref(j) < x0 ? ref(j) - margin - c : -kInf;
+  }
+  return true;
 }
 
 void CondensedMpc::SteadyStateTarget(Region reg, double r, double d, double out[2]) const noexcept {
@@ -242,21 +318,37 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
     reg.qp.lbA = lbA_;
     reg.qp.ubA = ubA_;
   }
-  reg.solver->UpdateVectors(g_, reg.qp.lb, reg.qp.ub, lbA_, ubA_);
-  if (have_plan_) BuildWarmStart(regions_[Index(plan_region_)], region_);
+  hedged_ = hedge_ && std::isfinite(x_late_) && WriteHedgeRows(reg, x0, d, r, v_prev);
+  QpSolver& solver = hedged_ ? *reg.hedge_solver : *reg.solver;
+  if (hedged_) {
+    // The plain QP's vectors, then the slack's and the rows'. The hedged solve starts cold: it
+    // runs in a run's first approaches only.
+    hg_.head(n_) = g_;
+    hg_(n_) = cfg_.soft_limit_penalty;
+    hlb_.head(n_) = reg.qp.lb;
+    hub_.head(n_) = reg.qp.ub;
+    if (m_ > 0) {
+      hlbA_.head(m_) = lbA_;
+      hubA_.head(m_) = ubA_;
+    }
+    solver.UpdateVectors(hg_, hlb_, hub_, hlbA_, hubA_);
+  } else {
+    solver.UpdateVectors(g_, reg.qp.lb, reg.qp.ub, lbA_, ubA_);
+    if (have_plan_ && !plan_hedged_) BuildWarmStart(regions_[Index(plan_region_)], region_);
+  }
 
   MpcStep& step = step_;
   step.fallback = false;
   step.region = region_;
-  step.qp = reg.solver->Solve();
+  step.qp = solver.Solve();
   const bool usable = (step.qp.status == QpStatus::kSolved || step.qp.status == QpStatus::kMaxIterations) &&
-                      reg.solver->solution().allFinite();
+                      solver.solution().allFinite();
   if (usable) {
-    DecisionToCommands(reg.solver->solution(), plan_v_);
+    DecisionToCommands(solver.solution(), plan_v_);
     if (stage_vars_ == 3) {
       // With L1, u2 is exactly zero where both halves of the split sit on their zero bound; the
       // solver's z holds them there only to rounding.
-      const std::span<const ActiveSide> active = reg.solver->active_set();
+      const std::span<const ActiveSide> active = solver.active_set();
       for (int j = 0; j < N; ++j) {
         const auto k = static_cast<std::size_t>(j * 3);
         if (active[k + 1] == ActiveSide::kLower && active[k + 2] == ActiveSide::kLower) plan_v_(2 * j + 1) = 0.0;
@@ -266,6 +358,7 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
     step.v[1] = plan_v_(1);
     have_plan_ = true;
     plan_region_ = region_;
+    plan_hedged_ = hedged_;
   } else {
     UseFallback(step);
   }

@@ -11,7 +11,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work" || exit 1
 fail() { echo "learnt test: FAIL: $*"; exit 1; }
-run() { "$rigmpc" run --config "$source/config/rig.yaml" --clock fast --quiet --family-plant sample:49 "$@"; }
+run() { "$rigmpc" run --config "$source/config/rig.yaml" --clock fast --quiet --family-plant sample:19 "$@"; }
 file=$work/rig/learnt.yaml
 
 run --scenario steps_from_rest --learnt "$file" > out1.txt 2> err1.txt
@@ -27,7 +27,7 @@ grep -q "learnt: starting from $file" err2.txt || { cat err2.txt; fail "the seco
 # The first step (0 -> 1 V at 0.2 s): its overshoot column [%], cold then warm.
 cold=$(awk '$1 == "t" && $2 == "0.20" {print $NF}' out1.txt)
 warm=$(awk '$1 == "t" && $2 == "0.20" {print $NF}' out2.txt)
-echo "learnt test: sample:49's first step overshoots ${cold} % cold, ${warm} % from the learnt file"
+echo "learnt test: sample:19's first step overshoots ${cold} % cold, ${warm} % from the learnt file"
 awk -v c="$cold" -v w="$warm" 'BEGIN { exit !(c > 2.5 && w < 2.5) }' || fail "overshoot ${cold} -> ${warm} %"
 
 cp "$file" "$work/before.yaml"

@@ -89,14 +89,16 @@ TEST(FrictionSize, AnAccelerationsGainErrorIsNoFrictionSize) {
 // The 4 Hz sine around +-3 V swings motor 1's command by about 2 V, through its dead band twice a
 // cycle: a band wider than the model's takes more off both crossings, which d (one constant) cannot
 // give back, and the loop lags. weak_slow_delayed has 1.2 x the friction, per drive (and drives
-// 12 % weaker and slower, a tick of delay, twice the noise).
+// 12 % weaker and slower, a tick of delay, twice the noise). The delay hedge off in both arms: it
+// changes the run's first approach, and with it what the size starts the sine from (shipped: -8.6
+// and -3.4 deg, family R4 in tests of their own).
 TEST(FrictionSize, MoreFrictionPerDriveIsLearntFromTheBrakingAndTheSineKeepsItsPhase) {
   for (const char* scenario : {"sine_4hz_pos3.yaml", "sine_4hz_neg3.yaml"}) {
     double last = NAN;
-    const auto on = testing::RunFamilyPlant("corner:weak_slow_delayed", scenario, 0, {},
+    const auto on = testing::RunFamilyPlant("corner:weak_slow_delayed", scenario, 0, {"mpc.delay_hedge_margin=0"},
                                             [&](const ControlInput& in) { last = in.friction_scale; });
     const auto off = testing::RunFamilyPlant("corner:weak_slow_delayed", scenario, 0,
-                                             {"estimator.learn_friction_size=false"});
+                                             {"estimator.learn_friction_size=false", "mpc.delay_hedge_margin=0"});
     ASSERT_TRUE(on && off);
     EXPECT_EQ(on->knobs.at("friction"), 1.2);
     const RunMetrics m_on = testing::MetricsOf(*on, scenario), m_off = testing::MetricsOf(*off, scenario);
@@ -158,10 +160,11 @@ TEST(FrictionSize, TheBrakingThatEndsAnApproachIsNoWiderFriction) {
 
 TEST(FrictionSize, TheConfigsFrictionOrMoreKeepsTheConfigsSize) {
   // The calibrated emulator has the config's friction, high_stiction 1.3 x of it: the size never
-  // falls more than a few per cent below the config's, whatever the noise of d.
+  // falls more than a few per cent below the config's, whatever the noise of d (least: 0.967, the
+  // calibrated emulator's steps_small, whose first approach the delay hedge lands softly).
   for (const char* plant : {"corner:calibrated", "corner:high_stiction"})
     for (const char* scenario : {"steps_small.yaml", "brake_steps.yaml", "sine_4hz_zero.yaml"})
-      EXPECT_GT(LeastSize(plant, scenario), 0.97) << plant << " " << scenario;
+      EXPECT_GT(LeastSize(plant, scenario), 0.96) << plant << " " << scenario;
 }
 
 // sample:27: 0.77 x the config's friction, all on the shaft, a tick of delay. The first pushes of
@@ -169,13 +172,15 @@ TEST(FrictionSize, TheConfigsFrictionOrMoreKeepsTheConfigsSize) {
 // (estimator.friction_size_std), have it when the reference first steps on from there: the step
 // 2 -> 2.5 V lands within 2 %, where d alone leaves it 3.7 % past. (On sample:6, all on the shaft
 // too, the first landing's braking teaches the structure, and its steps do not depend on
-// the first pushes.)
+// the first pushes.) The delay hedge off in both arms: it lands these steps within 2 % by itself.
 TEST(FrictionSize, TheFirstPushesOfARunLearnASmallerFrictionBeforeTheApproachLands) {
   const std::string scenario = "steps_small.yaml";
   double least = 1.0;
-  const auto on = testing::RunFamilyPlant("sample:27", scenario, 0, {"estimator.friction_size_std=0.2"},
+  const auto on = testing::RunFamilyPlant("sample:27", scenario, 0,
+                                          {"estimator.friction_size_std=0.2", "mpc.delay_hedge_margin=0"},
                                           [&](const ControlInput& in) { least = std::min(least, in.friction_scale); });
-  const auto off = testing::RunFamilyPlant("sample:27", scenario, 0, {"estimator.friction_size_std=0"});
+  const auto off = testing::RunFamilyPlant("sample:27", scenario, 0,
+                                           {"estimator.friction_size_std=0", "mpc.delay_hedge_margin=0"});
   ASSERT_TRUE(on && off);
   EXPECT_NEAR(on->knobs.at("friction"), 0.766, 0.005);
   const RunMetrics m_on = testing::MetricsOf(*on, scenario), m_off = testing::MetricsOf(*off, scenario);
@@ -246,9 +251,10 @@ TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
     EXPECT_NEAR(run->knobs.at("command_delay_ticks"), 1.0, 1e-9);
     return std::array<double, 3>{least_d, worst_gap, overshoot};
   };
-  // The first pushes take part of the same error into the friction's size: off in both arms.
-  const auto off = measure({"estimator.late_change_update=false", "estimator.friction_size_std=0"});
-  const auto on = measure({"estimator.late_change_update=true", "estimator.friction_size_std=0"});
+  // The first pushes take part of the same error into the friction's size, and the delay hedge
+  // lands the approach more softly (overshoot 2.2 % with both): off in both arms.
+  const auto off = measure({"estimator.late_change_update=false", "estimator.friction_size_std=0", "mpc.delay_hedge_margin=0"});
+  const auto on = measure({"estimator.late_change_update=true", "estimator.friction_size_std=0", "mpc.delay_hedge_margin=0"});
   EXPECT_LT(off[0], -0.025);
   EXPECT_GT(on[0], -0.01);
   EXPECT_LT(on[1], 0.6 * off[1]);

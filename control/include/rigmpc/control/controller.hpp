@@ -29,6 +29,8 @@ struct ControlInput {
   double friction_scale{std::numeric_limits<double>::quiet_NaN()};
   // The estimated command delay, stated and learnt [ticks, fractional]; NaN: the config's.
   double command_delay{std::numeric_limits<double>::quiet_NaN()};
+  // The std of that estimate [ticks]; NaN: the delay is taken as known (no hedge against it).
+  double command_delay_std{std::numeric_limits<double>::quiet_NaN()};
   double r{};                     // reference now, r[k]
   std::span<const double> preview;// r[k+1 .. k+N], N = preview_length()
   double u_prev[2]{};             // the commands applied over the last tick

@@ -15,6 +15,10 @@
 // the estimator's learnt error of it (ControlInput::command_delay) rounded, with a hysteresis
 // of kDelayHysteresis ticks so that an estimate near a half tick does not switch it every tick.
 //
+// The delay hedge (mpc.delay_hedge_margin, condensed_mpc.hpp): while a delay a tick longer than D
+// is within kHedgeSigmas std of the estimator's learnt one, the QP is told the speed such a plant
+// starts from, and keeps that plant from landing past the reference.
+//
 // Motor 1's dead-zone inverse keeps its side until v1 passes mpc.friction_uncertainty of the dead
 // zone the other way (model/friction.hpp, mpc_config.hpp):
 // the two sides' smoothed inverses, each shifted by that band, meet where the side changes, so the
@@ -76,16 +80,21 @@ class MpcController final : public Controller {
   const double* v_prev() const noexcept { return last_v_; }
   /// The speed the estimate y_hat reaches after the commands in flight, with disturbance d.
   double PredictThroughDelay(double y_hat, double d) const noexcept;
+  /// The speed y_hat reaches under the commands written `oldest` .. `newest` ticks ago (oldest first).
+  double PredictThrough(int oldest, int newest, double y_hat, double d) const noexcept;
   /// The command delay predicted through [ticks]: the stated one and the learnt one, rounded.
   int delay() const noexcept { return delay_; }
 
   static constexpr double kDelayHysteresis = 0.1;  // [ticks] past the half tick before D changes
+  static constexpr double kHedgeSigmas = 3.0;      // a delay this many std from the learnt one is implausible
 
  private:
   // The friction model at shaft fraction f and size k (NaN: keep), and the QP's box with them.
   void ApplyFriction(double f, double k) noexcept;
   // The speed whose sign the shaft's friction opposes.
   static double Motion(double w, const ControlInput& in, std::span<const double> preview) noexcept;
+  // The late plant's start for the delay hedge, or NaN while a tick more delay is implausible.
+  double LateStart(const ControlInput& in, double d) const noexcept;
   // The delay predicted through from the estimate of the whole delay (stated + learnt).
   void FollowDelay(double estimate) noexcept;
   // The effective command written `ago` ticks before this one (1: the last tick's).
@@ -100,7 +109,7 @@ class MpcController final : public Controller {
   int delay_{0};                // predicted through: 0 .. stated_delay_ + kMaxUnstatedDelayTicks
   double friction_side_{1.0};   // the side of motor 1's inverse (+1 / -1), with hysteresis
   std::array<DiscreteScalarModel, 2> models_{};   // per region, for the prediction through the delay
-  static constexpr int kHistory = kMaxCommandDelayTicks + kMaxUnstatedDelayTicks;
+  static constexpr int kHistory = kMaxCommandDelayTicks + kMaxUnstatedDelayTicks + 1;  // and the hedge's tick
   std::array<std::array<double, 2>, kHistory> written_{};  // effective commands, ring
   int written_head_{0};                                    // the slot of the newest
 };
