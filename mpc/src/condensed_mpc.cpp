@@ -46,6 +46,7 @@ CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config) : 
   plan_v_.setZero(2 * N_);
   v_work_.setZero(2 * N_);
   warm_.assign(static_cast<std::size_t>(n_ + m_), ActiveSide::kInactive);
+  if (hedge_) hedge_warm_.assign(static_cast<std::size_t>(n_ + 1 + m_ + 2 * (N_ - 1)), ActiveSide::kInactive);
 }
 
 void CondensedMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out) {
@@ -251,6 +252,29 @@ void CondensedMpc::BuildWarmStart(const RegionQp& from, Region to) noexcept {
   regions_[Index(to)].solver->SetWarmStart(warm_);
 }
 
+void CondensedMpc::BuildHedgeWarmStart(const RegionQp& from, bool from_hedged, Region to) noexcept {
+  // Layout: the plain QP's variables, the hedge's slack, the plain QP's rows, two rows per stage
+  // 1 .. N-1. From a hedged tick each part shifts by its own stage; from a plain one the plain part
+  // does and the hedge's slack and rows start inactive.
+  const std::span<ActiveSide> out(hedge_warm_);
+  const int n = n_ + 1, rows = 2 * (N_ - 1);
+  if (from_hedged) {
+    const std::span<const ActiveSide> old = from.hedge_solver->active_set();
+    if (old.size() != out.size()) return;
+    ShiftActiveSet(old.first(static_cast<std::size_t>(n + m_)), n, stage_vars_, stage_rows_,
+                   out.first(static_cast<std::size_t>(n + m_)));
+    ShiftActiveSet(old.last(static_cast<std::size_t>(rows)), 0, 0, 2, out.last(static_cast<std::size_t>(rows)));
+  } else {
+    const std::span<const ActiveSide> old = from.solver->active_set();
+    if (static_cast<int>(old.size()) != n_ + m_) return;
+    ShiftActiveSet(old, n_, stage_vars_, stage_rows_, warm_);
+    std::fill(out.begin(), out.end(), ActiveSide::kInactive);
+    std::copy_n(warm_.begin(), n_, out.begin());
+    std::copy_n(warm_.begin() + n_, m_, out.begin() + n);
+  }
+  regions_[Index(to)].hedge_solver->SetWarmStart(out);
+}
+
 void CondensedMpc::UseFallback(MpcStep& step) noexcept {
   FallbackPlan(have_plan_, plan_v_, targets_, box_, step.v);
   step.fallback = true;
@@ -321,8 +345,7 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
   hedged_ = hedge_ && std::isfinite(x_late_) && WriteHedgeRows(reg, x0, d, r, v_prev);
   QpSolver& solver = hedged_ ? *reg.hedge_solver : *reg.solver;
   if (hedged_) {
-    // The plain QP's vectors, then the slack's and the rows'. The hedged solve starts cold: it
-    // runs in a run's first approaches only.
+    // The plain QP's vectors, then the slack's and the rows'.
     hg_.head(n_) = g_;
     hg_(n_) = cfg_.soft_limit_penalty;
     hlb_.head(n_) = reg.qp.lb;
@@ -332,6 +355,7 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
       hubA_.head(m_) = ubA_;
     }
     solver.UpdateVectors(hg_, hlb_, hub_, hlbA_, hubA_);
+    if (have_plan_) BuildHedgeWarmStart(regions_[Index(plan_region_)], plan_hedged_, region_);
   } else {
     solver.UpdateVectors(g_, reg.qp.lb, reg.qp.ub, lbA_, ubA_);
     if (have_plan_ && !plan_hedged_) BuildWarmStart(regions_[Index(plan_region_)], region_);

@@ -86,6 +86,30 @@ TEST(DelayHedge, ThePlanAppliedATickLateKeepsThatPlantWithinTheMargin) {
   EXPECT_GT(x, 1.0 - lead);
 }
 
+// The hedged QP starts from the last tick's active set shifted a stage (from a hedged or a plain
+// tick): the same plan as a cold solve of the same tick (to the 1e-5 V that the dense solver is held
+// to against Ipopt on the closed-loop QPs; measured 2-4e-6).
+TEST(DelayHedge, AWarmStartedHedgedSolveGivesTheColdPlan) {
+  const MpcConfig c = ShippedConfig();
+  CondensedMpc mpc(ReportPlantConfig(), c), cold(ReportPlantConfig(), c);
+  Approach a;
+  for (const bool first_hedged : {true, false}) {
+    mpc.Reset(a.x0);
+    mpc.set_late_start(first_hedged ? a.x0 : kNaN);
+    mpc.Solve(a.x0, a.d, a.r, a.v_prev);
+    ASSERT_EQ(mpc.hedged(), first_hedged);
+    const double x1 = 0.6, v1[2] = {mpc.plan()(0), mpc.plan()(1)};
+    mpc.set_late_start(x1);
+    mpc.Solve(x1, a.d, a.r, v1);
+    ASSERT_TRUE(mpc.hedged());
+    cold.Reset(x1);
+    cold.set_late_start(x1);
+    cold.Solve(x1, a.d, a.r, v1);
+    ASSERT_TRUE(cold.hedged());
+    EXPECT_LE((mpc.plan() - cold.plan()).lpNorm<Eigen::Infinity>(), 1e-5) << "first tick hedged: " << first_hedged;
+  }
+}
+
 TEST(DelayHedge, AHedgeThePastHasLostSolvesThePlainQp) {
   const MpcConfig c = ShippedConfig();
   CondensedMpc mpc(ReportPlantConfig(), c);

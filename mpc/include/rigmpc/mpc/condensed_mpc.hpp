@@ -126,6 +126,7 @@ class CondensedMpc {
   // The box of every stage's commands (box_) into a QP's bounds.
   void WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept;
   void BuildWarmStart(const RegionQp& from, Region to) noexcept;
+  void BuildHedgeWarmStart(const RegionQp& from, bool from_hedged, Region to) noexcept;
   void UseFallback(MpcStep& step) noexcept;
 
   MpcConfig cfg_;
@@ -150,7 +151,7 @@ class CondensedMpc {
   // Per-tick workspaces, sized at setup.
   Eigen::VectorXd g_v_, g_, lb_, ub_, lbA_, ubA_, rho_, targets_, plan_v_, v_work_;
   Eigen::VectorXd hg_, hlb_, hub_, hlbA_, hubA_;  // the hedged QP's vectors
-  std::vector<ActiveSide> warm_;
+  std::vector<ActiveSide> warm_, hedge_warm_;
   MpcStep step_;
 };
 
