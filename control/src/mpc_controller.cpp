@@ -103,11 +103,11 @@ void MpcController::ApplyFriction(double f, double k) noexcept {
 
 double MpcController::LateStart(const ControlInput& in, double d) const noexcept {
   // A tick later than the delay predicted through is still plausible while it is within
-  // kHedgeSigmas std of the learnt estimate: the speed such a plant has reached once the commands
-  // written delay_ + 1 .. 2 ticks ago are applied (the last one it applies over stage 0).
+  // kHedgeSigmas std of the learnt estimate: the speed such a plant reaches over the QP's stage 0,
+  // once the commands written delay_ + 1 .. 1 ticks ago are applied.
   const bool plausible = std::isfinite(in.command_delay) && std::isfinite(in.command_delay_std) &&
                          delay_ + 1 - in.command_delay < kHedgeSigmas * in.command_delay_std;
-  return plausible ? PredictThrough(delay_ + 1, 2, in.y_hat, d) : std::numeric_limits<double>::quiet_NaN();
+  return plausible ? PredictThrough(delay_ + 1, 1, in.y_hat, d) : std::numeric_limits<double>::quiet_NaN();
 }
 
 ControlOutput MpcController::Compute(const ControlInput& in) noexcept {

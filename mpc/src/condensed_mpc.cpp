@@ -212,20 +212,15 @@ void CondensedMpc::set_input_range(int i, double lo, double hi) noexcept {
   for (auto& r : regions_) WriteInputBounds(r.qp.lb, r.qp.ub);
 }
 
-bool CondensedMpc::WriteHedgeRows(const RegionQp& reg, double x0, double d, std::span<const double> r,
-                                  const double v_prev[2]) noexcept {
+bool CondensedMpc::WriteHedgeRows(const RegionQp& reg, double x0, double d, std::span<const double> r) noexcept {
   const double margin = cfg_.delay_hedge_margin;
-  const double b[2] = {reg.model.Bd(0), reg.model.Bd(1)};
-  const double pushed = b[0] * v_prev[0] + b[1] * v_prev[1];
   const std::size_t nr = r.size();
   auto ref = [&](int i) { return nr == 0 ? x0 : r[std::min(static_cast<std::size_t>(i), nr - 1)]; };
-  // x'_{j+1} less its decision part: x'0 and d through j + 1 ticks, v_prev through j.
-  auto data = [&](int j) { return reg.phi(j) * x_late_ + reg.cd(j) * d + reg.a_pow(j) * pushed; };
-  const double x1 = data(0);
-  if (ref(0) >= x0 ? x1 > ref(0) + margin : x1 < ref(0) - margin) return false;
+  if (ref(0) >= x0 ? x_late_ > ref(0) + margin : x_late_ < ref(0) - margin) return false;
   for (int j = 1; j < N_; ++j) {
     const int row = m_ + 2 * (j - 1);
-    const double c = data(j);
+    // x'_{j+1} less its decision part: x'_1 and d through j ticks.
+    const double c = reg.a_pow(j) * x_late_ + reg.cd(j - 1) * d;
     hubA_(row) = ref(j) >= x0 ? ref(j) + margin - c : kInf;
     hlbA_(row + 1) = ref(j) < x0 ? ref(j) - margin - c : -kInf;
   }
@@ -244,34 +239,29 @@ void CondensedMpc::DecisionToCommands(const Eigen::VectorXd& z, Eigen::VectorXd&
   }
 }
 
-void CondensedMpc::BuildWarmStart(const RegionQp& from, Region to) noexcept {
-  // The previous active set shifted by one stage; the last stage repeats, the slack keeps its own.
-  const std::span<const ActiveSide> old = from.solver->active_set();
-  if (static_cast<int>(old.size()) != n_ + m_) return;
-  ShiftActiveSet(old, n_, stage_vars_, stage_rows_, warm_);
-  regions_[Index(to)].solver->SetWarmStart(warm_);
-}
-
-void CondensedMpc::BuildHedgeWarmStart(const RegionQp& from, bool from_hedged, Region to) noexcept {
-  // Layout: the plain QP's variables, the hedge's slack, the plain QP's rows, two rows per stage
-  // 1 .. N-1. From a hedged tick each part shifts by its own stage; from a plain one the plain part
-  // does and the hedge's slack and rows start inactive.
-  const std::span<ActiveSide> out(hedge_warm_);
-  const int n = n_ + 1, rows = 2 * (N_ - 1);
-  if (from_hedged) {
-    const std::span<const ActiveSide> old = from.hedge_solver->active_set();
-    if (old.size() != out.size()) return;
-    ShiftActiveSet(old.first(static_cast<std::size_t>(n + m_)), n, stage_vars_, stage_rows_,
-                   out.first(static_cast<std::size_t>(n + m_)));
-    ShiftActiveSet(old.last(static_cast<std::size_t>(rows)), 0, 0, 2, out.last(static_cast<std::size_t>(rows)));
-  } else {
-    const std::span<const ActiveSide> old = from.solver->active_set();
-    if (static_cast<int>(old.size()) != n_ + m_) return;
-    ShiftActiveSet(old, n_, stage_vars_, stage_rows_, warm_);
-    std::fill(out.begin(), out.end(), ActiveSide::kInactive);
-    std::copy_n(warm_.begin(), n_, out.begin());
-    std::copy_n(warm_.begin() + n_, m_, out.begin() + n);
+// The hedged QP's layout: the plain QP's variables (the stages, then a soft-limit slack), the
+// hedge's slack, the plain QP's rows, then two rows per stage 1 .. N-1. Each part shifts by its own
+// stage; slacks keep their side; a part the other QP does not have starts inactive.
+void CondensedMpc::BuildWarmStart(const RegionQp& from, bool from_hedged, Region to) noexcept {
+  const std::span<const ActiveSide> old = from_hedged ? from.hedge_solver->active_set() : from.solver->active_set();
+  if (old.size() != (from_hedged ? hedge_warm_.size() : warm_.size())) return;
+  const auto at = [](int k) { return static_cast<std::size_t>(k); };
+  const int staged = N_ * stage_vars_, extra = n_ - staged;  // extra: the soft-limit slack, if any
+  const int old_rows = from_hedged ? n_ + 1 : n_;            // where the old plain rows start
+  ShiftActiveSet(old.first(at(staged)), staged, stage_vars_, 0, std::span<ActiveSide>(warm_).first(at(staged)));
+  std::copy_n(old.begin() + staged, extra, warm_.begin() + staged);
+  ShiftActiveSet(old.subspan(at(old_rows), at(m_)), 0, 0, stage_rows_, std::span<ActiveSide>(warm_).subspan(at(n_), at(m_)));
+  if (!hedged_) {
+    regions_[Index(to)].solver->SetWarmStart(warm_);
+    return;
   }
+  const std::span<ActiveSide> out(hedge_warm_);
+  const int rows = 2 * (N_ - 1);
+  std::copy_n(warm_.begin(), n_, out.begin());
+  out[at(n_)] = from_hedged ? old[at(n_)] : ActiveSide::kInactive;
+  std::copy_n(warm_.begin() + n_, m_, out.begin() + n_ + 1);
+  if (from_hedged) ShiftActiveSet(old.last(at(rows)), 0, 0, 2, out.last(at(rows)));
+  else std::fill(out.end() - rows, out.end(), ActiveSide::kInactive);
   regions_[Index(to)].hedge_solver->SetWarmStart(out);
 }
 
@@ -342,7 +332,8 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
     reg.qp.lbA = lbA_;
     reg.qp.ubA = ubA_;
   }
-  hedged_ = hedge_ && std::isfinite(x_late_) && WriteHedgeRows(reg, x0, d, r, v_prev);
+  hedged_ = hedge_ && std::isfinite(x_late_) && WriteHedgeRows(reg, x0, d, r);
+  x_late_ = std::numeric_limits<double>::quiet_NaN();
   QpSolver& solver = hedged_ ? *reg.hedge_solver : *reg.solver;
   if (hedged_) {
     // The plain QP's vectors, then the slack's and the rows'.
@@ -354,12 +345,17 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
       hlbA_.head(m_) = lbA_;
       hubA_.head(m_) = ubA_;
     }
+    QpData& h = reg.hedge_qp;
+    h.g = hg_;
+    h.lb = hlb_;
+    h.ub = hub_;
+    h.lbA = hlbA_;
+    h.ubA = hubA_;
     solver.UpdateVectors(hg_, hlb_, hub_, hlbA_, hubA_);
-    if (have_plan_) BuildHedgeWarmStart(regions_[Index(plan_region_)], plan_hedged_, region_);
   } else {
     solver.UpdateVectors(g_, reg.qp.lb, reg.qp.ub, lbA_, ubA_);
-    if (have_plan_ && !plan_hedged_) BuildWarmStart(regions_[Index(plan_region_)], region_);
   }
+  if (have_plan_) BuildWarmStart(regions_[Index(plan_region_)], plan_hedged_, region_);
 
   MpcStep& step = step_;
   step.fallback = false;

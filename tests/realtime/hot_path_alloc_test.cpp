@@ -9,6 +9,7 @@
 #include "rigmpc/control/closed_loop.hpp"
 #include "rigmpc/harness/closed_loop.hpp"
 #include "rigmpc/control/controller_factory.hpp"
+#include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/control/open_loop.hpp"
 #include "rigmpc/io/emulator_plant.hpp"
 #include "rigmpc/io/run_log.hpp"
@@ -64,20 +65,25 @@ void free(void* p) { __libc_free(p); }
 namespace rigmpc {
 namespace {
 
-// Opens the counting window from tick `from` to tick `to` of the loop.
+// Opens the counting window from tick `from` to tick `to` of the loop; counts the ticks in it whose
+// MPC (when `mpc` is one) solved the delay hedge's QP.
 class CountingWindow final : public StatusListener {
  public:
-  CountingWindow(long from, long to) : from_(from), to_(to) {}
+  CountingWindow(long from, long to, const MpcController* mpc) : from_(from), to_(to), mpc_(mpc) {}
   void OnTick(long k, const TickRecord& /*r*/, long /*misses*/) noexcept override {
     if (k == from_) t_counting = true;
     if (k == to_) t_counting = false;
-    if (t_counting) ++ticks_;
+    if (!t_counting) return;
+    ++ticks_;
+    if (mpc_ && mpc_->mpc().condensed()->hedged()) ++hedged_;
   }
   long ticks() const { return ticks_; }
+  long hedged() const { return hedged_; }
 
  private:
   long from_, to_;
-  long ticks_{};
+  const MpcController* mpc_;
+  long ticks_{}, hedged_{};
 };
 
 [[maybe_unused]] Scenario LongScenario() {  // unused where the sanitizers own malloc
@@ -110,7 +116,8 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, *controller);
     const std::string log = ::testing::TempDir() + "/hot_path_" + name + ".csv";
     RunLogger logger(log);
-    CountingWindow window(100, 10100);
+    const auto* mpc = dynamic_cast<const MpcController*>(controller.get());
+    CountingWindow window(100, 10100, mpc);
     LoopOptions opt;
     opt.clock = ClockMode::kFast;
     opt.ts = setup.plant.ts;
@@ -123,6 +130,10 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     EXPECT_EQ(result.reason, StopReason::kScenarioEnd) << name << ": " << result.message;
     EXPECT_EQ(window.ticks(), 10000) << name;
     EXPECT_EQ(g_allocations.load(), 0) << name << ": heap allocations in 10,000 ticks";
+    // The window holds the first approach, before the delay is learnt: the hedged QP's ticks too.
+    if (mpc) {
+      EXPECT_GT(window.hedged(), 0) << name;
+    }
     EXPECT_EQ(logger.dropped(), 0) << name;
   }
 #endif
@@ -139,7 +150,7 @@ TEST(HotPath, AnOpenLoopExperimentAllocatesNothing) {
   RigEmulator emulator(setup.emulator, setup.plant.ts);
   EmulatorPlant plant(emulator);
   IdentLogSink sink(static_cast<std::size_t>(scenario.Ticks(setup.plant.ts)));
-  CountingWindow window(100, 5100);
+  CountingWindow window(100, 5100, nullptr);
   LoopOptions opt;
   opt.status = &window;
   g_allocations = 0;

@@ -17,7 +17,8 @@
 //
 // The delay hedge (mpc.delay_hedge_margin, condensed_mpc.hpp): while a delay a tick longer than D
 // is within kHedgeSigmas std of the estimator's learnt one, the QP is told the speed such a plant
-// starts from, and keeps that plant from landing past the reference.
+// reaches over its stage 0 (under the commands written D + 1 .. 1 ticks ago), and keeps that plant
+// from landing past the reference.
 //
 // Motor 1's dead-zone inverse keeps its side until v1 passes mpc.friction_uncertainty of the dead
 // zone the other way (model/friction.hpp, mpc_config.hpp):

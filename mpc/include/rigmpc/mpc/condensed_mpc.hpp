@@ -18,11 +18,11 @@
 // v2 is exactly zero unless its marginal value exceeds the weight.
 //
 // The delay hedge (mpc.delay_hedge_margin > 0, while the caller passes set_late_start): a plant one
-// tick slower than the delay predicted through starts from x'0 (the estimate after the commands
-// written delay + 1 .. 2 ticks ago), applies v_prev over stage 0 and the plan a stage late,
+// tick slower than the delay predicted through reaches x'_1 over stage 0 (the estimate after the
+// commands written delay + 1 .. 1 ticks ago: the caller's) and then applies the plan a stage late,
 // x'_{i+1} = Ad x'_i + Bd1 (v1[i-1] + d) + Bd2 v2[i-1]. Soft rows keep x'_2 .. x'_N within the
-// margin of r on the side the plan approaches r from (r_i >= x0: x'_i <= r_i + margin, else
-// x'_i >= r_i - margin), with their own slack under soft_limit_penalty. A plan that lands that
+// margin of r on the side the plan approaches r from (r_i >= x0: x'_{i+1} <= r_i + margin, else
+// x'_{i+1} >= r_i - margin), with their own slack under soft_limit_penalty. A plan that lands that
 // plant without overshoot lands the plant it predicts as well, a tick or two later. Where x'_1
 // (which no decision moves) is past the margin already, the hedge is lost for the tick and the
 // plain QP solves: a slack forced up by the past would free every other row up to it.
@@ -77,15 +77,15 @@ class CondensedMpc {
   /// Moves motor i's box to [lo, hi] (lo < 0 < hi) from the next Solve on: the friction model's
   /// range at its current shaft fraction.
   void set_input_range(int i, double lo, double hi) noexcept;
-  /// The late plant's speed x'0 for the next Solve (above), or NaN: no hedge. Ignored with
+  /// The late plant's speed x'_1 for the next Solve only (above), or NaN: no hedge. Ignored with
   /// mpc.delay_hedge_margin 0.
   void set_late_start(double x_late) noexcept { x_late_ = x_late; }
   /// The last plan's effective commands, [v1, v2] per stage (size 2N).
   const Eigen::VectorXd& plan() const noexcept { return plan_v_; }
   /// Whether the last Solve kept the late plant's rows (the hedge was on and not lost).
   bool hedged() const noexcept { return hedged_; }
-  /// The hedged QP of a region (n + 1 variables: the slack last; m + 2 (N - 1) rows), or the plain
-  /// one with the hedge off.
+  /// The hedged QP of a region (n + 1 variables: the hedge's slack last; m + 2 (N - 1) rows) with
+  /// the vectors of the last hedged tick solved in it, or the plain one with the hedge off.
   const QpData& hedged_qp(Region r) const noexcept;
 
   /// The QP of a region with the vectors of the last tick solved in it (for tests, benchmarks and
@@ -107,10 +107,10 @@ class CondensedMpc {
     DiscreteScalarModel model;
     double terminal{};            // q_N
     Eigen::VectorXd qx;           // stage weights q_1..q_N
-    Eigen::VectorXd phi;          // Ad^i
-    Eigen::VectorXd cd;           // Bd1 sum_{k<i} Ad^k
+    Eigen::VectorXd phi;          // phi(i) = Ad^(i+1)
+    Eigen::VectorXd cd;           // cd(i) = Bd1 sum_{k<=i} Ad^k
     Eigen::VectorXd g_x0, g_d;    // v-space linear-term coefficients of x0 and d
-    Eigen::VectorXd a_pow;        // Ad^i
+    Eigen::VectorXd a_pow;        // a_pow(i) = Ad^i
     QpData qp;                    // decision space
     std::unique_ptr<QpSolver> solver;
     QpData hedge_qp;              // qp with the late plant's rows and their slack
@@ -121,12 +121,10 @@ class CondensedMpc {
   void BuildRegion(const PlantConfig& plant, Region r, RegionQp& out);
   void BuildHedge(const Eigen::MatrixXd& gammaT, double slack_curvature, RegionQp& out);
   // The hedge rows' bounds for this tick into hlbA_ / hubA_; false when the hedge is lost.
-  bool WriteHedgeRows(const RegionQp& reg, double x0, double d, std::span<const double> r,
-                      const double v_prev[2]) noexcept;
+  bool WriteHedgeRows(const RegionQp& reg, double x0, double d, std::span<const double> r) noexcept;
   // The box of every stage's commands (box_) into a QP's bounds.
   void WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept;
-  void BuildWarmStart(const RegionQp& from, Region to) noexcept;
-  void BuildHedgeWarmStart(const RegionQp& from, bool from_hedged, Region to) noexcept;
+  void BuildWarmStart(const RegionQp& from, bool from_hedged, Region to) noexcept;
   void UseFallback(MpcStep& step) noexcept;
 
   MpcConfig cfg_;

@@ -42,9 +42,9 @@ struct MpcConfig {
   // Motor 2's effective command below this is not sent: inside its dead zone it would only add
   // command activity (R5) without torque [V].
   double motor2_threshold{0.1};
-  // While the command delay is not learnt: the plan keeps a plant one tick slower than the delay it
-  // predicts through within this margin of the reference on the side it approaches from [V]
-  // (soft, with soft_limit_penalty; condensed formulation). 0 = off.
+  // While a delay one tick longer than the one predicted through is plausible (within three std of
+  // the learnt estimate): the plan keeps a plant that slow within this margin of the reference on
+  // the side it approaches from [V] (soft, with soft_limit_penalty; condensed formulation). 0 = off.
   double delay_hedge_margin{0.025};
   double region_hysteresis{0.05};                 // speed band around 0 before the model switches [V]
   int max_iterations{0};                          // QP iteration cap; 0 = from the time budget
