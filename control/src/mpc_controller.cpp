@@ -130,13 +130,15 @@ ControlOutput MpcController::Compute(const ControlInput& in) noexcept {
     const bool ff = mpc_.config().friction_feedforward;
     return in.d_hat - (ff ? engage * friction_.MotionFriction(Motion(w, in, preview)) : 0.0);
   };
-  double d = disturbance_at(in.y_hat);
+  const double d_now = disturbance_at(in.y_hat);
+  double d = d_now;
   double x0 = in.y_hat;
   if (delay_ > 0) {
     x0 = PredictThroughDelay(in.y_hat, d);
     d = disturbance_at(x0);
   }
-  if (CondensedMpc* c = mpc_.condensed()) c->set_late_start(LateStart(in, disturbance_at(in.y_hat)));
+  CondensedMpc* condensed = mpc_.condensed();
+  if (condensed && mpc_.config().delay_hedge_margin > 0) condensed->set_late_start(LateStart(in, d_now));
   const MpcStep& step = mpc_.Solve(x0, d, preview, last_v_);
   last_step_ = &step;
   // Motor 1's side: it changes once the push is past the band and the smoothing the other way, where

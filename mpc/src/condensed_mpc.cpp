@@ -26,14 +26,6 @@ CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config) : 
   box_ = EffectiveInputBox(plant, cfg_);
   hedge_ = cfg_.delay_hedge_margin > 0 && N_ >= 2;
   for (Region r : {Region::kPositive, Region::kNegative}) BuildRegion(plant, r, regions_[Index(r)]);
-  if (hedge_) {
-    const QpData& h = regions_[0].hedge_qp;
-    hg_ = h.g;
-    hlb_ = h.lb;
-    hub_ = h.ub;
-    hlbA_ = h.lbA;
-    hubA_ = h.ubA;
-  }
 
   g_v_.setZero(2 * N_);
   g_.setZero(n_);
@@ -63,10 +55,8 @@ void CondensedMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out
   out.qx(N - 1) = out.terminal;
   out.phi.resize(N);
   out.cd.resize(N);
-  out.a_pow.resize(N);
   double a_pow = 1.0, sum = 0.0;
   for (int i = 0; i < N; ++i) {
-    out.a_pow(i) = a_pow;
     sum += a_pow;      // sum_{k<=i} A^k
     a_pow *= A;        // A^{i+1}
     out.phi(i) = a_pow;
@@ -212,17 +202,18 @@ void CondensedMpc::set_input_range(int i, double lo, double hi) noexcept {
   for (auto& r : regions_) WriteInputBounds(r.qp.lb, r.qp.ub);
 }
 
-bool CondensedMpc::WriteHedgeRows(const RegionQp& reg, double x0, double d, std::span<const double> r) noexcept {
+bool CondensedMpc::WriteHedgeRows(RegionQp& reg, double x0, double d, std::span<const double> r) noexcept {
   const double margin = cfg_.delay_hedge_margin;
   const std::size_t nr = r.size();
   auto ref = [&](int i) { return nr == 0 ? x0 : r[std::min(static_cast<std::size_t>(i), nr - 1)]; };
   if (ref(0) >= x0 ? x_late_ > ref(0) + margin : x_late_ < ref(0) - margin) return false;
+  QpData& h = reg.hedge_qp;
   for (int j = 1; j < N_; ++j) {
     const int row = m_ + 2 * (j - 1);
-    // x'_{j+1} less its decision part: x'_1 and d through j ticks.
-    const double c = reg.a_pow(j) * x_late_ + reg.cd(j - 1) * d;
-    hubA_(row) = ref(j) >= x0 ? ref(j) + margin - c : kInf;
-    hlbA_(row + 1) = ref(j) < x0 ? ref(j) - margin - c : -kInf;
+    // x'_{j+1} less its decision part: x'_1 and d through j ticks (phi(j - 1) = Ad^j).
+    const double c = reg.phi(j - 1) * x_late_ + reg.cd(j - 1) * d;
+    h.ubA(row) = ref(j) >= x0 ? ref(j) + margin - c : kInf;
+    h.lbA(row + 1) = ref(j) < x0 ? ref(j) - margin - c : -kInf;
   }
   return true;
 }
@@ -336,22 +327,17 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
   x_late_ = std::numeric_limits<double>::quiet_NaN();
   QpSolver& solver = hedged_ ? *reg.hedge_solver : *reg.solver;
   if (hedged_) {
-    // The plain QP's vectors, then the slack's and the rows'.
-    hg_.head(n_) = g_;
-    hg_(n_) = cfg_.soft_limit_penalty;
-    hlb_.head(n_) = reg.qp.lb;
-    hub_.head(n_) = reg.qp.ub;
-    if (m_ > 0) {
-      hlbA_.head(m_) = lbA_;
-      hubA_.head(m_) = ubA_;
-    }
+    // The plain QP's vectors, then the slack's (its bounds are the setup's) and the rows'.
     QpData& h = reg.hedge_qp;
-    h.g = hg_;
-    h.lb = hlb_;
-    h.ub = hub_;
-    h.lbA = hlbA_;
-    h.ubA = hubA_;
-    solver.UpdateVectors(hg_, hlb_, hub_, hlbA_, hubA_);
+    h.g.head(n_) = g_;
+    h.g(n_) = cfg_.soft_limit_penalty;
+    h.lb.head(n_) = reg.qp.lb;
+    h.ub.head(n_) = reg.qp.ub;
+    if (m_ > 0) {
+      h.lbA.head(m_) = lbA_;
+      h.ubA.head(m_) = ubA_;
+    }
+    solver.UpdateVectors(h.g, h.lb, h.ub, h.lbA, h.ubA);
   } else {
     solver.UpdateVectors(g_, reg.qp.lb, reg.qp.ub, lbA_, ubA_);
   }

@@ -110,18 +110,17 @@ class CondensedMpc {
     Eigen::VectorXd phi;          // phi(i) = Ad^(i+1)
     Eigen::VectorXd cd;           // cd(i) = Bd1 sum_{k<=i} Ad^k
     Eigen::VectorXd g_x0, g_d;    // v-space linear-term coefficients of x0 and d
-    Eigen::VectorXd a_pow;        // a_pow(i) = Ad^i
     QpData qp;                    // decision space
     std::unique_ptr<QpSolver> solver;
-    QpData hedge_qp;              // qp with the late plant's rows and their slack
+    QpData hedge_qp;              // qp with the late plant's rows and their slack (its vectors: the hedged tick's)
     std::unique_ptr<QpSolver> hedge_solver;
   };
   static std::size_t Index(Region r) { return static_cast<std::size_t>(r); }
 
   void BuildRegion(const PlantConfig& plant, Region r, RegionQp& out);
   void BuildHedge(const Eigen::MatrixXd& gammaT, double slack_curvature, RegionQp& out);
-  // The hedge rows' bounds for this tick into hlbA_ / hubA_; false when the hedge is lost.
-  bool WriteHedgeRows(const RegionQp& reg, double x0, double d, std::span<const double> r) noexcept;
+  // The hedge rows' bounds for this tick into reg's hedged QP; false when the hedge is lost.
+  bool WriteHedgeRows(RegionQp& reg, double x0, double d, std::span<const double> r) noexcept;
   // The box of every stage's commands (box_) into a QP's bounds.
   void WriteInputBounds(Eigen::VectorXd& lb, Eigen::VectorXd& ub) const noexcept;
   void BuildWarmStart(const RegionQp& from, bool from_hedged, Region to) noexcept;
@@ -148,7 +147,6 @@ class CondensedMpc {
 
   // Per-tick workspaces, sized at setup.
   Eigen::VectorXd g_v_, g_, lb_, ub_, lbA_, ubA_, rho_, targets_, plan_v_, v_work_;
-  Eigen::VectorXd hg_, hlb_, hub_, hlbA_, hubA_;  // the hedged QP's vectors
   std::vector<ActiveSide> warm_, hedge_warm_;
   MpcStep step_;
 };
