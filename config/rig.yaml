@@ -50,7 +50,8 @@ estimator:                  # Kalman filter of speed and brake disturbance d (es
   friction_size_std: 0.2    # the size's std at start (of the config's) for the first pushes of a run to learn a smaller one at once; 0 = not (docs/estimator.md)
   late_change_update: true  # until the delay is learnt, a command change's effect half a tick off goes into
                             # the speed, not d (docs/estimator.md)
-  change_threshold: 40.0    # step detector: likelihood ratio of a step of d (brake) that moves the estimate at once; 0 = off
+  change_threshold: 20.0    # step detector: likelihood ratio of a step of d (brake) that moves the estimate at once; 0 = off
+  change_covariance: true   # a detected step's size uncertainty joins the covariance: the filter learns what it missed at once
   change_window: 10         # ticks back the step's onset is looked for (at most 16)
   command_delay_std: 0.5    # std of the learnt error of plant.command_delay_ticks at start [ticks]; 0 = none learnt
   command_delay_process_std: 0.002  # its random-walk step per tick [ticks]

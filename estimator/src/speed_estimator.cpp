@@ -401,6 +401,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     for (std::size_t j = 0; j < nu; ++j) S1 += g[j] * innovations_[nu - 1 - j];
     h.llr[nu] = S1 * S1 / (S2 * innovation_var_ * innovation_colour_);
     h.size[nu] = S1 / S2;
+    h.var[nu] = innovation_var_ * innovation_colour_ / S2;
     h.tested[nu] = true;
     best = std::max(best, h.llr[nu]);
   }
@@ -437,19 +438,33 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
 double SpeedEstimator::CorrectByStep(const OnsetHypotheses& h, double best, double s) noexcept {
   const StepSignature& pos = regions_[0].step;
   const StepSignature& neg = regions_[1].step;
-  double weights = 0.0, size = 0.0, dw = 0.0, dd = 0.0;
+  double weights = 0.0, size = 0.0;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();  // the correction of (speed, d)
+  Eigen::Matrix2d second = Eigen::Matrix2d::Zero();
   for (std::size_t n = 2; n <= static_cast<std::size_t>(innovations_held_); ++n) {
     if (!h.tested[n] || !(h.llr[n] >= 0.0)) continue;
     const double w = std::exp(0.5 * (h.llr[n] - best));
-    const double step = w * h.size[n];
+    // The estimate's error per unit step of this onset.
+    const Eigen::Vector2d e(s * pos.error[n - 1][0] + (1.0 - s) * neg.error[n - 1][0],
+                            s * pos.error[n - 1][1] + (1.0 - s) * neg.error[n - 1][1]);
     weights += w;
-    size += step;
-    dw += step * (s * pos.error[n - 1][0] + (1.0 - s) * neg.error[n - 1][0]);
-    dd += step * (s * pos.error[n - 1][1] + (1.0 - s) * neg.error[n - 1][1]);
+    size += w * h.size[n];
+    mean += w * h.size[n] * e;
+    second += w * (h.var[n] + h.size[n] * h.size[n]) * e * e.transpose();
   }
   if (!(weights > 0.0)) return 0.0;
-  x_(kW) += dw / weights;
-  x_(kD) += dd / weights;
+  mean /= weights;
+  x_(kW) += mean(0);
+  x_(kD) += mean(1);
+  if (cfg_.change_covariance) {
+    // What the correction leaves: the mixture's covariance over the onsets.
+    const Eigen::Matrix2d cov = second / weights - mean * mean.transpose();
+    P_(kW, kW) += std::max(cov(0, 0), 0.0);
+    P_(kD, kD) += std::max(cov(1, 1), 0.0);
+    P_(kW, kD) += cov(0, 1);
+    P_(kD, kW) += cov(0, 1);
+    step_settling_ = true;
+  }
   return size / weights;
 }
 
@@ -486,6 +501,7 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   innovation_colour_ = 1.0;
   changes_ = 0;
   last_change_ = 0.0;
+  step_settling_ = false;
   have_position_ = false;
   last_raw_ = {};
   unwrapped_ = {};
@@ -765,7 +781,12 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   //    sequential update of the channels that did (also the time-varying filter and a late change).
   const double late_var = LateChangeVariance();
   const bool late_change = rest_run_ < 2 && late_var > kLateChangeShare * W_uncertain_(kW, kW);
-  if (all && cfg_.gain == KalmanGainMode::kSteadyState && !late_change) {
+  if (step_settling_) {
+    // Back near the steady state of the gain this tick would take.
+    const double steady = s * gains[0].P_post(kD, kD) + (1.0 - s) * gains[1].P_post(kD, kD);
+    step_settling_ = P_(kD, kD) > kStepSettledShare * steady;
+  }
+  if (all && cfg_.gain == KalmanGainMode::kSteadyState && !late_change && !step_settling_) {
     Vec3 nu = Vec3::Zero();
     for (int j = 0; j < channels; ++j) nu(j) = z(j) - x_pred(rows[j]);
     Vec3 dx = (s * pos.L + (1.0 - s) * neg.L) * nu;
@@ -821,7 +842,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
                "fault_after_rejections", "reacquire_after", "friction_smoothing", "gain", "initial_speed_std",
                "initial_disturbance_std", "region_blend", "input_uncertainty_std", "friction_structure_std",
                "friction_structure_process_std", "learn_friction_size", "friction_size_std", "late_change_update",
-               "change_threshold", "change_window",
+               "change_threshold", "change_window", "change_covariance",
                "command_delay_std", "command_delay_process_std", "position"});
   EstimatorConfig c;
   if (n.Has("measurement_std")) c.measurement_std = ReadPositive(n, "measurement_std");
@@ -856,6 +877,7 @@ EstimatorConfig ParseEstimatorConfig(const YamlNode& n) {
   if (const auto f = n.Optional("learn_friction_size")) c.learn_friction_size = f->AsBool();
   c.friction_size_std = ReadInRange(n, "friction_size_std", 0.0, 1.0, c.friction_size_std);
   if (const auto f = n.Optional("late_change_update")) c.late_change_update = f->AsBool();
+  if (const auto f = n.Optional("change_covariance")) c.change_covariance = f->AsBool();
   c.change_threshold = ReadInRange(n, "change_threshold", 0.0, 1000.0, c.change_threshold);
   if (const auto f = n.Optional("change_window")) {
     const long v = f->AsInt();

@@ -35,6 +35,8 @@ TEST(EstimatorConfig, ShippedConfigParsesAndMatchesTheDefaults) {
   EXPECT_EQ(c.region_blend, d.region_blend);
   EXPECT_EQ(c.friction_size_std, d.friction_size_std);
   EXPECT_EQ(c.late_change_update, d.late_change_update);
+  EXPECT_EQ(c.change_threshold, d.change_threshold);
+  EXPECT_EQ(c.change_covariance, d.change_covariance);
   EXPECT_EQ(c.position.enabled, d.position.enabled);
   EXPECT_EQ(c.position.counts_per_volt_second, d.position.counts_per_volt_second);
   EXPECT_EQ(c.position.signs, d.position.signs);
@@ -102,6 +104,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"  friction_size_std: 1.5\n", "2:22: estimator.friction_size_std", "must be in [0, 1]"},
         BadCase{"  friction_size_std: -0.1\n", "2:22: estimator.friction_size_std", "must be in [0, 1]"},
         BadCase{"  late_change_update: maybe\n", "2:23: estimator.late_change_update", "expected true or false"},
+        BadCase{"  change_covariance: 1.5\n", "2:22: estimator.change_covariance", "expected true or false"},
         BadCase{"  measurment_std: 0.01\n", "2:3: estimator.measurment_std", "unknown key"},
         BadCase{"  position: 3\n", "2:13: estimator.position", "expected a map"},
         BadCase{"  position:\n    enabled: maybe\n", "3:14: estimator.position.enabled", "expected true or false"},

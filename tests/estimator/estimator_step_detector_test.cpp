@@ -16,9 +16,12 @@
 namespace rigmpc {
 namespace {
 
-EstimatorConfig Shipped(double threshold) {
-  EstimatorConfig c = test::ShippedEstimatorWithFrictionModel();
+EstimatorConfig Shipped() { return test::ShippedEstimatorWithFrictionModel(); }
+
+EstimatorConfig Shipped(double threshold, bool covariance = true) {
+  EstimatorConfig c = Shipped();
   c.change_threshold = threshold;
+  c.change_covariance = covariance;
   return c;
 }
 
@@ -32,9 +35,11 @@ struct BrakeRun {
   double first_change{};  // the first step detected from the brake step on
   double first_drop{};    // the true speed's change over the brake step's first tick
   double effect{};       // d^'s change over the brake step
+  double off_after_false{};  // no brake yet: d^'s largest distance from its level kTakenBack ticks after a step
 };
 
 constexpr int kBrake = 400;  // the brake step's tick in RunBrakeStep
+constexpr int kTakenBack = 10;  // ticks after a step taken out of the noise alone
 
 // A reading error of `e` on the tachometer's sample of tick `k` alone.
 std::function<double()> OneSample(int k, double e) {
@@ -54,6 +59,7 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
   est.Reset(3.0);
   constexpr int kTicks = 600;
   std::vector<double> d_hat;
+  std::vector<int> detected;  // the ticks a step was taken on
   BrakeRun out;
   RigCommand cmd{hold, 0.0, 0.0, true};
   for (int k = 0; k < kTicks; ++k) {
@@ -64,6 +70,7 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
     const long changes = est.changes();
     est.Update(emu.Measure().speed + (extra ? extra() : 0.0), true, cmd.u1, 0.0);
     if (k >= kBrake && changes == out.changes_before && est.changes() > changes) out.first_change = est.last_change();
+    if (est.changes() > changes) detected.push_back(k);
     d_hat.push_back(est.disturbance());
     if (k == kBrake - 1) {
       out.changes_before = est.changes();
@@ -81,6 +88,10 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
     return sum / kMean;
   };
   const double end = mean_before(kTicks);
+  for (int k : detected)
+    if (k + kTakenBack < (b == 0.0 ? kTicks : kBrake))
+      out.off_after_false = std::max(
+          out.off_after_false, std::abs(d_hat[static_cast<std::size_t>(k + kTakenBack)] - mean_before(kBrake)));
   out.effect = end - mean_before(kBrake);
   int last_bad = kBrake - 1;
   for (int k = kBrake; k < kTicks; ++k)
@@ -95,20 +106,48 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
 
 TEST(StepDetector, ABrakeStepMovesDAtOnce) {
   // The step is estimated from two to six ticks of innovations (fewer the larger the step, at the
-  // tachometer's 0.01 V); the filter learns the rest. d's random walk alone has moved 40 % of the
-  // way after 6 ticks.
+  // tachometer's 0.01 V); the filter learns the rest (WhatAStepFoundEarlyMissedIsLearntAtOnce).
+  // d's random walk alone has moved 40 % of the way after 6 ticks.
   for (double b : {0.3, 0.5, 0.8}) {
-    const BrakeRun with = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), b);
+    const BrakeRun with = RunBrakeStep(test::ShippedEmulator(), Shipped(), b);
     const BrakeRun without = RunBrakeStep(test::ShippedEmulator(), Shipped(0.0), b);
     std::printf("brake step %.1f V at 3 V: d (%.3f) at %.2f of it after 30 ms and within 10 %% after %.3f s with "
                 "the detector (its step %.3f); %.2f and %.3f s without\n", b, with.effect, with.share_30ms,
                 with.settle_s, with.last_change, without.share_30ms, without.settle_s);
     EXPECT_EQ(with.changes_before, 0);
     EXPECT_GE(with.changes, 1);
-    EXPECT_NEAR(with.last_change, with.effect, 0.35 * std::abs(with.effect));
     EXPECT_NEAR(with.share_30ms, 1.0, 0.35);
     EXPECT_LT(without.share_30ms, 0.5);
     EXPECT_LT(with.settle_s, without.settle_s);
+  }
+}
+
+TEST(StepDetector, WhatAStepFoundEarlyMissedIsLearntAtOnce) {
+  // Two or three ticks of a brake's onset give its size to within about half of it. With the
+  // size's posterior covariance in the state's, the filter learns the remainder at the gain that
+  // uncertainty calls for; without it, at d's random-walk pace (and a higher threshold, which waits
+  // for more of the onset, is what kept the first size close).
+  // Measured: d within 10 % after 15 and 20 ms for brakes of 0.5 and 0.8 V (their first steps 80
+  // and 63 % of them), 35 and 55 ms without the covariance, 35 and 45 ms at threshold 40.
+  for (double b : {0.3, 0.5, 0.8}) {
+    const BrakeRun with = RunBrakeStep(test::ShippedEmulator(), Shipped(), b);
+    const BrakeRun without = RunBrakeStep(test::ShippedEmulator(), Shipped(Shipped().change_threshold, false), b);
+    const BrakeRun later = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0, false), b);
+    std::printf("brake step %.1f V: d within 10 %% after %.3f s (first step %.3f of %.3f); %.3f s without the "
+                "covariance (%.3f), %.3f s at threshold 40 without it (%.3f)\n", b, with.settle_s, with.first_change,
+                with.effect, without.settle_s, without.first_change, later.settle_s, later.first_change);
+    EXPECT_EQ(with.changes_before, 0);
+    EXPECT_GE(with.changes, 1);
+    if (b == 0.3) {
+      // Found from more ticks, and close (the 0.3 V brake's first step 9 % large): no faster, and
+      // no more than a tick slower on d's noise.
+      EXPECT_LE(with.settle_s, without.settle_s + 0.0051);
+      continue;
+    }
+    EXPECT_LT(std::abs(with.first_change), 0.85 * std::abs(with.effect));  // found early, and short
+    EXPECT_LT(with.settle_s, without.settle_s);
+    EXPECT_LT(with.settle_s, later.settle_s);
+    EXPECT_LT(with.settle_s, 0.03);
   }
 }
 
@@ -116,47 +155,73 @@ TEST(StepDetector, ADetectedStepIsNoCorrelationOfTheInnovations) {
   // The innovation a detected step explained is the step's, not the noise's: the tick after it
   // must not pair it with its own successor (which the step's remainder makes the same sign).
   for (double b : {0.5, 0.8}) {
-    const BrakeRun run = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), b);
+    const BrakeRun run = RunBrakeStep(test::ShippedEmulator(), Shipped(), b);
     std::printf("brake step %.1f V: correlation factor %.3f before, %.3f after\n", b, run.colour_before, run.colour);
     EXPECT_GE(run.changes, 1);
     EXPECT_LT(run.colour, run.colour_before + 0.05);
   }
 }
 
-TEST(StepDetector, NoiseAloneIsNoStep) {
-  // Twice the tachometer noise the filter was designed for: the detector's variance is measured.
+TEST(StepDetector, NoiseAloneGivesRareStepsTakenBackAtOnce) {
+  // At the tachometer noise the filter was designed for and at twice it (the detector's variance is
+  // measured), 20 noise draws of 3 s each with no brake: a step past the threshold out of the noise
+  // alone is rare (most at twice the noise, before the measured variance has grown to it), and with
+  // its size's covariance the filter takes it back within a few ticks; without it, d follows its
+  // random walk back, after a second step the other way (measured: 1 and 4 such steps of 0.35-0.7 V;
+  // 50 ms later d within 0.015 and 0.062 V of its level, 0.16 and 0.25 V without the covariance).
   const EmulatorConfig noisy = ApplyKnobs(test::ShippedEmulator(), {{"noise", 2.0}});
-  for (const EmulatorConfig& ec : {test::ShippedEmulator(), noisy}) {
-    const BrakeRun run = RunBrakeStep(ec, Shipped(40.0), 0.0);
-    EXPECT_EQ(run.changes, 0);
+  for (const auto& [ec, most] : {std::pair{test::ShippedEmulator(), 2L}, std::pair{noisy, 6L}}) {
+    long steps = 0;
+    double off = 0.0, off_without = 0.0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      EmulatorConfig draw = ec;
+      draw.seed = seed;
+      const BrakeRun with = RunBrakeStep(draw, Shipped(), 0.0);
+      const BrakeRun without = RunBrakeStep(draw, Shipped(Shipped().change_threshold, false), 0.0);
+      steps += with.changes;
+      off = std::max(off, with.off_after_false);
+      off_without = std::max(off_without, without.off_after_false);
+    }
+    std::printf("noise x%.0f: %ld steps in 60 s of noise alone; d %.3f V off 50 ms after one (%.3f V without the "
+                "covariance)\n", ec.tach_noise_std / test::ShippedEmulator().tach_noise_std, steps, off, off_without);
+    EXPECT_GE(steps, 1);  // the test sees what it is about
+    EXPECT_LE(steps, most);
+    EXPECT_LT(off, 0.1);
+    EXPECT_GT(off_without, 1.5 * off);
   }
 }
 
-TEST(StepDetector, CorrelatedInnovationsAreNoStep) {
+TEST(StepDetector, CorrelatedInnovationsAreRarelyAStep) {
   // A reading error that follows itself from tick to tick (AR(1)), as a model error that the loop
   // meets over and over does: its sums over a few ticks are larger than white noise's of the same
-  // variance, (1 + rho) / (1 - rho) times. A wandering one (rho 0.85, 0.03 V) is no step, and a
-  // brake step in a tachometer-sized one (rho 0.5, 0.01 V) is taken once, not twice.
+  // variance, (1 + rho) / (1 - rho) times. A wandering one (rho 0.85, 0.03 V: three times the
+  // tachometer's noise) is rarely taken for a step, and such a step is taken back at once (as noise
+  // alone, NoiseAloneGivesRareStepsTakenBackAtOnce); a brake step in a tachometer-sized one (rho
+  // 0.5, 0.01 V) is taken once, not twice.
   const auto ar1 = [](double rho, double sd) {
     return [rho, gen = std::mt19937(7), n = std::normal_distribution<double>(0.0, sd * std::sqrt(1.0 - rho * rho)),
             e = 0.0]() mutable { return e = rho * e + n(gen); };
   };
-  const BrakeRun quiet = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), 0.0, ar1(0.85, 0.03));
-  const BrakeRun brake = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), 0.8, ar1(0.5, 0.01));
-  std::printf("correlated reading error: %ld steps without a brake; a 0.8 V brake taken %ld times\n", quiet.changes,
-              brake.changes - brake.changes_before);
-  EXPECT_EQ(quiet.changes, 0);
+  const BrakeRun quiet = RunBrakeStep(test::ShippedEmulator(), Shipped(), 0.0, ar1(0.85, 0.03));
+  const BrakeRun quiet_without =
+      RunBrakeStep(test::ShippedEmulator(), Shipped(Shipped().change_threshold, false), 0.0, ar1(0.85, 0.03));
+  const BrakeRun brake = RunBrakeStep(test::ShippedEmulator(), Shipped(), 0.8, ar1(0.5, 0.01));
+  std::printf("correlated reading error: %ld steps in 3 s without a brake, d %.3f V off 50 ms after one (%.3f V "
+              "without the covariance); a 0.8 V brake taken %ld times, d within 10 %% after %.3f s\n", quiet.changes,
+              quiet.off_after_false, quiet_without.off_after_false, brake.changes - brake.changes_before, brake.settle_s);
+  EXPECT_LE(quiet.changes, 2);
+  EXPECT_LT(quiet.off_after_false, quiet_without.off_after_false);
   EXPECT_EQ(brake.changes_before, 0);
   EXPECT_EQ(brake.changes, 1);
-  EXPECT_NEAR(brake.last_change, brake.effect, 0.35 * std::abs(brake.effect));
+  EXPECT_LT(brake.settle_s, 0.05);
 }
 
 TEST(StepDetector, ALoneLoudSampleLeavesTheEstimateSettled) {
   // One sample 4 std off (0.042 V at 0.0105 V of innovation std: one tick in 16,000 of the noise,
   // and far inside the outlier gate) 8 ticks before a brake step: a transient gives two loud
   // innovations in a row, a lone one is the noise's and the estimate before the step is settled.
-  const BrakeRun clean = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), 0.5);
-  const BrakeRun loud = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), 0.5, OneSample(kBrake - 8, 0.042));
+  const BrakeRun clean = RunBrakeStep(test::ShippedEmulator(), Shipped(), 0.5);
+  const BrakeRun loud = RunBrakeStep(test::ShippedEmulator(), Shipped(), 0.5, OneSample(kBrake - 8, 0.042));
   std::printf("0.5 V brake step 8 ticks after a lone 4-std sample: d at %.2f of it after 30 ms (%.2f without the "
               "sample), %ld steps\n", loud.share_30ms, clean.share_30ms, loud.changes);
   EXPECT_EQ(loud.changes_before, 0);
@@ -170,8 +235,8 @@ TEST(StepDetector, AStepWhoseFirstTickTheNoiseHidesIsNotTakenLarger) {
   // likeliest onset is then a tick late, and alone it explains the step at up to twice its size;
   // the correction weighs every onset by its likelihood ratio.
   for (double b : {0.5, 0.8}) {
-    const BrakeRun clean = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), b);
-    const BrakeRun hidden = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0), b, OneSample(kBrake, -clean.first_drop));
+    const BrakeRun clean = RunBrakeStep(test::ShippedEmulator(), Shipped(), b);
+    const BrakeRun hidden = RunBrakeStep(test::ShippedEmulator(), Shipped(), b, OneSample(kBrake, -clean.first_drop));
     std::printf("%.1f V brake step, first tick hidden: first step %.3f against the effect %.3f (clean %.3f)\n", b,
                 hidden.first_change, hidden.effect, clean.first_change);
     EXPECT_EQ(hidden.changes_before, 0);
@@ -190,7 +255,7 @@ TEST(StepDetector, NotAtRestNorInTheStartAfterABreakaway) {
   const EmulatorConfig light = ApplyKnobs(test::ShippedEmulator(), {{"friction", 0.75}});
   const PlantConfig plant = test::ShippedPlant();
   RigEmulator emu(light, plant.ts);
-  SpeedEstimator est(plant, Shipped(40.0));
+  SpeedEstimator est(plant, Shipped());
   est.Reset(0.0);
   for (int k = 0; k < 400; ++k) {
     const RigCommand cmd{k < 100 ? 0.5 : 1.3, 0.0, 0.0, true};

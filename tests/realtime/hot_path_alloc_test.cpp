@@ -66,24 +66,29 @@ namespace rigmpc {
 namespace {
 
 // Opens the counting window from tick `from` to tick `to` of the loop; counts the ticks in it whose
-// MPC (when `mpc` is one) solved the delay hedge's QP.
+// MPC (when `mpc` is one) solved the delay hedge's QP, and those where the estimator took the exact
+// update after a detected step.
 class CountingWindow final : public StatusListener {
  public:
-  CountingWindow(long from, long to, const MpcController* mpc) : from_(from), to_(to), mpc_(mpc) {}
+  CountingWindow(long from, long to, const MpcController* mpc, const SpeedEstimator* est)
+      : from_(from), to_(to), mpc_(mpc), est_(est) {}
   void OnTick(long k, const TickRecord& /*r*/, long /*misses*/) noexcept override {
     if (k == from_) t_counting = true;
     if (k == to_) t_counting = false;
     if (!t_counting) return;
     ++ticks_;
     if (mpc_ && mpc_->mpc().condensed()->hedged()) ++hedged_;
+    if (est_ && est_->step_settling()) ++settling_;
   }
   long ticks() const { return ticks_; }
   long hedged() const { return hedged_; }
+  long settling() const { return settling_; }
 
  private:
   long from_, to_;
   const MpcController* mpc_;
-  long ticks_{}, hedged_{};
+  const SpeedEstimator* est_;
+  long ticks_{}, hedged_{}, settling_{};
 };
 
 [[maybe_unused]] Scenario LongScenario() {  // unused where the sanitizers own malloc
@@ -117,7 +122,7 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     const std::string log = ::testing::TempDir() + "/hot_path_" + name + ".csv";
     RunLogger logger(log);
     const auto* mpc = dynamic_cast<const MpcController*>(controller.get());
-    CountingWindow window(100, 10100, mpc);
+    CountingWindow window(100, 10100, mpc, &loop.estimator());
     LoopOptions opt;
     opt.clock = ClockMode::kFast;
     opt.ts = setup.plant.ts;
@@ -131,8 +136,11 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     EXPECT_EQ(window.ticks(), 10000) << name;
     EXPECT_EQ(g_allocations.load(), 0) << name << ": heap allocations in 10,000 ticks";
     // The window holds the first approach, before the delay is learnt: the hedged QP's ticks too.
+    // The window holds the MPC's brake steps too: the step detector takes them, and the exact
+    // update follows while their size's covariance settles.
     if (mpc) {
       EXPECT_GT(window.hedged(), 0) << name;
+      EXPECT_GT(window.settling(), 0) << name;
     }
     EXPECT_EQ(logger.dropped(), 0) << name;
   }
@@ -150,7 +158,7 @@ TEST(HotPath, AnOpenLoopExperimentAllocatesNothing) {
   RigEmulator emulator(setup.emulator, setup.plant.ts);
   EmulatorPlant plant(emulator);
   IdentLogSink sink(static_cast<std::size_t>(scenario.Ticks(setup.plant.ts)));
-  CountingWindow window(100, 5100, nullptr);
+  CountingWindow window(100, 5100, nullptr, nullptr);
   LoopOptions opt;
   opt.status = &window;
   g_allocations = 0;

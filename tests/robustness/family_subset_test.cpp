@@ -50,19 +50,20 @@ std::string Failures(const FamilyRun& run, const std::string& controller, const 
 }
 
 // What holds on every family run: every run reaches its scenario's end, the MPC uses motor 2 only
-// where motor 1 is at its limit and settles every step within 0.8 s on most plants, and it is at
-// least as good as the LQI on the family's median of every metric but the brake ones, and better on
-// the pass rate of every requirement but R3.
+// where motor 1 is at its limit and settles every step within 0.8 s on most plants, it is at least
+// as good as the LQI on the family's median of every metric and on the pass rate of every
+// requirement, and below it on the median brake recovery and peak.
 void ExpectFamilyClaims(const FamilyRun& run) {
   for (const RobustnessVerdict& v : run.result.verdicts)
     EXPECT_TRUE(v.stop.empty()) << run.family.plants[v.plant].name << " " << v.controller << ": " << v.stop;
   const ControllerSummary& mpc = run.summary.at("mpc");
   const ControllerSummary& lqi = run.summary.at("lqi");
   EXPECT_EQ(mpc.pass_rate.at("R5"), 1.0) << Failures(run, "mpc", "R5");
-  for (const char* r : {"R1", "overshoot", "no_limit_cycle", "R4", "R5"})
+  for (const char* r : {"R1", "overshoot", "no_limit_cycle", "R3", "R4", "R5"})
     EXPECT_GE(mpc.pass_rate.at(r), lqi.pass_rate.at(r)) << r;
-  for (const char* m : {"settling_s", "overshoot_pct", "rms_noise", "gain_db", "phase_deg", "motor2_headroom"})
+  for (const char* m : {"settling_s", "overshoot_pct", "rms_noise", "gain_db", "phase_deg", "motor2_headroom", "u_tv"})
     EXPECT_LE(mpc.median.at(m), lqi.median.at(m)) << m;
+  for (const char* m : {"recovery_s", "peak_dev"}) EXPECT_LT(mpc.median.at(m), lqi.median.at(m)) << m;
   EXPECT_LT(mpc.median.at("settling_s"), 0.5);
   EXPECT_LT(mpc.median.at("rms_noise"), 1.5);
 }
@@ -213,13 +214,15 @@ TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {
               found.at("R5"), without.at("R5"));
   EXPECT_GE(with.at("R1"), 0.95);  // measured 100 %
   EXPECT_GE(with.at("no_limit_cycle"), 0.9);  // measured 100 %
-  EXPECT_GE(with.at("R3"), 0.8);   // measured 82 %: the brake ramps' tracking error, 2 ticks later
+  EXPECT_GE(with.at("R3"), 0.8);   // measured 84 %: the brake ramps' tracking error, 2 ticks later
   // Measured 84 %: with 2 - 3 ticks to learn, the learnt delay's std falls before its mean has
   // arrived, and command steps stop counting as uncertain ticks early; the plants that fail have
   // three ticks, one beyond what the estimator learns (docs/plant_family.md; 88 % without the
   // delay hedge, item 16).
   EXPECT_GE(found.at("R1"), 0.8);
-  EXPECT_GE(found.at("no_limit_cycle"), 0.8);  // measured 84 %
+  // Measured 80 % (84 % with the detector at a threshold of 40 and no step covariance, item 17):
+  // the same three-tick plants.
+  EXPECT_GE(found.at("no_limit_cycle"), 0.75);
   EXPECT_GT(with.at("R1"), without.at("R1") + 0.1);
   EXPECT_GT(with.at("no_limit_cycle"), without.at("no_limit_cycle") + 0.1);
   EXPECT_GE(with.at("R5"), 0.95);

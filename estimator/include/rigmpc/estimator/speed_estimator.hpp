@@ -175,8 +175,14 @@ struct EstimatorConfig {
   // takes the estimated step at once. Onsets only onto a settled estimate and where the applied
   // command was steady (a command change meets every gain or friction error of the model at its
   // onset). 0: off (also with position fusion or the time-varying gain).
-  double change_threshold{40.0};           // [chi-square, 1 degree of freedom]
+  double change_threshold{20.0};           // [chi-square, 1 degree of freedom]
   int change_window{10};                   // [ticks], at most kMaxChangeWindow
+  // A detected step's size is uncertain (a step found from two or three ticks of a brake's onset
+  // is off by up to half of it): true: its posterior covariance over the onsets joins the state's,
+  // and the exact update follows until the covariance is back near the steady state's, so the
+  // filter learns what the correction missed at the gain that uncertainty calls for; false: the
+  // steady-state gain at once (the remainder at d's random-walk pace).
+  bool change_covariance{true};
   double command_delay_std{0.5};           // std of the unstated command delay at Reset [ticks]; 0: none learnt
   double command_delay_process_std{0.002}; // its random-walk step per tick [ticks]
   PositionFusionConfig position{};
@@ -274,6 +280,8 @@ class SpeedEstimator {
   LearntPlant learnt() const noexcept;
   /// The steps of d detected since Reset, and the last one's size [motor-1 command V].
   long changes() const noexcept { return changes_; }
+  // After a detected step: the exact update while its size's covariance settles (change_covariance).
+  bool step_settling() const noexcept { return step_settling_; }
   /// The step detector's factor on its variance for the innovations' tick-to-tick correlation:
   /// (1 + rho) / (1 - rho), 1 for white innovations.
   double innovation_colour() const noexcept { return innovation_colour_; }
@@ -339,7 +347,7 @@ class SpeedEstimator {
   void DetectStep(double innovation, double S, double s) noexcept;
   // The step detector's hypotheses "d stepped n ticks ago" (n = 2 .. the held innovations).
   struct OnsetHypotheses {
-    std::array<double, kMaxChangeWindow + 1> llr{}, size{};
+    std::array<double, kMaxChangeWindow + 1> llr{}, size{}, var{};  // var: the size's
     std::array<bool, kMaxChangeWindow + 1> tested{};  // passed the settled and command-move tests
   };
   double CorrectByStep(const OnsetHypotheses& h, double best, double s) noexcept;
@@ -373,6 +381,10 @@ class SpeedEstimator {
   double innovation_colour_{1.0};  // (1 + rho) / (1 - rho), rho = lag / var in [0, kMaxLagCorrelation]
   long changes_{0};
   double last_change_{0.0};
+  // After a detected step with change_covariance: the exact update until P's d variance is back
+  // within kStepSettledShare of the steady state's.
+  bool step_settling_{false};
+  static constexpr double kStepSettledShare = 1.25;
   bool uncertain_now_{false};
   std::optional<LearntPlant> learnt_prior_;
   void ApplyLearntPrior() noexcept;
