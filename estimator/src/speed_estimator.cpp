@@ -420,8 +420,9 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     return;
   }
   last_change_ = CorrectByStep(h, best, s);
-  // The corrected estimate is settled: what the step's estimate missed is found as a step again.
-  // The tick was a surprise: the command change that answers it teaches no delay.
+  // Without change_covariance the corrected estimate is taken as settled: what the step's estimate
+  // missed is found as a step again (with it, the exact update learns that, SettleStep). The tick
+  // was a surprise: the command change that answers it teaches no delay.
   last_quiet_ = false;
   innovations_held_ = 0;
   quiet_run_ = kSettledTicks;
@@ -434,38 +435,58 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
 // The correction is the step's posterior mean over its onsets: each tested onset's size and the
 // error it leaves, weighed by exp(LR / 2). The likeliest onset alone comes out too large when a
 // sample of noise hides a step's first tick: a later onset then explains the step with fewer
-// ticks, at up to twice its size. Returns the step's size (the same mean).
+// ticks, at up to twice its size. With change_covariance, what the correction leaves, the
+// mixture's covariance over the onsets, joins P, and the exact update follows (SettleStep).
+// Returns the step's size (the same mean).
 double SpeedEstimator::CorrectByStep(const OnsetHypotheses& h, double best, double s) noexcept {
   const StepSignature& pos = regions_[0].step;
   const StepSignature& neg = regions_[1].step;
+  // The estimate's error (speed, d) per unit step of onset n ticks ago.
+  const auto error_of = [&](std::size_t n) {
+    return Eigen::Vector2d(s * pos.error[n - 1][0] + (1.0 - s) * neg.error[n - 1][0],
+                           s * pos.error[n - 1][1] + (1.0 - s) * neg.error[n - 1][1]);
+  };
+  std::array<double, kMaxChangeWindow + 1> w{};
   double weights = 0.0, size = 0.0;
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();  // the correction of (speed, d)
-  Eigen::Matrix2d second = Eigen::Matrix2d::Zero();
   for (std::size_t n = 2; n <= static_cast<std::size_t>(innovations_held_); ++n) {
     if (!h.tested[n] || !(h.llr[n] >= 0.0)) continue;
-    const double w = std::exp(0.5 * (h.llr[n] - best));
-    // The estimate's error per unit step of this onset.
-    const Eigen::Vector2d e(s * pos.error[n - 1][0] + (1.0 - s) * neg.error[n - 1][0],
-                            s * pos.error[n - 1][1] + (1.0 - s) * neg.error[n - 1][1]);
-    weights += w;
-    size += w * h.size[n];
-    mean += w * h.size[n] * e;
-    second += w * (h.var[n] + h.size[n] * h.size[n]) * e * e.transpose();
+    w[n] = std::exp(0.5 * (h.llr[n] - best));
+    weights += w[n];
+    size += w[n] * h.size[n];
+    mean += w[n] * h.size[n] * error_of(n);
   }
   if (!(weights > 0.0)) return 0.0;
   mean /= weights;
   x_(kW) += mean(0);
   x_(kD) += mean(1);
   if (cfg_.change_covariance) {
-    // What the correction leaves: the mixture's covariance over the onsets.
-    const Eigen::Matrix2d cov = second / weights - mean * mean.transpose();
-    P_(kW, kW) += std::max(cov(0, 0), 0.0);
-    P_(kD, kD) += std::max(cov(1, 1), 0.0);
+    // Each onset's size variance along its error, and its correction's spread about the mean.
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (std::size_t n = 2; n <= static_cast<std::size_t>(innovations_held_); ++n) {
+      if (!(w[n] > 0.0)) continue;
+      const Eigen::Vector2d e = error_of(n);
+      const Eigen::Vector2d off = h.size[n] * e - mean;
+      cov += w[n] * (h.var[n] * e * e.transpose() + off * off.transpose());
+    }
+    cov /= weights;
+    P_(kW, kW) += cov(0, 0);
+    P_(kD, kD) += cov(1, 1);
     P_(kW, kD) += cov(0, 1);
     P_(kD, kW) += cov(0, 1);
     step_settling_ = true;
   }
   return size / weights;
+}
+
+void SpeedEstimator::SettleStep(double s) noexcept {
+  // Settled once d's posterior variance is back within kStepSettledShare of the steady state's of
+  // the gain this tick's input takes: an uncertain tick's steady-state branch lets a d that returns
+  // towards zero (a brake released with the drives at their limits) take the certain gain's step,
+  // which the exact update with the uncertain input's process noise would not.
+  const auto& design = uncertain_now_ ? uncertain_ : regions_;
+  const double steady = s * design[0].P_post(kD, kD) + (1.0 - s) * design[1].P_post(kD, kD);
+  if (P_(kD, kD) <= kStepSettledShare * steady) step_settling_ = false;
 }
 
 double SpeedEstimator::BlendWeight(double w) const noexcept {
@@ -771,21 +792,22 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     consecutive_bad_ = 0;
     reject_run_ = 0;
     LearnShaftFraction(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
-    LearnFirstPush(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
+    // Not while a detected step settles: d's variance is the step's then, and the command changes
+    // answer the step.
+    if (!step_settling_) LearnFirstPush(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
     // A shaft that stiction holds does not answer a command change: no delay to learn from it.
     if (rest_run_ < 2) LearnUnstatedDelay(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
   }
-  last_quiet_ = have[0] && use[0] && std::abs(z(0) - x_pred(kW)) <= kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
+  last_quiet_ = !step_settling_ && have[0] && use[0] &&
+                std::abs(z(0) - x_pred(kW)) <= kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
 
   // 4. Measurement update: the steady-state gain when every channel passed, else the exact
   //    sequential update of the channels that did (also the time-varying filter and a late change).
   const double late_var = LateChangeVariance();
   const bool late_change = rest_run_ < 2 && late_var > kLateChangeShare * W_uncertain_(kW, kW);
-  if (step_settling_) {
-    // Back near the steady state of the gain this tick would take.
-    const double steady = s * gains[0].P_post(kD, kD) + (1.0 - s) * gains[1].P_post(kD, kD);
-    step_settling_ = P_(kD, kD) > kStepSettledShare * steady;
-  }
+  // A detected step's covariance settles under the exact update (CorrectByStep), not at rest, where
+  // the steady-state branch holds d.
+  if (rest_run_ >= 2) step_settling_ = false;
   if (all && cfg_.gain == KalmanGainMode::kSteadyState && !late_change && !step_settling_) {
     Vec3 nu = Vec3::Zero();
     for (int j = 0; j < channels; ++j) nu(j) = z(j) - x_pred(rows[j]);
@@ -819,7 +841,10 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     last_y_w_ = x_(kW);
     return event;
   }
-  innovations_held_ = quiet_run_ = motion_run_ = 0;  // a gap: the step detector starts again
+  // The step detector starts again after a gap, a late change and a settling step alike: from
+  // kSettledTicks quiet ticks on (armed at once after a settled step, it took the loop's answer to a
+  // brake for another step where the plant has more delay than the estimator learns).
+  innovations_held_ = quiet_run_ = motion_run_ = 0;
   if (late_change) P_(kW, kW) += late_var;
   for (int j = 0; j < channels; ++j) {
     if (!use[static_cast<std::size_t>(j)]) continue;
@@ -830,6 +855,7 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     P_ -= K * PC.transpose();
   }
   P_ = 0.5 * (P_ + P_.transpose()).eval();
+  if (step_settling_) SettleStep(s);
   if (use[0]) {
     last_y_ = z(0);
     last_y_w_ = x_(kW);

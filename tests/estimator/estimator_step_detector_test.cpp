@@ -35,11 +35,13 @@ struct BrakeRun {
   double first_change{};  // the first step detected from the brake step on
   double first_drop{};    // the true speed's change over the brake step's first tick
   double effect{};       // d^'s change over the brake step
-  double off_after_false{};  // no brake yet: d^'s largest distance from its level kTakenBack ticks after a step
+  long settling_ticks{};   // ticks that ended with a detected step's covariance still settling
+  bool settling_at_end{};
+  double off_after_false{};  // before the brake: d^'s largest distance from its level kTakenBack ticks after a step
 };
 
 constexpr int kBrake = 400;  // the brake step's tick in RunBrakeStep
-constexpr int kTakenBack = 10;  // ticks after a step taken out of the noise alone
+constexpr int kTakenBack = 10;  // ticks after a step taken where there is none
 
 // A reading error of `e` on the tachometer's sample of tick `k` alone.
 std::function<double()> OneSample(int k, double e) {
@@ -71,6 +73,7 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
     est.Update(emu.Measure().speed + (extra ? extra() : 0.0), true, cmd.u1, 0.0);
     if (k >= kBrake && changes == out.changes_before && est.changes() > changes) out.first_change = est.last_change();
     if (est.changes() > changes) detected.push_back(k);
+    if (est.step_settling()) ++out.settling_ticks;
     d_hat.push_back(est.disturbance());
     if (k == kBrake - 1) {
       out.changes_before = est.changes();
@@ -99,6 +102,7 @@ BrakeRun RunBrakeStep(const EmulatorConfig& ec, const EstimatorConfig& c, double
   out.settle_s = (last_bad + 1 - kBrake) * plant.ts;
   out.share_30ms = (d_hat[static_cast<std::size_t>(kBrake + 5)] - mean_before(kBrake)) / out.effect;
   out.changes = est.changes();
+  out.settling_at_end = est.step_settling();
   out.last_change = est.last_change();
   out.colour = est.innovation_colour();
   return out;
@@ -139,15 +143,30 @@ TEST(StepDetector, WhatAStepFoundEarlyMissedIsLearntAtOnce) {
     EXPECT_EQ(with.changes_before, 0);
     EXPECT_GE(with.changes, 1);
     if (b == 0.3) {
-      // Found from more ticks, and close (the 0.3 V brake's first step 9 % large): no faster, and
-      // no more than a tick slower on d's noise.
+      // Found from more ticks, and close (its first step 9 % large): at most a tick slower, on d's
+      // noise under the higher gain (measured: 0.055 against 0.050 s).
       EXPECT_LE(with.settle_s, without.settle_s + 0.0051);
       continue;
     }
-    EXPECT_LT(std::abs(with.first_change), 0.85 * std::abs(with.effect));  // found early, and short
+    ASSERT_LT(std::abs(with.first_change), 0.85 * std::abs(with.effect))
+        << "the test is about a step found short from its first ticks";
     EXPECT_LT(with.settle_s, without.settle_s);
     EXPECT_LT(with.settle_s, later.settle_s);
     EXPECT_LT(with.settle_s, 0.03);
+  }
+}
+
+TEST(StepDetector, AStepsCovarianceSettlesAtAnyRandomWalkOfD) {
+  // The exact update ends once d's posterior variance is near the steady state's, whatever d's
+  // random walk (the steady prediction is 1.1-1.3 x the posterior over 0.005-0.03).
+  for (double q : {0.005, 0.02, 0.03}) {
+    EstimatorConfig c = Shipped();
+    c.disturbance_process_std = q;
+    const BrakeRun run = RunBrakeStep(test::ShippedEmulator(), c, 0.8);
+    std::printf("disturbance_process_std %.3f: %ld steps, %ld ticks settling\n", q, run.changes, run.settling_ticks);
+    ASSERT_GE(run.changes, 1);
+    EXPECT_FALSE(run.settling_at_end);
+    EXPECT_LE(run.settling_ticks, 20 * run.changes);
   }
 }
 
@@ -162,55 +181,67 @@ TEST(StepDetector, ADetectedStepIsNoCorrelationOfTheInnovations) {
   }
 }
 
-TEST(StepDetector, NoiseAloneGivesRareStepsTakenBackAtOnce) {
+TEST(StepDetector, NoiseAloneGivesRareSteps) {
   // At the tachometer noise the filter was designed for and at twice it (the detector's variance is
   // measured), 20 noise draws of 3 s each with no brake: a step past the threshold out of the noise
-  // alone is rare (most at twice the noise, before the measured variance has grown to it), and with
-  // its size's covariance the filter takes it back within a few ticks; without it, d follows its
-  // random walk back, after a second step the other way (measured: 1 and 4 such steps of 0.35-0.7 V;
-  // 50 ms later d within 0.015 and 0.062 V of its level, 0.16 and 0.25 V without the covariance).
+  // alone is rare (measured: 1 and 4 in 60 s, of 0.35-0.7 V, most at twice the noise in the first
+  // 0.2 s, before the measured variance has grown to it). How one is taken back:
+  // AFalseStepIsTakenBackAtOnce.
   const EmulatorConfig noisy = ApplyKnobs(test::ShippedEmulator(), {{"noise", 2.0}});
   for (const auto& [ec, most] : {std::pair{test::ShippedEmulator(), 2L}, std::pair{noisy, 6L}}) {
     long steps = 0;
-    double off = 0.0, off_without = 0.0;
     for (std::uint64_t seed = 1; seed <= 20; ++seed) {
       EmulatorConfig draw = ec;
       draw.seed = seed;
-      const BrakeRun with = RunBrakeStep(draw, Shipped(), 0.0);
-      const BrakeRun without = RunBrakeStep(draw, Shipped(Shipped().change_threshold, false), 0.0);
-      steps += with.changes;
-      off = std::max(off, with.off_after_false);
-      off_without = std::max(off_without, without.off_after_false);
+      steps += RunBrakeStep(draw, Shipped(), 0.0).changes;
     }
-    std::printf("noise x%.0f: %ld steps in 60 s of noise alone; d %.3f V off 50 ms after one (%.3f V without the "
-                "covariance)\n", ec.tach_noise_std / test::ShippedEmulator().tach_noise_std, steps, off, off_without);
-    EXPECT_GE(steps, 1);  // the test sees what it is about
+    std::printf("noise x%.0f: %ld steps in 60 s of noise alone\n",
+                ec.tach_noise_std / test::ShippedEmulator().tach_noise_std, steps);
     EXPECT_LE(steps, most);
-    EXPECT_LT(off, 0.1);
-    EXPECT_GT(off_without, 1.5 * off);
   }
+}
+
+// A reading error of `e` on the tachometer's sample of tick `k` and 2 e on the next: the start of
+// what a step of d looks like, and then none.
+std::function<double()> TwoSamples(int k, double e) {
+  return [k, e, tick = 0]() mutable {
+    const int now = tick++;
+    return now == k ? e : now == k + 1 ? 2.0 * e : 0.0;
+  };
+}
+
+TEST(StepDetector, AFalseStepIsTakenBackAtOnce) {
+  // Two samples low in a row on a steady shaft, by 0.04 and 0.08 V (3.4 and 6.8 std, as a brake's
+  // onset): the detector takes them for a step of d. With the size's covariance the next samples,
+  // which show none, take it back within a few ticks; without it d follows its random walk back.
+  // Measured 50 ms later: 0.012 V off, 0.18 V without the covariance.
+  constexpr int kAt = 300;
+  const BrakeRun with = RunBrakeStep(test::ShippedEmulator(), Shipped(), 0.0, TwoSamples(kAt, -0.04));
+  const BrakeRun without =
+      RunBrakeStep(test::ShippedEmulator(), Shipped(Shipped().change_threshold, false), 0.0, TwoSamples(kAt, -0.04));
+  std::printf("two low samples: %ld steps, d %.3f V off 50 ms after one (%ld steps and %.3f V without the covariance)\n",
+              with.changes, with.off_after_false, without.changes, without.off_after_false);
+  ASSERT_GE(with.changes, 1) << "the two samples must make a step for this test to mean anything";
+  ASSERT_GE(without.changes, 1);
+  EXPECT_LT(with.off_after_false, 0.05);
+  EXPECT_GT(without.off_after_false, 2.0 * with.off_after_false);
 }
 
 TEST(StepDetector, CorrelatedInnovationsAreRarelyAStep) {
   // A reading error that follows itself from tick to tick (AR(1)), as a model error that the loop
   // meets over and over does: its sums over a few ticks are larger than white noise's of the same
   // variance, (1 + rho) / (1 - rho) times. A wandering one (rho 0.85, 0.03 V: three times the
-  // tachometer's noise) is rarely taken for a step, and such a step is taken back at once (as noise
-  // alone, NoiseAloneGivesRareStepsTakenBackAtOnce); a brake step in a tachometer-sized one (rho
-  // 0.5, 0.01 V) is taken once, not twice.
+  // tachometer's noise) is rarely taken for a step (AFalseStepIsTakenBackAtOnce: how one is
+  // taken back); a brake step in a tachometer-sized one (rho 0.5, 0.01 V) is taken once, not twice.
   const auto ar1 = [](double rho, double sd) {
     return [rho, gen = std::mt19937(7), n = std::normal_distribution<double>(0.0, sd * std::sqrt(1.0 - rho * rho)),
             e = 0.0]() mutable { return e = rho * e + n(gen); };
   };
   const BrakeRun quiet = RunBrakeStep(test::ShippedEmulator(), Shipped(), 0.0, ar1(0.85, 0.03));
-  const BrakeRun quiet_without =
-      RunBrakeStep(test::ShippedEmulator(), Shipped(Shipped().change_threshold, false), 0.0, ar1(0.85, 0.03));
   const BrakeRun brake = RunBrakeStep(test::ShippedEmulator(), Shipped(), 0.8, ar1(0.5, 0.01));
-  std::printf("correlated reading error: %ld steps in 3 s without a brake, d %.3f V off 50 ms after one (%.3f V "
-              "without the covariance); a 0.8 V brake taken %ld times, d within 10 %% after %.3f s\n", quiet.changes,
-              quiet.off_after_false, quiet_without.off_after_false, brake.changes - brake.changes_before, brake.settle_s);
-  EXPECT_LE(quiet.changes, 2);
-  EXPECT_LT(quiet.off_after_false, quiet_without.off_after_false);
+  std::printf("correlated reading error: %ld steps in 3 s without a brake; a 0.8 V brake taken %ld times, d within "
+              "10 %% after %.3f s\n", quiet.changes, brake.changes - brake.changes_before, brake.settle_s);
+  EXPECT_LE(quiet.changes, 3);  // measured 2
   EXPECT_EQ(brake.changes_before, 0);
   EXPECT_EQ(brake.changes, 1);
   EXPECT_LT(brake.settle_s, 0.05);

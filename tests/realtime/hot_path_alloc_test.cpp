@@ -78,7 +78,9 @@ class CountingWindow final : public StatusListener {
     if (!t_counting) return;
     ++ticks_;
     if (mpc_ && mpc_->mpc().condensed()->hedged()) ++hedged_;
-    if (est_ && est_->step_settling()) ++settling_;
+    // The flag at the end of the last tick: this tick took the exact update for it.
+    if (settling_last_) ++settling_;
+    settling_last_ = est_ && est_->step_settling();
   }
   long ticks() const { return ticks_; }
   long hedged() const { return hedged_; }
@@ -89,6 +91,7 @@ class CountingWindow final : public StatusListener {
   const MpcController* mpc_;
   const SpeedEstimator* est_;
   long ticks_{}, hedged_{}, settling_{};
+  bool settling_last_{false};
 };
 
 [[maybe_unused]] Scenario LongScenario() {  // unused where the sanitizers own malloc

@@ -168,7 +168,7 @@ TEST(RobustnessFull, DISABLED_TheWholeFamily) {
   ExpectMpcPassRates(run, 0.95);
 }
 
-// Measured warm (robustness --warm): overshoot 93 % instead of 77 %, every other requirement 100 %.
+// Measured warm (robustness --warm): overshoot 89 % instead of 77 %, every other requirement 100 %.
 TEST(RobustnessFull, DISABLED_TheWholeFamilyWarm) {
   const FamilyRun run = RunFamily(-1, 0, -1, Warm());
   ExpectMpcPassRates(run, 0.95);
@@ -220,9 +220,7 @@ TEST(RobustnessFull, DISABLED_TheWholeFamilyWithAStatedDelayOfTwoTicks) {
   // three ticks, one beyond what the estimator learns (docs/plant_family.md; 88 % without the
   // delay hedge, item 16).
   EXPECT_GE(found.at("R1"), 0.8);
-  // Measured 80 % (84 % with the detector at a threshold of 40 and no step covariance, item 17):
-  // the same three-tick plants.
-  EXPECT_GE(found.at("no_limit_cycle"), 0.75);
+  EXPECT_GE(found.at("no_limit_cycle"), 0.8);  // measured 84 %
   EXPECT_GT(with.at("R1"), without.at("R1") + 0.1);
   EXPECT_GT(with.at("no_limit_cycle"), without.at("no_limit_cycle") + 0.1);
   EXPECT_GE(with.at("R5"), 0.95);

@@ -177,11 +177,11 @@ struct EstimatorConfig {
   // onset). 0: off (also with position fusion or the time-varying gain).
   double change_threshold{20.0};           // [chi-square, 1 degree of freedom]
   int change_window{10};                   // [ticks], at most kMaxChangeWindow
-  // A detected step's size is uncertain (a step found from two or three ticks of a brake's onset
-  // is off by up to half of it): true: its posterior covariance over the onsets joins the state's,
-  // and the exact update follows until the covariance is back near the steady state's, so the
-  // filter learns what the correction missed at the gain that uncertainty calls for; false: the
-  // steady-state gain at once (the remainder at d's random-walk pace).
+  // A detected step's size is uncertain, the more so the fewer ticks it was found from (and a brake
+  // that builds up over its first ticks is found short). true: the size's posterior covariance
+  // over the onsets joins the state's, and the exact update follows until d's variance is back
+  // near the steady state's, so the filter learns what the correction missed at a high gain for a
+  // few ticks; false: the steady-state gain at once (the remainder at d's random-walk pace).
   bool change_covariance{true};
   double command_delay_std{0.5};           // std of the unstated command delay at Reset [ticks]; 0: none learnt
   double command_delay_process_std{0.002}; // its random-walk step per tick [ticks]
@@ -280,7 +280,7 @@ class SpeedEstimator {
   LearntPlant learnt() const noexcept;
   /// The steps of d detected since Reset, and the last one's size [motor-1 command V].
   long changes() const noexcept { return changes_; }
-  // After a detected step: the exact update while its size's covariance settles (change_covariance).
+  /// After a detected step: the exact update while its size's covariance settles (change_covariance).
   bool step_settling() const noexcept { return step_settling_; }
   /// The step detector's factor on its variance for the innovations' tick-to-tick correlation:
   /// (1 + rho) / (1 - rho), 1 for white innovations.
@@ -347,7 +347,7 @@ class SpeedEstimator {
   void DetectStep(double innovation, double S, double s) noexcept;
   // The step detector's hypotheses "d stepped n ticks ago" (n = 2 .. the held innovations).
   struct OnsetHypotheses {
-    std::array<double, kMaxChangeWindow + 1> llr{}, size{}, var{};  // var: the size's
+    std::array<double, kMaxChangeWindow + 1> llr{}, size{}, var{};  // var: the size's variance
     std::array<bool, kMaxChangeWindow + 1> tested{};  // passed the settled and command-move tests
   };
   double CorrectByStep(const OnsetHypotheses& h, double best, double s) noexcept;
@@ -381,10 +381,11 @@ class SpeedEstimator {
   double innovation_colour_{1.0};  // (1 + rho) / (1 - rho), rho = lag / var in [0, kMaxLagCorrelation]
   long changes_{0};
   double last_change_{0.0};
-  // After a detected step with change_covariance: the exact update until P's d variance is back
-  // within kStepSettledShare of the steady state's.
+  // After a detected step with change_covariance: the exact update until d's posterior variance is
+  // back within kStepSettledShare of the steady state's (SettleStep).
   bool step_settling_{false};
   static constexpr double kStepSettledShare = 1.25;
+  void SettleStep(double s) noexcept;
   bool uncertain_now_{false};
   std::optional<LearntPlant> learnt_prior_;
   void ApplyLearntPrior() noexcept;
