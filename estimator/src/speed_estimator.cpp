@@ -421,7 +421,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
   }
   last_change_ = CorrectByStep(h, best, s);
   // Without change_covariance the corrected estimate is taken as settled: what the step's estimate
-  // missed is found as a step again (with it, the exact update learns that, SettleStep). The tick
+  // missed is found as a step again (with it, the exact update learns that, Step's 4.). The tick
   // was a surprise: the command change that answers it teaches no delay.
   last_quiet_ = false;
   innovations_held_ = 0;
@@ -436,7 +436,7 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
 // error it leaves, weighed by exp(LR / 2). The likeliest onset alone comes out too large when a
 // sample of noise hides a step's first tick: a later onset then explains the step with fewer
 // ticks, at up to twice its size. With change_covariance, what the correction leaves, the
-// mixture's covariance over the onsets, joins P, and the exact update follows (SettleStep).
+// mixture's covariance over the onsets, joins P, and the exact update follows (Step's 4.).
 // Returns the step's size (the same mean).
 double SpeedEstimator::CorrectByStep(const OnsetHypotheses& h, double best, double s) noexcept {
   const StepSignature& pos = regions_[0].step;
@@ -477,16 +477,6 @@ double SpeedEstimator::CorrectByStep(const OnsetHypotheses& h, double best, doub
     step_settling_ = true;
   }
   return size / weights;
-}
-
-void SpeedEstimator::SettleStep(double s) noexcept {
-  // Settled once d's posterior variance is back within kStepSettledShare of the steady state's of
-  // the gain this tick's input takes: an uncertain tick's steady-state branch lets a d that returns
-  // towards zero (a brake released with the drives at their limits) take the certain gain's step,
-  // which the exact update with the uncertain input's process noise would not.
-  const auto& design = uncertain_now_ ? uncertain_ : regions_;
-  const double steady = s * design[0].P_post(kD, kD) + (1.0 - s) * design[1].P_post(kD, kD);
-  if (P_(kD, kD) <= kStepSettledShare * steady) step_settling_ = false;
 }
 
 double SpeedEstimator::BlendWeight(double w) const noexcept {
@@ -855,7 +845,13 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     P_ -= K * PC.transpose();
   }
   P_ = 0.5 * (P_ + P_.transpose()).eval();
-  if (step_settling_) SettleStep(s);
+  // Settled once d's posterior variance is back within kStepSettledShare of the steady state's of
+  // the gain this tick's input takes: an uncertain tick's steady-state branch lets a d that returns
+  // towards zero (a brake released with the drives at their limits) take the certain gain's step,
+  // which the exact update with the uncertain input's process noise would not.
+  if (step_settling_ &&
+      P_(kD, kD) <= kStepSettledShare * (s * pos.P_post(kD, kD) + (1.0 - s) * neg.P_post(kD, kD)))
+    step_settling_ = false;
   if (use[0]) {
     last_y_ = z(0);
     last_y_w_ = x_(kW);

@@ -25,6 +25,9 @@ EstimatorConfig Shipped(double threshold, bool covariance = true) {
   return c;
 }
 
+// The shipped detector without its step's covariance (change_covariance false).
+EstimatorConfig WithoutCovariance() { return Shipped(Shipped().change_threshold, false); }
+
 struct BrakeRun {
   double settle_s{};     // from the brake step until d^ stays within 10 % of the step of its end
   double share_30ms{};   // d^'s change 6 ticks into the step, of the step's
@@ -135,7 +138,7 @@ TEST(StepDetector, WhatAStepFoundEarlyMissedIsLearntAtOnce) {
   // and 63 % of them), 35 and 55 ms without the covariance, 35 and 45 ms at threshold 40.
   for (double b : {0.3, 0.5, 0.8}) {
     const BrakeRun with = RunBrakeStep(test::ShippedEmulator(), Shipped(), b);
-    const BrakeRun without = RunBrakeStep(test::ShippedEmulator(), Shipped(Shipped().change_threshold, false), b);
+    const BrakeRun without = RunBrakeStep(test::ShippedEmulator(), WithoutCovariance(), b);
     const BrakeRun later = RunBrakeStep(test::ShippedEmulator(), Shipped(40.0, false), b);
     std::printf("brake step %.1f V: d within 10 %% after %.3f s (first step %.3f of %.3f); %.3f s without the "
                 "covariance (%.3f), %.3f s at threshold 40 without it (%.3f)\n", b, with.settle_s, with.first_change,
@@ -218,7 +221,7 @@ TEST(StepDetector, AFalseStepIsTakenBackAtOnce) {
   constexpr int kAt = 300;
   const BrakeRun with = RunBrakeStep(test::ShippedEmulator(), Shipped(), 0.0, TwoSamples(kAt, -0.04));
   const BrakeRun without =
-      RunBrakeStep(test::ShippedEmulator(), Shipped(Shipped().change_threshold, false), 0.0, TwoSamples(kAt, -0.04));
+      RunBrakeStep(test::ShippedEmulator(), WithoutCovariance(), 0.0, TwoSamples(kAt, -0.04));
   std::printf("two low samples: %ld steps, d %.3f V off 50 ms after one (%ld steps and %.3f V without the covariance)\n",
               with.changes, with.off_after_false, without.changes, without.off_after_false);
   ASSERT_GE(with.changes, 1) << "the two samples must make a step for this test to mean anything";

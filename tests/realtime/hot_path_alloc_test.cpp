@@ -138,9 +138,8 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     EXPECT_EQ(result.reason, StopReason::kScenarioEnd) << name << ": " << result.message;
     EXPECT_EQ(window.ticks(), 10000) << name;
     EXPECT_EQ(g_allocations.load(), 0) << name << ": heap allocations in 10,000 ticks";
-    // The window holds the first approach, before the delay is learnt: the hedged QP's ticks too.
-    // The window holds the MPC's brake steps too: the step detector takes them, and the exact
-    // update follows while their size's covariance settles.
+    // The window holds the first approach, before the delay is learnt (the hedged QP's ticks), and
+    // the brake steps, whose size's covariance the exact update follows while it settles.
     if (mpc) {
       EXPECT_GT(window.hedged(), 0) << name;
       EXPECT_GT(window.settling(), 0) << name;

@@ -382,10 +382,9 @@ class SpeedEstimator {
   long changes_{0};
   double last_change_{0.0};
   // After a detected step with change_covariance: the exact update until d's posterior variance is
-  // back within kStepSettledShare of the steady state's (SettleStep).
+  // back within kStepSettledShare of the steady state's.
   bool step_settling_{false};
   static constexpr double kStepSettledShare = 1.25;
-  void SettleStep(double s) noexcept;
   bool uncertain_now_{false};
   std::optional<LearntPlant> learnt_prior_;
   void ApplyLearntPrior() noexcept;
