@@ -176,9 +176,10 @@ RunMetrics ComputeMetrics(std::span<const TickRecord> records, const Scenario& s
     u2.push_back(rec.u2);
   }
   const std::vector<double> ys = Smooth(y, o.smoothing_ticks);
-  // The response whose peak is the overshoot: the plant's own speed where the emulator knows it,
-  // else the smoothed measurement (whose noise peaks then count too).
-  const std::vector<double> y_peak = truth ? Smooth(y_true, o.smoothing_ticks) : ys;
+  // The response whose peak is the overshoot: the plant's own speed where the emulator knows it, as
+  // it is (it has no noise to smooth, and a smoothing would hide a ringing landing), else the
+  // smoothed measurement (whose noise peaks then count too).
+  const std::span<const double> y_peak = truth ? std::span<const double>(y_true) : std::span<const double>(ys);
   // The next reference change after t (the scenario's end if none).
   auto next_reference_change = [&](double tt) {
     for (const Segment& seg : sc.reference.segments())

@@ -224,12 +224,25 @@ TEST(Metrics, OvershootIsTheResponsesNotTheTachometersNoise) {
   EXPECT_GT(measured_v, 0.015);  // noise read as overshoot (the bound is 0.025 V)
   for (TickRecord& rec : recs) rec.y_true = truth(rec.t);
   EXPECT_LT(ComputeMetrics(recs, sc, o).steps.at(0).overshoot_pct, 1e-9);
-  // A real overshoot of the shaft still counts: a 0.04 V bump 50 ms wide, 8 % of the step, less
-  // what the 5-tick smoothing takes off its top.
+  // A real overshoot of the shaft counts whole: a 0.04 V bump 50 ms wide is 8 % of the step.
   for (TickRecord& rec : recs) rec.y_true += 0.04 * std::exp(-std::pow((rec.t - 0.7) / 0.025, 2));
-  const double bumped = ComputeMetrics(recs, sc, o).steps.at(0).overshoot_pct;
-  EXPECT_GT(bumped, 7.0);
-  EXPECT_LE(bumped, 8.0 + 1e-9);
+  EXPECT_NEAR(ComputeMetrics(recs, sc, o).steps.at(0).overshoot_pct, 8.0, 0.05);
+  // So does a landing that rings: +-0.1 V at 50 Hz (four ticks a period) for 60 ms, of which the
+  // 5-tick moving average would leave 0.02 V (4 %, inside the bound).
+  for (TickRecord& rec : recs) {
+    rec.y_true = truth(rec.t);
+    if (rec.t >= 0.7 && rec.t < 0.76) rec.y_true += 0.1 * std::sin(2.0 * std::numbers::pi * (rec.t - 0.7) / 0.02);
+  }
+  EXPECT_NEAR(ComputeMetrics(recs, sc, o).steps.at(0).overshoot_pct, 20.0, 0.1);
+  std::vector<double> ring;
+  for (const TickRecord& rec : recs) ring.push_back(rec.y_true);
+  double smoothed_peak = 0.0;
+  for (std::size_t i = 2; i + 2 < ring.size(); ++i) {
+    double sum = 0.0;
+    for (std::size_t k = i - 2; k <= i + 2; ++k) sum += ring[k];
+    smoothed_peak = std::max(smoothed_peak, sum / 5.0 - 2.5);
+  }
+  EXPECT_LT(smoothed_peak, 0.025);  // what the smoothed speed read
 }
 
 }  // namespace

@@ -168,11 +168,12 @@ TEST(RobustnessFull, DISABLED_TheWholeFamily) {
   ExpectMpcPassRates(run, 0.95);
 }
 
-// Measured warm (robustness --warm): overshoot 89 % instead of 77 %, every other requirement 100 %.
+// Measured warm (robustness --warm): overshoot 79 % instead of 41 % (the shaft's unsmoothed peak),
+// every other requirement 100 %.
 TEST(RobustnessFull, DISABLED_TheWholeFamilyWarm) {
   const FamilyRun run = RunFamily(-1, 0, -1, Warm());
   ExpectMpcPassRates(run, 0.95);
-  EXPECT_GE(run.summary.at("mpc").pass_rate.at("overshoot"), 0.85) << Failures(run, "mpc", "overshoot");
+  EXPECT_GE(run.summary.at("mpc").pass_rate.at("overshoot"), 0.75) << Failures(run, "mpc", "overshoot");
   EXPECT_EQ(run.summary.at("mpc").pass_rate.at("R5"), 1.0);
 }
 

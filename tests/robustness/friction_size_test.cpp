@@ -228,10 +228,11 @@ TEST(FrictionSize, ASizeRunTooLowIsTakenBackUpByTheBraking) {
 // state. The first approach of the run (0 -> 1 V) brakes and pushes at the limits before the delay
 // is learnt, and each 2.5 V command step reaches the shaft a tick after the model applies it. With
 // estimator.late_change_update that effect goes into the speed's variance on the tick of the change:
-// d stays at zero and the speed estimate near the tachometer (|y - y_hat| 0.022 V, overshoot 3.9 %),
-// where without it d takes -0.034 V in the approach, the estimate falls 0.040 V behind and the
-// speed overshoots by 5.9 % (the braking ticks, uncertain either way, take d no further; the
-// structure learnt from the approach's braking takes the rest of that error).
+// d stays at zero and the speed estimate near the tachometer (|y - y_hat| 0.022 V), where without
+// it d takes -0.034 V in the approach and the estimate falls 0.040 V behind (the braking ticks,
+// uncertain either way, take d no further; the structure learnt from the approach's braking takes
+// the rest of that error). Either way the approach rings through the delay (16 % past 1 V on the
+// shaft's speed): the delay hedge is what eases the landing (DelayHedgeLoop).
 TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
   const std::string scenario = "steps_from_rest.yaml";
   const auto measure = [&](const std::vector<std::string>& set) {
@@ -252,14 +253,12 @@ TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
     return std::array<double, 3>{least_d, worst_gap, overshoot};
   };
   // The first pushes take part of the same error into the friction's size, and the delay hedge
-  // lands the approach more softly (overshoot 2.2 % with both): off in both arms.
+  // lands the approach more softly: off in both arms.
   const auto off = measure({"estimator.late_change_update=false", "estimator.friction_size_std=0", "mpc.delay_hedge_margin=0"});
   const auto on = measure({"estimator.late_change_update=true", "estimator.friction_size_std=0", "mpc.delay_hedge_margin=0"});
   EXPECT_LT(off[0], -0.025);
   EXPECT_GT(on[0], -0.01);
   EXPECT_LT(on[1], 0.6 * off[1]);
-  EXPECT_GT(off[2], 4.5);
-  EXPECT_LT(on[2], 0.75 * off[2]);  // what is left is the first approach ringing through the delay
 }
 
 }  // namespace

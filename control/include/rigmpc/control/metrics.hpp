@@ -11,10 +11,11 @@
 //   settling time: from the step until |y - r| stays within max(2 % of |step|, 0.05 V) to the end
 //     of the window; "stays" needs the band held for at least `settle_hold_s`, else not settled.
 //   overshoot: the peak past the new reference in the step's direction, % of |step|, of the
-//     emulator's own speed (TickRecord::y_true, smoothed the same way) when every record has it,
-//     else of y. The smoothing leaves the noise a std of 0.45 of the tachometer's, and over a
-//     window of a second its peaks reach 2.5 of that: 0.022 V at twice the calibrated noise,
-//     against an overshoot bound of 0.025 V. The shaft's speed has none of it.
+//     emulator's own speed (TickRecord::y_true, unsmoothed: it has no noise, and a smoothing would
+//     hide a landing that rings) when every record has it, else of the smoothed y. The smoothing
+//     leaves the noise a std of 0.45 of the tachometer's, and over a window of a second its peaks
+//     reach 2.5 of that: 0.022 V at twice the calibrated noise, against an overshoot bound of
+//     0.025 V.
 //   disturbance recovery: from a brake event until |y - r| stays within max(2 % |r|, 0.05 V);
 //     peak deviation: max |y - r| in the window.
 //   4 Hz tracking: least squares fit of c + a sin(w t) + b cos(w t) to y and to r over the largest
