@@ -79,13 +79,14 @@ ControllerSs BuildController(const DiscreteScalarModel& m, const Eigen::Vector2d
 }  // namespace
 
 LoopMargins MpcLoopMargins(const PlantConfig& plant, const EstimatorConfig& estimator_config, const MpcConfig& mpc,
-                           double r0) {
+                           double r0, EstimateSource source) {
   using cd = std::complex<double>;
   const Region region = RegionOf(r0);
   const SpeedEstimator estimator(plant, estimator_config);
   const DiscreteScalarModel& m = estimator.model(region);
   const int D = std::clamp(plant.command_delay_ticks, 0, kMaxCommandDelayTicks);
-  const ControllerSs c = BuildController(m, estimator.gain(region), LinearizeMove(plant, mpc, r0), D);
+  const Eigen::Vector2d gain = source == EstimateSource::kKalman ? estimator.gain(region) : Eigen::Vector2d(1.0, 0.0);
+  const ControllerSs c = BuildController(m, gain, LinearizeMove(plant, mpc, r0), D);
   const int n = static_cast<int>(c.F.rows());
 
   // -C(z) P(z) on a log grid up to the Nyquist frequency, phase unwrapped from the low end.

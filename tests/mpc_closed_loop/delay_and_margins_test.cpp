@@ -133,7 +133,8 @@ TEST(LoopMargins, TheShippedTuningMeetsTheClassicalTargets) {
 
 // The loop of the MPC and its estimator on the linear model itself with `extra` ticks of delay the
 // controller does not know: the largest |y - r| over the last 0.5 s after a 0.05 V offset at 3 V.
-double ResidualOscillation(int extra) {
+// With `on_tachometer` the MPC gets the speed itself and d = 0 (EstimateSource::kTachometer).
+double ResidualOscillation(int extra, bool on_tachometer = false) {
   const RigConfigFile rig = LoadRigConfig(kDir + "/config/rig.yaml");
   EstimatorConfig ec = ParseEstimatorConfig(rig.root["estimator"]);
   ec.friction_model = true;
@@ -152,8 +153,8 @@ double ResidualOscillation(int extra) {
     est.Update(w, true, u[0], u[1]);
     ControlInput in;
     in.y = w;
-    in.y_hat = est.speed();
-    in.d_hat = est.disturbance();
+    in.y_hat = on_tachometer ? w : est.speed();
+    in.d_hat = on_tachometer ? 0.0 : est.disturbance();
     in.r = 3.0;
     in.preview = preview;
     const ControlOutput out = mpc.Compute(in);
@@ -179,6 +180,30 @@ TEST(LoopMargins, TheDelayMarginIsWhereTheLinearLoopStopsSettling) {
               oscillating, outside);
   EXPECT_LT(settled, 0.005);
   EXPECT_GT(oscillating, 0.02);
+}
+
+// On the ticks where the speed estimate follows the tachometer (a first approach) the loop runs at
+// the MPC's own bandwidth: 20 Hz instead of 8, 1.9 ticks of delay margin instead of 3.8. The frequency
+// response says a tick the config does not state is inside it and two are not; the loop on the
+// linear model agrees.
+TEST(LoopMargins, OnTheTachometerOneTickMoreSettlesAndTwoDoNot) {
+  const RigConfigFile rig = LoadRigConfig(kDir + "/config/rig.yaml");
+  EstimatorConfig est = ParseEstimatorConfig(rig.root["estimator"]);
+  est.friction_model = true;
+  const MpcConfig mpc = ParseMpcConfig(rig.root["mpc"]);
+  const LoopMargins kalman = MpcLoopMargins(rig.plant, est, mpc, 3.0);
+  const LoopMargins direct = MpcLoopMargins(rig.plant, est, mpc, 3.0, EstimateSource::kTachometer);
+  const double one = ResidualOscillation(1, true), two = ResidualOscillation(2, true);
+  std::printf("on the tachometer: phase margin %.1f deg at %.2f Hz, delay margin %.2f ticks (Kalman: %.2f ticks at "
+              "%.2f Hz); residual %.4f V with 1 extra tick, %.4f V with 2\n",
+              direct.phase_margin_deg, direct.crossover_hz, direct.delay_margin_ticks, kalman.delay_margin_ticks,
+              kalman.crossover_hz, one, two);
+  EXPECT_GT(direct.crossover_hz, 2.0 * kalman.crossover_hz);
+  EXPECT_LT(direct.delay_margin_ticks, kalman.delay_margin_ticks);
+  EXPECT_GT(direct.delay_margin_ticks, 1.0);
+  EXPECT_LT(direct.delay_margin_ticks, 2.0);
+  EXPECT_LT(one, 0.005);
+  EXPECT_GT(two, 0.02);
 }
 
 }  // namespace

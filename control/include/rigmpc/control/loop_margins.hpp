@@ -13,6 +13,10 @@
 //   phase margin  180 deg + arg L where |L| crosses 1 (the smallest)
 //   delay margin  the phase margin over the crossover frequency, in ticks: the extra delay the loop
 //                 tolerates before it loses stability.
+// With EstimateSource::kTachometer the estimator's speed is the measurement and its d is held (a
+// gain of [1, 0]): the loop of the ticks the estimator counts as uncertain (a command step, a drive
+// braking while the speed changes: docs/estimator.md), where the speed estimate follows the
+// tachometer, as in a first approach, and the MPC acts on the measurement at its own bandwidth.
 
 #include <vector>
 
@@ -32,9 +36,11 @@ struct LoopMargins {
   double phase_crossover_hz{};  // NaN when none
 };
 
+enum class EstimateSource { kKalman, kTachometer };
+
 /// The margins at operating speed r0 (its sign picks the region). Throws std::invalid_argument
 /// when a constraint is active there (no linearisation) or the config is bad.
 LoopMargins MpcLoopMargins(const PlantConfig& plant, const EstimatorConfig& estimator, const MpcConfig& mpc,
-                           double r0);
+                           double r0, EstimateSource source = EstimateSource::kKalman);
 
 }  // namespace rigmpc
