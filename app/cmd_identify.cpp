@@ -131,13 +131,13 @@ void RunStatic(const IdentifyOptions& opt, ExperimentRunner& runner, const Plant
 }
 
 // The report's step experiments (and the validation of section 1.4 with motor 1 +).
-void RunSteps(const IdentifyOptions& opt, ExperimentRunner& runner, double ts, Identified& found,
+void RunSteps(const IdentifyOptions& opt, ExperimentRunner& runner, double ts, double speed_limit, Identified& found,
               std::vector<IdentLog>& logs, nlohmann::json& json, std::ostream& out) {
   const int direction = opt.direction == "+" ? +1 : (opt.direction == "-" ? -1 : 0);
   for (const StepExperiment& e : ReportStepExperiments()) {
     if ((opt.motor != 0 && e.motor != opt.motor) || (direction != 0 && e.direction != direction)) continue;
     logs.push_back(runner.Run(StepExperimentScenario(e)));
-    found.steps.push_back(FitStepExperiment(logs.back(), e, ts));
+    found.steps.push_back(FitStepExperiment(logs.back(), e, ts, speed_limit));
     out << "  " << e.name() << ": log " << runner.last_csv() << "\n";
   }
   if ((opt.motor == 0 || opt.motor == 1) && direction >= 0) {
@@ -145,7 +145,7 @@ void RunSteps(const IdentifyOptions& opt, ExperimentRunner& runner, double ts, I
     Scenario sc = StepExperimentScenario(e);
     sc.name = "validation_G1p";
     try {
-      const IdentifiedStep v = FitStepExperiment(runner.Run(sc), e, ts);
+      const IdentifiedStep v = FitStepExperiment(runner.Run(sc), e, ts, speed_limit);
       out << "validation (section 1.4: from 1.2 V, a -0.05 V step): A0 = " << Fmt("%.2f", v.model.A0)
           << ", tau = " << Fmt("%.3f", v.model.tau) << " s at " << Fmt("%.2f", v.model.op_speed)
           << " V; the report found A0 = 30 with G1+'s pole\n";
@@ -206,7 +206,7 @@ int Run(IdentifyOptions opt, const std::string& how) {
     } else {
       out << "step experiments on " << runner.plant_name() << ", Ts = " << ts * 1e3
           << " ms: saturate, lower to the operating point, step (report, sections 1.3 and 1.5)\n";
-      RunSteps(opt, runner, ts, found, logs, json, out);
+      RunSteps(opt, runner, ts, rig.plant.speed_limit, found, logs, json, out);
     }
   } else {
     const IdentLog log = LoadIdentLog(opt.log);

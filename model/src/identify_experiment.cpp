@@ -74,16 +74,44 @@ Scenario StepExperimentScenario(const StepExperiment& e) {
                           e.duration());
 }
 
-IdentifiedStep FitStepExperiment(const IdentLog& log, const StepExperiment& e, double ts) {
+namespace {
+
+constexpr double kMinFitTicks = 10.0;         // the fitted time constant at least this many ticks
+constexpr double kMinAnswerResiduals = 5.0;   // the step's answer A0 du at least this many fit residuals
+constexpr double kMaxFitWindowShare = 0.5;    // and at most this share of the response's window
+
+}  // namespace
+
+IdentifiedStep FitStepExperiment(const IdentLog& log, const StepExperiment& e, double ts, double speed_limit) {
   StepSearchOptions opt;
   opt.motor = e.motor;
   opt.direction = e.direction;
   opt.min_hold = 0.5 * std::min(e.settle_time, e.response_time);
   opt.max_step = std::abs(e.step) * 1.01 + 1e-9;
-  for (const IdentifiedStep& s : IdentifySteps(log, opt))
-    if (std::abs(s.t_step - e.t_step()) < 2 * ts) return s;
-  throw std::runtime_error("step experiment " + e.name() + ": the speed did not settle at a moving operating point " +
-                           "at " + std::to_string(e.u0()) + " V (inside the dead zone?)");
+  for (const IdentifiedStep& s : IdentifySteps(log, opt)) {
+    if (std::abs(s.t_step - e.t_step()) >= 2 * ts) continue;
+    const std::string at = "step experiment " + e.name() + ": the step from " + std::to_string(e.u0()) + " V (speed " +
+                           std::to_string(s.model.op_speed) + " V)";
+    if (std::abs(s.model.op_speed) > kUsableSpeedShare * speed_limit)
+      throw StepExperimentError(StepExperimentError::Kind::kNoResponse,
+                                at + " runs within " + std::to_string(100.0 * (1.0 - kUsableSpeedShare)) +
+                                    " % of the speed's limit, where the back-EMF flattens the gain: choose a smaller op_command");
+    // A first-order answer the window resolves: well above the fit's residual, with a time constant
+    // between a few ticks and half the response's window. An operating point at the back-EMF limit
+    // answers a step with next to nothing, and the fit then returns a gain near zero or a time
+    // constant at its bounds.
+    const double tau = s.model.tau, answer = std::abs(s.model.A0 * s.du);
+    if (!(s.model.A0 > 0.0) || !(answer > kMinAnswerResiduals * s.fit.rmse) || !(tau > kMinFitTicks * ts) ||
+        !(tau < kMaxFitWindowShare * e.response_time))
+      throw StepExperimentError(StepExperimentError::Kind::kNoResponse,
+                                at + " fits no first-order response (A0 " + std::to_string(s.model.A0) + ", tau " +
+                                    std::to_string(tau) + " s): is the operating point at the speed's limit? Choose "
+                                    "a smaller op_command");
+    return s;
+  }
+  throw StepExperimentError(StepExperimentError::Kind::kStalled,
+                            "step experiment " + e.name() + ": the speed did not settle at a moving operating point " +
+                                "at " + std::to_string(e.u0()) + " V (inside the dead zone?)");
 }
 
 std::vector<double> StaticExperiment::commands() const {

@@ -136,5 +136,42 @@ TEST(EmulatorLimits, BothMotorsSaturateNearTheLimit) {
   EXPECT_LT(emu.speed(), 7.2);  // below the supervisor's 7.5 V overspeed
 }
 
+// A rig with half the friction: the report's operating point of 1.13 V on motor 1 drives the
+// shaft to the back-EMF limit, where a step of 0.13 V moves the speed by next to nothing. The fit
+// says so instead of returning a gain near zero.
+TEST(EmulatorStepExperiment, AnOperatingPointAtTheSpeedLimitIsRefused) {
+  EmulatorConfig cfg = RepoEmulatorConfig();
+  cfg.drives[0].dead_zone_positive *= 0.5;
+  cfg.breakaway_command *= 0.5;
+  const StepExperiment g1p = ReportStepExperiments()[0];
+  ASSERT_GT(SteadySpeed(cfg, 1, g1p.u0()), 6.0);
+  IdentLog log;
+  try {
+    RunOnEmulator(cfg, g1p, 0.005, &log);
+    ADD_FAILURE() << "a saturated operating point was fitted";
+  } catch (const StepExperimentError& e) {
+    EXPECT_EQ(e.kind, StepExperimentError::Kind::kNoResponse);
+    EXPECT_NE(std::string(e.what()).find("step experiment G1+: the step from 1.13"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("at the speed's limit"), std::string::npos) << e.what();
+  }
+  // With the rig's speed limit the operating speed alone says so.
+  try {
+    FitStepExperiment(log, g1p, 0.005, 6.5);
+    ADD_FAILURE() << "an operating point at the speed's limit was fitted";
+  } catch (const StepExperimentError& e) {
+    EXPECT_NE(std::string(e.what()).find("of the speed's limit, where the back-EMF flattens the gain"), std::string::npos)
+        << e.what();
+  }
+  // And a stall at the operating point asks for more command.
+  EmulatorConfig sticky = RepoEmulatorConfig();
+  sticky.drives[0].dead_zone_positive = 1.3;
+  try {
+    RunOnEmulator(sticky, g1p);
+    ADD_FAILURE() << "a stalled operating point was fitted";
+  } catch (const StepExperimentError& e) {
+    EXPECT_EQ(e.kind, StepExperimentError::Kind::kStalled) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace rigmpc::test

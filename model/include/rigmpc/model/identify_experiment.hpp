@@ -9,6 +9,8 @@
 //   (identify.hpp).
 
 #include <array>
+#include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -48,9 +50,23 @@ StepExperiment ReportValidationExperiment();
 /// the brake at zero. Throws std::invalid_argument for a motor other than 1, 2 or a direction other
 /// than +-1.
 Scenario StepExperimentScenario(const StepExperiment& experiment);
+/// Why a step experiment's log gives no model: the shaft stalled at the operating point (inside the
+/// dead zone: raise op_command), or the step's answer fits no first-order response (an operating
+/// point at the speed's limit: lower it).
+struct StepExperimentError : std::runtime_error {
+  enum class Kind { kStalled, kNoResponse };
+  StepExperimentError(Kind k, const std::string& what) : std::runtime_error(what), kind(k) {}
+  Kind kind;
+};
+
 /// The fit of the experiment's step in its log (the log of StepExperimentScenario on a plant, from
-/// rest); throws std::runtime_error if the plant did not settle into a usable operating point.
-IdentifiedStep FitStepExperiment(const IdentLog& log, const StepExperiment& experiment, double ts);
+/// rest); throws StepExperimentError if the plant did not settle into a usable operating point: a
+/// stall, a step answer the fit does not resolve (under 5 x its residual, or a time constant outside
+/// 10 ticks .. half the response window), or an operating speed past kUsableSpeedShare of
+/// `speed_limit`, where the back-EMF flattens the drive's gain.
+IdentifiedStep FitStepExperiment(const IdentLog& log, const StepExperiment& experiment, double ts,
+                                 double speed_limit = std::numeric_limits<double>::infinity());
+inline constexpr double kUsableSpeedShare = 0.85;
 
 struct StaticExperiment {
   int motor{1};
