@@ -116,6 +116,31 @@ void PrintSummary(const PlantFamily& family, const RobustnessResult& result, con
   os << "(gain_db and phase_deg: median of |.|, worst signed; rms_noise: steady RMS(y - r) / tachometer noise)\n";
 }
 
+// The steps of (plant, controller) past the overshoot bound, largest past it first, at most `most`:
+// "steps_from_rest 0 -> 1 V at 0.20 s: 5.4 % (0.054 V)".
+std::string StepsPastTheBound(const RobustnessResult& result, std::size_t plant, const std::string& controller,
+                              std::size_t most) {
+  struct Past {
+    double volts;
+    std::string text;
+  };
+  std::vector<Past> past;
+  for (const RobustnessRun& r : result.runs) {
+    if (r.plant != plant || r.controller != controller) continue;
+    for (const StepMetric& st : r.metrics.steps) {
+      if (WithinOvershootBound(st)) continue;
+      const double volts = st.overshoot_pct / 100.0 * std::abs(st.to - st.from);
+      past.push_back({volts, r.scenario + " " + Fmt(st.from, 1) + " -> " + Fmt(st.to, 1) + " V at " + Fmt(st.t, 2) +
+                                 " s: " + Fmt(st.overshoot_pct, 1) + " % (" + Fmt(volts, 3) + " V)"});
+    }
+  }
+  std::sort(past.begin(), past.end(), [](const Past& a, const Past& b) { return a.volts > b.volts; });
+  std::string out;
+  for (std::size_t i = 0; i < std::min(most, past.size()); ++i) out += (i ? "; " : "") + past[i].text;
+  if (past.size() > most) out += "; " + std::to_string(past.size() - most) + " more";
+  return out;
+}
+
 void PrintFailures(const PlantFamily& family, const RobustnessResult& result, const std::string& controller,
                    std::ostream& os) {
   long failed = 0;
@@ -133,6 +158,8 @@ void PrintFailures(const PlantFamily& family, const RobustnessResult& result, co
        << ", recovery " << Fmt(v.metrics.at("recovery_s"), 3) << " s, 4 Hz " << Fmt(v.metrics.at("gain_db"), 2)
        << " dB " << Fmt(v.metrics.at("phase_deg"), 1) << " deg, m2 " << Fmt(v.metrics.at("motor2_headroom"), 4)
        << "\n    " << KnobText(p.knobs) << "\n";
+    if (!v.pass.at("overshoot") && v.stop.empty())
+      os << "    past the overshoot bound: " << StepsPastTheBound(result, v.plant, controller, 3) << "\n";
   }
   if (failed == 0) os << "\n" << controller << " met every requirement on every plant\n";
 }
