@@ -130,6 +130,24 @@ void RunStatic(const IdentifyOptions& opt, ExperimentRunner& runner, const Plant
   }
 }
 
+// The steps found in a log that are models of the shaft (CheckIdentifiedStep); the others are
+// named on `out` with the reason.
+std::vector<IdentifiedStep> UsableSteps(const std::vector<IdentifiedStep>& steps, const IdentLog& log, double ts,
+                                        double speed_limit, std::ostream& out) {
+  std::vector<IdentifiedStep> usable;
+  for (const IdentifiedStep& s : steps) {
+    const double held = log.t[s.last - 1] - s.t_step;
+    try {
+      CheckIdentifiedStep(s, held, ts, speed_limit,
+                          s.model.name + " step at " + Fmt("%.2f", s.t_step) + " s from " + Fmt("%.2f", s.model.op_command) + " V");
+      usable.push_back(s);
+    } catch (const StepExperimentError& e) {
+      out << "  skipped: " << e.what() << "\n";
+    }
+  }
+  return usable;
+}
+
 // The report's step experiments (and the validation of section 1.4 with motor 1 +).
 void RunSteps(const IdentifyOptions& opt, ExperimentRunner& runner, double ts, double speed_limit, Identified& found,
               std::vector<IdentLog>& logs, nlohmann::json& json, std::ostream& out) {
@@ -197,7 +215,7 @@ int Run(IdentifyOptions opt, const std::string& how) {
       StepSearchOptions search;
       search.motor = opt.motor;
       search.direction = opt.direction == "+" ? +1 : (opt.direction == "-" ? -1 : 0);
-      found.steps = IdentifySteps(logs.back(), search);
+      found.steps = UsableSteps(IdentifySteps(logs.back(), search), logs.back(), ts, rig.plant.speed_limit, out);
       logs.resize(found.steps.size(), logs.back());
       out << sc.name << " on " << runner.plant_name() << " (log " << runner.last_csv() << "): " << found.steps.size()
           << " step(s) found\n";
@@ -213,11 +231,14 @@ int Run(IdentifyOptions opt, const std::string& how) {
     StepSearchOptions search;
     search.motor = opt.motor;
     search.direction = opt.direction == "+" ? +1 : (opt.direction == "-" ? -1 : 0);
-    found.steps = IdentifySteps(log, search);
-    if (found.steps.empty())
+    const std::vector<IdentifiedStep> steps = IdentifySteps(log, search);
+    if (steps.empty())
       throw ConfigError(opt.log + ": no step experiment found (a held nonzero command of one motor for at least " +
                         Fmt("%.0f", search.min_hold) + " s at a moving speed, then a step of at most " +
                         Fmt("%.2f", search.max_step) + " V held as long)");
+    found.steps = UsableSteps(steps, log, ts, rig.plant.speed_limit, out);
+    if (found.steps.empty())
+      throw ConfigError(opt.log + ": no step in it is a model of the shaft (each one's reason above)");
     logs.assign(found.steps.size(), log);
     out << "step experiments found in " << opt.log << ":\n";
   }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <thread>
 
@@ -129,7 +130,8 @@ std::string StepsPastTheBound(const RobustnessResult& result, std::size_t plant,
     if (r.plant != plant || r.controller != controller) continue;
     for (const StepMetric& st : r.metrics.steps) {
       if (WithinOvershootBound(st)) continue;
-      const double volts = st.overshoot_pct / 100.0 * std::abs(st.to - st.from);
+      double volts = st.overshoot_pct / 100.0 * std::abs(st.to - st.from);
+      if (std::isnan(volts)) volts = std::numeric_limits<double>::infinity();  // a total order for the sort
       past.push_back({volts, r.scenario + " " + Fmt(st.from, 1) + " -> " + Fmt(st.to, 1) + " V at " + Fmt(st.t, 2) +
                                  " s: " + Fmt(st.overshoot_pct, 1) + " % (" + Fmt(volts, 3) + " V)"});
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -80,7 +81,41 @@ constexpr double kMinFitTicks = 10.0;         // the fitted time constant at lea
 constexpr double kMinAnswerResiduals = 5.0;   // the step's answer A0 du at least this many fit residuals
 constexpr double kMaxFitWindowShare = 0.5;    // and at most this share of the response's window
 
+std::string Num(double v, int digits) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
 }  // namespace
+
+void CheckIdentifiedStep(const IdentifiedStep& s, double response_s, double ts, double speed_limit,
+                         const std::string& what) {
+  const std::string at = what + " (at " + Num(s.model.op_speed, 2) + " V of speed)";
+  if (std::abs(s.model.op_speed) > kUsableSpeedShare * speed_limit)
+    throw StepExperimentError(StepExperimentError::Kind::kNoResponse,
+                              at + " runs within " + Num(100.0 * (1.0 - kUsableSpeedShare), 0) + " % of the speed's limit (" +
+                                  Num(speed_limit, 2) + " V), where the back-EMF flattens the gain: choose a smaller op_command");
+  // A first-order answer the window resolves: well above the fit's residual, with a time constant
+  // between a few ticks and half the response's window. An operating point at the back-EMF limit
+  // answers a step with next to nothing, and the fit then returns a gain near zero or a time
+  // constant at its bounds.
+  const double tau = s.model.tau, answer = s.model.A0 * std::abs(s.du);
+  if (!(answer > kMinAnswerResiduals * s.fit.rmse))
+    throw StepExperimentError(StepExperimentError::Kind::kNoResponse,
+                              at + ": its answer, A0 du = " + Num(answer, 4) + " V, is not above " +
+                                  Num(kMinAnswerResiduals, 0) + " x the fit's residual (" + Num(s.fit.rmse, 4) +
+                                  " V): is the operating point at the speed's limit? Choose a smaller op_command, or a larger step");
+  if (!(tau > kMinFitTicks * ts))
+    throw StepExperimentError(StepExperimentError::Kind::kNoResponse,
+                              at + ": its time constant, " + Num(tau, 4) + " s, is under " + Num(kMinFitTicks, 0) +
+                                  " ticks, no first-order shaft (at the speed's limit? choose a smaller op_command)");
+  if (!(tau < kMaxFitWindowShare * response_s))
+    throw StepExperimentError(StepExperimentError::Kind::kNoResponse,
+                              at + ": its time constant, " + Num(tau, 2) + " s, is over " +
+                                  Num(100.0 * kMaxFitWindowShare, 0) + " % of the response's " + Num(response_s, 1) +
+                                  " s: hold the step longer");
+}
 
 IdentifiedStep FitStepExperiment(const IdentLog& log, const StepExperiment& e, double ts, double speed_limit) {
   StepSearchOptions opt;
@@ -90,28 +125,13 @@ IdentifiedStep FitStepExperiment(const IdentLog& log, const StepExperiment& e, d
   opt.max_step = std::abs(e.step) * 1.01 + 1e-9;
   for (const IdentifiedStep& s : IdentifySteps(log, opt)) {
     if (std::abs(s.t_step - e.t_step()) >= 2 * ts) continue;
-    const std::string at = "step experiment " + e.name() + ": the step from " + std::to_string(e.u0()) + " V (speed " +
-                           std::to_string(s.model.op_speed) + " V)";
-    if (std::abs(s.model.op_speed) > kUsableSpeedShare * speed_limit)
-      throw StepExperimentError(StepExperimentError::Kind::kNoResponse,
-                                at + " runs within " + std::to_string(100.0 * (1.0 - kUsableSpeedShare)) +
-                                    " % of the speed's limit, where the back-EMF flattens the gain: choose a smaller op_command");
-    // A first-order answer the window resolves: well above the fit's residual, with a time constant
-    // between a few ticks and half the response's window. An operating point at the back-EMF limit
-    // answers a step with next to nothing, and the fit then returns a gain near zero or a time
-    // constant at its bounds.
-    const double tau = s.model.tau, answer = std::abs(s.model.A0 * s.du);
-    if (!(s.model.A0 > 0.0) || !(answer > kMinAnswerResiduals * s.fit.rmse) || !(tau > kMinFitTicks * ts) ||
-        !(tau < kMaxFitWindowShare * e.response_time))
-      throw StepExperimentError(StepExperimentError::Kind::kNoResponse,
-                                at + " fits no first-order response (A0 " + std::to_string(s.model.A0) + ", tau " +
-                                    std::to_string(tau) + " s): is the operating point at the speed's limit? Choose "
-                                    "a smaller op_command");
+    CheckIdentifiedStep(s, e.response_time, ts, speed_limit,
+                        "step experiment " + e.name() + ": the step from " + Num(e.u0(), 2) + " V");
     return s;
   }
   throw StepExperimentError(StepExperimentError::Kind::kStalled,
                             "step experiment " + e.name() + ": the speed did not settle at a moving operating point " +
-                                "at " + std::to_string(e.u0()) + " V (inside the dead zone?)");
+                                "at " + Num(e.u0(), 2) + " V (inside the dead zone?): choose a larger op_command");
 }
 
 std::vector<double> StaticExperiment::commands() const {

@@ -1,7 +1,8 @@
 #!/bin/bash
-# rigmpc robustness lists, under each plant that fails the overshoot bound, the steps past it: the
-# scenario, the step, when, and how far past in % and in volts, the largest first; the volts agree
-# with the report's metrics and each is past max(2 %, 0.025 V).
+# rigmpc robustness lists, under each plant that fails the overshoot bound, the steps furthest past
+# it: the scenario, the step, when, how far past in % and in volts, largest first, and how many
+# more. The list is checked against report.json: the same steps, the same order and count, every
+# one past max(2 %, 0.025 V), and a list under every plant the report fails on overshoot.
 set -u
 rigmpc=$1
 source=$2
@@ -9,20 +10,49 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work" || exit 1
 fail() { echo "robustness failures test: FAIL: $*"; exit 1; }
-"$rigmpc" robustness --config "$source/config/rig.yaml" --samples 0 --controllers mpc --no-plots --out out \
+"$rigmpc" robustness --config "$source/config/rig.yaml" --samples 2 --controllers mpc --no-plots --out out \
   > out.txt 2> err.txt || { cat out.txt err.txt; fail "robustness exited $?"; }
-grep -q "^  corner:weak_slow_delayed: .*overshoot" out.txt || { cat out.txt; fail "weak_slow_delayed does not fail the overshoot bound"; }
-line=$(grep -A2 "^  corner:weak_slow_delayed:" out.txt | grep "past the overshoot bound: ")
-[ -n "$line" ] || { cat out.txt; fail "no steps listed past the bound"; }
-echo "robustness failures test: $line"
-# Each entry: SCENARIO FROM -> TO V at T s: P % (V V), by decreasing V.
-echo "$line" | sed 's/.*past the overshoot bound: //; s/; [0-9]* more$//' | tr ';' '\n' | awk '
-  { if (!match($0, /^ ?[a-z0-9_]+ -?[0-9.]+ -> -?[0-9.]+ V at [0-9.]+ s: [0-9.]+ % \([0-9.]+ V\)$/)) { print "bad entry: " $0; bad = 1; exit }
-    split($0, a, "("); v = a[2] + 0; split($0, b, " -> "); n = split(b[1], c, " "); from = c[n] + 0; to = b[2] + 0
-    pct = $0; sub(/.*s: /, "", pct); pct += 0
-    step = to - from; if (step < 0) step = -step
-    if (v <= 0.025 || pct <= 2.0) { print "within the bound: " $0; bad = 1 }
-    if (v - pct / 100 * step > 0.001 || pct / 100 * step - v > 0.001) { print "volts and % disagree: " $0; bad = 1 }
-    if (NR > 1 && v > last + 1e-9) { print "not by decreasing volts: " $0; bad = 1 }
-    last = v }
-  END { exit bad }' || fail "malformed list"
+python3 - out.txt out/report.json <<'PY' || { cat out.txt; fail "the list does not match report.json"; }
+import json, re, sys
+text = open(sys.argv[1]).read().splitlines()
+report = json.load(open(sys.argv[2]))
+listed = {}
+for i, line in enumerate(text):
+    m = re.match(r"^    past the overshoot bound: (.*)$", line)
+    if not m:
+        continue
+    plant = next(re.match(r"^  (\S+): ", text[j]).group(1) for j in range(i - 1, -1, -1) if re.match(r"^  \S+: ", text[j]))
+    listed[plant] = m.group(1)
+failing = [v["plant"] for v in report["verdicts"] if v["controller"] == "mpc" and not v["pass"]["overshoot"] and not v["stop"]]
+if not failing:
+    sys.exit("no plant fails the overshoot bound: nothing to check")
+entry = re.compile(r"^(\w+) (-?[\d.]+) -> (-?[\d.]+) V at ([\d.]+) s: ([\d.]+) % \(([\d.]+) V\)$")
+for plant in failing:
+    if plant not in listed:
+        sys.exit(f"{plant} fails the overshoot bound and has no list")
+    past = []
+    for run in report["runs"]:
+        if run["plant"] != plant or run["controller"] != "mpc":
+            continue
+        for st in run["metrics"]["steps"]:
+            volts = st["overshoot_pct"] / 100 * abs(st["to"] - st["from"])
+            if st["overshoot_pct"] > 2.0 and volts > 0.025:
+                past.append((volts, run["scenario"], st))
+    past.sort(key=lambda p: -p[0])
+    parts = listed[plant].split("; ")
+    more = 0
+    if re.match(r"^\d+ more$", parts[-1]):
+        more = int(parts.pop().split()[0])
+    if len(parts) != min(3, len(past)) or more != len(past) - len(parts):
+        sys.exit(f"{plant}: {len(parts)} listed and {more} more, report has {len(past)}: {listed[plant]}")
+    for text_entry, (volts, scenario, st) in zip(parts, past):
+        m = entry.match(text_entry)
+        if not m:
+            sys.exit(f"{plant}: malformed entry '{text_entry}'")
+        got = (m.group(1), float(m.group(2)), float(m.group(3)), float(m.group(4)), float(m.group(5)), float(m.group(6)))
+        want = (scenario, st["from"], st["to"], st["t"], st["overshoot_pct"], volts)
+        close = lambda a, b, tol: abs(a - b) <= tol
+        if got[0] != want[0] or not all(close(g, w, t) for g, w, t in zip(got[1:], want[1:], (0.05, 0.05, 0.005, 0.05, 0.0005))):
+            sys.exit(f"{plant}: '{text_entry}' is not the report's {want}")
+print(f"robustness failures test: {len(failing)} plants past the overshoot bound, each listed as in report.json")
+PY

@@ -159,9 +159,15 @@ TEST(EmulatorStepExperiment, AnOperatingPointAtTheSpeedLimitIsRefused) {
     FitStepExperiment(log, g1p, 0.005, 6.5);
     ADD_FAILURE() << "an operating point at the speed's limit was fitted";
   } catch (const StepExperimentError& e) {
-    EXPECT_NE(std::string(e.what()).find("of the speed's limit, where the back-EMF flattens the gain"), std::string::npos)
+    EXPECT_EQ(e.kind, StepExperimentError::Kind::kNoResponse);
+    EXPECT_NE(std::string(e.what()).find("of the speed's limit (6.50 V), where the back-EMF flattens the gain"),
+              std::string::npos)
         << e.what();
   }
+  // A step found in any log gets the same checks (`rigmpc identify --log` and `--scenario`).
+  const std::vector<IdentifiedStep> found = IdentifySteps(log);
+  ASSERT_FALSE(found.empty());
+  EXPECT_THROW(CheckIdentifiedStep(found.front(), g1p.response_time, 0.005, 6.5, "G1+"), StepExperimentError);
   // And a stall at the operating point asks for more command.
   EmulatorConfig sticky = RepoEmulatorConfig();
   sticky.drives[0].dead_zone_positive = 1.3;

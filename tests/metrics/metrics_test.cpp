@@ -237,11 +237,7 @@ TEST(Metrics, OvershootIsTheResponsesNotTheTachometersNoise) {
   std::vector<double> ring;
   for (const TickRecord& rec : recs) ring.push_back(rec.y_true);
   double smoothed_peak = 0.0;
-  for (std::size_t i = 2; i + 2 < ring.size(); ++i) {
-    double sum = 0.0;
-    for (std::size_t k = i - 2; k <= i + 2; ++k) sum += ring[k];
-    smoothed_peak = std::max(smoothed_peak, sum / 5.0 - 2.5);
-  }
+  for (double v : Smooth(ring, o.smoothing_ticks)) smoothed_peak = std::max(smoothed_peak, v - 2.5);
   EXPECT_LT(smoothed_peak, 0.025);  // what the smoothed speed read
 }
 

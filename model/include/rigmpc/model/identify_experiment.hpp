@@ -68,6 +68,12 @@ IdentifiedStep FitStepExperiment(const IdentLog& log, const StepExperiment& expe
                                  double speed_limit = std::numeric_limits<double>::infinity());
 inline constexpr double kUsableSpeedShare = 0.85;
 
+/// The checks of FitStepExperiment on a step found anywhere (IdentifySteps on a log): throws
+/// StepExperimentError, its message starting with `what`, when the fit is not a model of the shaft.
+/// response_s: how long the step was held.
+void CheckIdentifiedStep(const IdentifiedStep& step, double response_s, double ts, double speed_limit,
+                         const std::string& what);
+
 struct StaticExperiment {
   int motor{1};
   double command_max{2.5};       // the sweep covers [-command_max, command_max] [V]
