@@ -211,6 +211,9 @@ void YamlNode::Override(const std::string& dotted_path, const std::string& value
         fail(*at, "no element " + std::to_string(index) + " (it has " + std::to_string(at->node_.size()) + ")");
       at.emplace(at->Child(at->node_[index], at->path_ + part));
     } else {
+      if (at->node_.IsSequence())
+        fail(*at, "a list has no key '" + part + "': index it as [" +
+                      (part.find_first_not_of("0123456789") == std::string::npos ? part : std::string("0")) + "]");
       if (!at->node_.IsMap()) fail(*at, "expected a map with key '" + part + "'");
       if (!at->Has(part)) fail(*at, "missing key '" + part + "'");
       at.emplace((*at)[part]);

@@ -81,6 +81,8 @@ TEST(ConfigOverride, EveryBadOverrideNamesItsKey) {
   EXPECT_THAT(ErrorOf({{"plant.motors[7].dead_zone", "1"}}), HasSubstr("no element 7"));
   EXPECT_THAT(ErrorOf({{"plant.motors[x].dead_zone", "1"}}), HasSubstr("bad index '[x]'"));
   EXPECT_THAT(ErrorOf({{"plant.ts.value", "1"}}), HasSubstr("expected a map"));
+  EXPECT_THAT(ErrorOf({{"plant.motors.0.dead_zone", "1"}}), HasSubstr("a list has no key '0': index it as [0]"));
+  EXPECT_THAT(ErrorOf({{"plant.motors.first.dead_zone", "1"}}), HasSubstr("index it as [0]"));
   EXPECT_EQ(ErrorOf({{"mpc.horizon", "50"}}), "");
 }
 
