@@ -158,6 +158,9 @@ LoopResult RunLoop(Plant& plant, SpeedEstimator& estimator, Controller& controll
                              estimator.consecutive_rejections());
     rec.y_hat = estimator.speed();
     rec.d_hat = estimator.disturbance();
+    rec.delay_hat = estimator.command_delay();
+    rec.shaft_fraction_hat = estimator.shaft_fraction();
+    rec.friction_size_hat = estimator.friction_scale();
     rec.r = manual ? std::clamp(op->setpoint.load(std::memory_order_relaxed), -op->speed_limit, op->speed_limit)
                    : scenario.reference.Value(ts_scenario);
     if (initialized && in_scenario) {

@@ -22,7 +22,7 @@ namespace rigmpc {
 
 const char* const kRunLogHeader =
     "t,r,y,y_hat,d_hat,u1,u2,brake,solve_us,qp_status,qp_iter,late_us,y_true,control_status,sample_status,"
-    "supervisor_state";
+    "supervisor_state,delay_hat,shaft_fraction_hat,friction_size_hat";
 
 namespace {
 
@@ -74,11 +74,12 @@ char* PutInt(char* p, char* end, long v) noexcept {
 
 enum Column : int {
   kT, kR, kY, kYHat, kDHat, kU1, kU2, kBrake, kSolveUs, kQpStatus, kQpIter, kLateUs,
-  kYTrue, kControlStatus, kSampleStatus, kSupervisorState, kColumns
+  kYTrue, kControlStatus, kSampleStatus, kSupervisorState, kDelayHat, kShaftFractionHat, kFrictionSizeHat, kColumns
 };
 constexpr std::array<const char*, kColumns> kNames = {
     "t", "r", "y", "y_hat", "d_hat", "u1", "u2", "brake", "solve_us", "qp_status", "qp_iter", "late_us",
-    "y_true", "control_status", "sample_status", "supervisor_state"};
+    "y_true", "control_status", "sample_status", "supervisor_state", "delay_hat", "shaft_fraction_hat",
+    "friction_size_hat"};
 constexpr int kRequired = kLateUs + 1;
 
 std::vector<std::string_view> SplitCsv(std::string_view line) {
@@ -150,6 +151,9 @@ TickRecord ParseRow(const std::string& line, const std::array<int, kColumns>& in
   rec.control_status = small(kControlStatus);
   rec.sample_status = small(kSampleStatus);
   rec.supervisor_state = small(kSupervisorState);
+  rec.delay_hat = v[kDelayHat];
+  rec.shaft_fraction_hat = v[kShaftFractionHat];
+  rec.friction_size_hat = v[kFrictionSizeHat];
   return rec;
 }
 
@@ -177,6 +181,10 @@ std::size_t FormatRunLogRow(const TickRecord& r, char* buf, std::size_t size) no
   p = PutInt(p, end, r.sample_status);
   *p++ = ',';
   p = PutInt(p, end, r.supervisor_state);
+  for (double v : {r.delay_hat, r.shaft_fraction_hat, r.friction_size_hat}) {
+    *p++ = ',';
+    p = PutDouble(p, end, v);
+  }
   return static_cast<std::size_t>(p - buf);
 }
 

@@ -37,6 +37,9 @@ TickRecord Record(long k) {
   r.y_true = std::numeric_limits<double>::quiet_NaN();
   r.sample_status = 0;
   r.supervisor_state = 1;
+  r.delay_hat = 0.1 * static_cast<double>(k % 13);
+  r.shaft_fraction_hat = 0.73;
+  r.friction_size_hat = 1.0 / 3.0;
   return r;
 }
 
@@ -91,6 +94,9 @@ TEST(RunLoggerTest, RowsReadBackExactly) {
     ASSERT_EQ(a.qp_status, b.qp_status);
     ASSERT_TRUE(std::isnan(b.y_true));
     ASSERT_EQ(b.supervisor_state, 1);
+    ASSERT_EQ(a.delay_hat, b.delay_hat);
+    ASSERT_EQ(a.shaft_fraction_hat, b.shaft_fraction_hat);
+    ASSERT_EQ(a.friction_size_hat, b.friction_size_hat);
   }
   std::filesystem::remove(path);
 }
@@ -164,6 +170,7 @@ TEST(ReadRunLogTest, ColumnsInAnyOrderAndMissingSamplesWhenAllowed) {
   EXPECT_EQ(rec[1].t, 0.005);
   EXPECT_EQ(rec[1].qp_iter, 2);
   EXPECT_TRUE(std::isnan(rec[1].y_true));
+  EXPECT_TRUE(std::isnan(rec[1].delay_hat));  // a log written without what the estimator learnt
   std::filesystem::remove(path);
 }
 

@@ -18,6 +18,10 @@ struct TickRecord {
   double solve_us{};   // controller compute time [us]
   double late_us{};    // wake-up lateness of the tick [us]
   double y_true{std::numeric_limits<double>::quiet_NaN()};  // the emulator's true speed when known, else NaN
+  // What the estimator has learnt of the rig by this tick (NaN in a log that lacks the columns).
+  double delay_hat{std::numeric_limits<double>::quiet_NaN()};           // command delay, stated + learnt [ticks]
+  double shaft_fraction_hat{std::numeric_limits<double>::quiet_NaN()};  // of the friction on the shaft (0 per drive)
+  double friction_size_hat{std::numeric_limits<double>::quiet_NaN()};   // of the config's friction
   int qp_iter{};
   std::uint8_t qp_status{};
   std::uint8_t control_status{};
