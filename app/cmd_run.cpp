@@ -104,9 +104,13 @@ void PrintMetrics(const RunMetrics& m, std::ostream& os) {
 
 void Plot(const std::string& path, const std::string& title, const std::vector<TickRecord>& recs) {
   Series r{"r", {}, {}}, y{"y (measured)", {}, {}}, yh{"y estimate", {}, {}}, u1{"u1", {}, {}}, u2{"u2", {}, {}},
-      br{"brake", {}, {}}, solve{"solve time", {}, {}};
+      br{"brake", {}, {}}, solve{"solve time", {}, {}}, delay{"delay [ticks]", {}, {}},
+      fraction{"on the shaft [0-1]", {}, {}}, size{"friction [x config]", {}, {}};
   for (const TickRecord& k : recs) {
-    for (Series* s : {&r, &y, &yh, &u1, &u2, &br, &solve}) s->x.push_back(k.t);
+    for (Series* s : {&r, &y, &yh, &u1, &u2, &br, &solve, &delay, &fraction, &size}) s->x.push_back(k.t);
+    delay.y.push_back(k.delay_hat);
+    fraction.y.push_back(k.shaft_fraction_hat);
+    size.y.push_back(k.friction_size_hat);
     r.y.push_back(k.r);
     y.y.push_back(k.y);
     yh.y.push_back(k.y_hat);
@@ -116,7 +120,10 @@ void Plot(const std::string& path, const std::string& title, const std::vector<T
     solve.y.push_back(k.solve_us);
   }
   PlotPanels(path, title,
-             {{"speed [V]", {r, y, yh}}, {"command [V]", {u1, u2, br}}, {"compute [us]", {solve}}});
+             {{"speed [V]", {r, y, yh}},
+              {"command [V]", {u1, u2, br}},
+              {"learnt by the estimator", {delay, fraction, size}},
+              {"compute [us]", {solve}}});
 }
 
 // What the CAN protocol counted and never applied (docs/io.md, "Threat model").
@@ -294,7 +301,7 @@ Runner SetUp(CLI::App& sub) {
                  "scenario file (format: docs/design.md), or the name of one in the config's scenarios/ (steps_large)")
       ->capture_default_str();
   sub.add_option("--log", opt->log, "CSV log, one row per tick");
-  sub.add_option("--plot", opt->plot, "PNG: speed and reference, u1 and u2, compute time");
+  sub.add_option("--plot", opt->plot, "PNG: speed and reference, u1 and u2, what the estimator learnt (delay, friction), compute time");
   sub.add_option("--json", opt->json, "run summary and metrics as JSON (FILE or -)");
   sub.add_option("--learnt", opt->learnt,
                  "YAML of what the estimator learnt about the rig (command delay, friction structure and size): "
