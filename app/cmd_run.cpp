@@ -267,6 +267,12 @@ int Run(RunOptions opt) {
     j["solve_us"] = {{"median", med}, {"p99", p99}, {"max", mx}};
     j["stop_reason"] = ToString(result.reason);
     j["metrics"] = MetricsJson(metrics);
+    j["learnt"] = {{"command_delay_ticks", est.command_delay()},
+                   {"command_delay_std", est.unstated_delay_std()},
+                   {"shaft_fraction", est.shaft_fraction()},
+                   {"shaft_fraction_std", est.shaft_fraction_std()},
+                   {"friction_size", est.friction_scale()},
+                   {"disturbance_changes", est.changes()}};
     WriteJson(j, opt.json);
   }
   if (console) console->Finish(MetricsJson(metrics).dump(), result.message, opt.console_linger);

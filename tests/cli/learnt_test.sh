@@ -14,12 +14,24 @@ fail() { echo "learnt test: FAIL: $*"; exit 1; }
 run() { "$rigmpc" run --config "$source/config/rig.yaml" --clock fast --quiet --family-plant sample:19 "$@"; }
 file=$work/rig/learnt.yaml
 
-run --scenario steps_from_rest --learnt "$file" > out1.txt 2> err1.txt
+run --scenario steps_from_rest --learnt "$file" --json run1.json --log run1.csv > out1.txt 2> err1.txt
 rc=$?; [ $rc -eq 0 ] || { cat out1.txt err1.txt; fail "first run exited $rc"; }
 grep -q "does not exist yet" err1.txt || { cat err1.txt; fail "the first run did not say it starts from the config"; }
 [ -f "$file" ] || fail "the first run wrote no $file"
 delay=$(awk '$1 == "command_delay_ticks:" {print $2}' "$file")
 awk -v d="$delay" 'BEGIN { exit !(d > 0.75 && d < 1.25) }' || { cat "$file"; fail "learnt a delay of $delay ticks, the plant's is 1"; }
+# The run's JSON and the log's last row say what the file says.
+python3 - "$delay" <<'PY' || fail "run --json / the log's learnt columns disagree with the learnt file"
+import csv, json, sys
+learnt = json.load(open("run1.json"))["learnt"]
+last = list(csv.DictReader(open("run1.csv")))[-1]
+ok = abs(learnt["command_delay_ticks"] - float(sys.argv[1])) < 1e-4
+for key, column in [("command_delay_ticks", "delay_hat"), ("shaft_fraction", "shaft_fraction_hat"),
+                    ("friction_size", "friction_size_hat")]:
+    ok = ok and abs(learnt[key] - float(last[column])) < 1e-9
+print("learnt test: json", learnt, "last row", {k: last[k] for k in ("delay_hat", "shaft_fraction_hat", "friction_size_hat")})
+sys.exit(0 if ok else 1)
+PY
 
 run --scenario steps_from_rest --learnt "$file" > out2.txt 2> err2.txt
 rc=$?; [ $rc -eq 0 ] || { cat out2.txt err2.txt; fail "second run exited $rc"; }
