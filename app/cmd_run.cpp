@@ -267,11 +267,12 @@ int Run(RunOptions opt) {
     j["solve_us"] = {{"median", med}, {"p99", p99}, {"max", mx}};
     j["stop_reason"] = ToString(result.reason);
     j["metrics"] = MetricsJson(metrics);
-    j["learnt"] = {{"command_delay_ticks", est.command_delay()},
-                   {"command_delay_std", est.unstated_delay_std()},
-                   {"shaft_fraction", est.shaft_fraction()},
-                   {"shaft_fraction_std", est.shaft_fraction_std()},
-                   {"friction_size", est.friction_scale()},
+    const LearntPlant learnt = est.learnt();  // as --learnt writes it
+    j["learnt"] = {{"command_delay_ticks", learnt.command_delay_ticks},
+                   {"command_delay_std", learnt.command_delay_std},
+                   {"shaft_fraction", learnt.shaft_fraction},
+                   {"shaft_fraction_std", learnt.shaft_fraction_std},
+                   {"friction_size", learnt.friction_size},
                    {"disturbance_changes", est.changes()}};
     WriteJson(j, opt.json);
   }

@@ -21,8 +21,8 @@
 namespace rigmpc {
 
 const char* const kRunLogHeader =
-    "t,r,y,y_hat,d_hat,u1,u2,brake,solve_us,qp_status,qp_iter,late_us,y_true,control_status,sample_status,"
-    "supervisor_state,delay_hat,shaft_fraction_hat,friction_size_hat";
+    "t,r,y,y_hat,d_hat,u1,u2,brake,solve_us,qp_status,qp_iter,late_us,y_true,delay_hat,shaft_fraction_hat,"
+    "friction_size_hat,control_status,sample_status,supervisor_state";
 
 namespace {
 
@@ -74,12 +74,12 @@ char* PutInt(char* p, char* end, long v) noexcept {
 
 enum Column : int {
   kT, kR, kY, kYHat, kDHat, kU1, kU2, kBrake, kSolveUs, kQpStatus, kQpIter, kLateUs,
-  kYTrue, kControlStatus, kSampleStatus, kSupervisorState, kDelayHat, kShaftFractionHat, kFrictionSizeHat, kColumns
+  kYTrue, kDelayHat, kShaftFractionHat, kFrictionSizeHat, kControlStatus, kSampleStatus, kSupervisorState, kColumns
 };
 constexpr std::array<const char*, kColumns> kNames = {
     "t", "r", "y", "y_hat", "d_hat", "u1", "u2", "brake", "solve_us", "qp_status", "qp_iter", "late_us",
-    "y_true", "control_status", "sample_status", "supervisor_state", "delay_hat", "shaft_fraction_hat",
-    "friction_size_hat"};
+    "y_true", "delay_hat", "shaft_fraction_hat", "friction_size_hat", "control_status", "sample_status",
+    "supervisor_state"};
 constexpr int kRequired = kLateUs + 1;
 
 std::vector<std::string_view> SplitCsv(std::string_view line) {
@@ -174,17 +174,17 @@ std::size_t FormatRunLogRow(const TickRecord& r, char* buf, std::size_t size) no
   *p++ = ',';
   p = PutDouble(p, end, r.late_us);
   *p++ = ',';
-  p = PutDouble(p, end, r.y_true);
-  *p++ = ',';
+  // The learnt values before the status columns: the row ends in a one-digit field, so that a row
+  // cut short by a kill never reads as a whole one (ReadRunLog leaves it out).
+  for (double v : {r.y_true, r.delay_hat, r.shaft_fraction_hat, r.friction_size_hat}) {
+    p = PutDouble(p, end, v);
+    *p++ = ',';
+  }
   p = PutInt(p, end, r.control_status);
   *p++ = ',';
   p = PutInt(p, end, r.sample_status);
   *p++ = ',';
   p = PutInt(p, end, r.supervisor_state);
-  for (double v : {r.delay_hat, r.shaft_fraction_hat, r.friction_size_hat}) {
-    *p++ = ',';
-    p = PutDouble(p, end, v);
-  }
   return static_cast<std::size_t>(p - buf);
 }
 

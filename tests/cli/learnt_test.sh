@@ -33,6 +33,23 @@ print("learnt test: json", learnt, "last row", {k: last[k] for k in ("delay_hat"
 sys.exit(0 if ok else 1)
 PY
 
+# With nothing learnt, the JSON says what the file says: the widest stds, not a std of 0.
+run --scenario steps_from_rest --set estimator.command_delay_std=0 --set estimator.friction_structure_std=0 \
+  --set estimator.learn_friction_size=false --learnt "$work/none.yaml" --json none.json > /dev/null 2>&1 ||
+  fail "the run with nothing learnt exited $?"
+python3 - "$work/none.yaml" <<'PY' || fail "run --json's learnt differs from the learnt file's with nothing learnt"
+import json, sys
+learnt = json.load(open("none.json"))["learnt"]
+written = {}
+for line in open(sys.argv[1]):
+    key, _, value = line.split("#")[0].partition(":")
+    if value.strip(): written[key.strip()] = float(value)
+keys = ["command_delay_ticks", "command_delay_std", "shaft_fraction", "shaft_fraction_std", "friction_size"]
+bad = [k for k in keys if abs(learnt[k] - written[k]) > 1e-4]
+print("learnt test: nothing learnt:", {k: learnt[k] for k in keys})
+sys.exit(1 if bad or learnt["command_delay_std"] != 2 or learnt["shaft_fraction_std"] != 1 else 0)
+PY
+
 run --scenario steps_from_rest --learnt "$file" > out2.txt 2> err2.txt
 rc=$?; [ $rc -eq 0 ] || { cat out2.txt err2.txt; fail "second run exited $rc"; }
 grep -q "learnt: starting from $file" err2.txt || { cat err2.txt; fail "the second run did not start from the file"; }

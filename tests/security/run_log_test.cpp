@@ -91,6 +91,41 @@ std::string Row(long k) {
   return std::string(buf, n);
 }
 
+// Every field filled, the learnt ones with their longest digits: a kill can cut the last row
+// anywhere, and no cut may read as a whole row with a shortened number.
+TEST(RunLogRead, ARowCutAtAnyLengthIsLeftOut) {
+  TickRecord full = Record(7, 1.0 / 3.0);
+  full.y_true = 2.9123456789012345;
+  full.d_hat = -0.3333333333333333;
+  full.brake = 0.4;
+  full.late_us = 12.345678901234567;
+  full.delay_hat = 0.9932007987788908;
+  full.shaft_fraction_hat = 0.6658809844190594;
+  full.friction_size_hat = 0.8161122510082409;
+  full.qp_status = 1;
+  full.qp_iter = 17;
+  full.control_status = 2;
+  full.sample_status = 1;
+  full.supervisor_state = 1;
+  char buf[600];
+  const std::string row(buf, FormatRunLogRow(full, buf, 512));
+  const std::string path = TempPath("cut_any.csv");
+  for (std::size_t n = 1; n < row.size(); ++n) {
+    std::ofstream(path) << Header() << Row(0) << "\n" << row.substr(0, n);
+    std::vector<std::string> warnings;
+    RunLogReadOptions options;
+    options.warnings = &warnings;
+    ASSERT_EQ(ReadRunLog(path, options).size(), 1U) << "cut after " << n << " of " << row.size() << ": " << row.substr(0, n);
+    ASSERT_EQ(warnings.size(), 1U) << n;
+  }
+  std::ofstream(path) << Header() << Row(0) << "\n" << row;  // whole, the newline lost
+  const auto records = ReadRunLog(path);
+  ASSERT_EQ(records.size(), 2U);
+  EXPECT_EQ(records[1].friction_size_hat, full.friction_size_hat);
+  EXPECT_EQ(records[1].supervisor_state, 1);
+  ::unlink(path.c_str());
+}
+
 TEST(RunLogRead, ACutLastRowIsLeftOutWithAWarning) {
   const std::string path = TempPath("cut.csv");
   const std::string last = Row(3);

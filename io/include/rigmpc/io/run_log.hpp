@@ -1,8 +1,8 @@
 #pragma once
 // The run log (docs/design.md, "Run log"): one CSV row per tick, header first, columns
 //   t,r,y,y_hat,d_hat,u1,u2,brake,solve_us,qp_status,qp_iter,late_us
-// then the extra columns y_true,control_status,sample_status,supervisor_state and what the estimator
-// has learnt: delay_hat,shaft_fraction_hat,friction_size_hat.
+// then the extra columns y_true, what the estimator has learnt (delay_hat,shaft_fraction_hat,
+// friction_size_hat) and control_status,sample_status,supervisor_state.
 //
 // RunLogger is the tick loop's RecordSink: Push() copies the record into a lock-free single-producer
 // single-consumer ring and never blocks (a full ring drops the record and counts it); a writer thread
