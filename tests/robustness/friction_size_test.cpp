@@ -244,13 +244,13 @@ TEST(LateChange, ACommandStepTakenATickLateIsNoDisturbance) {
     });
     if (!run) {
       ADD_FAILURE() << "sample:49 not in the family";
-      return std::array<double, 3>{};
+      return std::array<double, 2>{};
     }
     const double overshoot = testing::MetricsOf(*run, scenario).steps.at(0).overshoot_pct;
     std::printf("sample:49 0 -> 1 V%s: least d %.3f V, largest |y - y_hat| %.3f V, overshoot %.1f %%\n",
                 set.front().ends_with("true") ? " (late_change_update)" : "", least_d, worst_gap, overshoot);
     EXPECT_NEAR(run->knobs.at("command_delay_ticks"), 1.0, 1e-9);
-    return std::array<double, 3>{least_d, worst_gap, overshoot};
+    return std::array<double, 2>{least_d, worst_gap};
   };
   // The first pushes take part of the same error into the friction's size, and the delay hedge
   // lands the approach more softly: off in both arms.
