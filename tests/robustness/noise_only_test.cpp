@@ -1,0 +1,67 @@
+// The calibrated emulator with only the tachometer's noise drawn (config/plants/noise_only.yaml):
+// on a plant the model knows exactly, the MPC holds every requirement, the overshoot bound
+// included, up to 1.5 x the calibrated noise, and every requirement but that bound at any noise
+// of the draw (x0.5-2). Above about 1.7 x, the shaft's wander through the near-deadbeat loop
+// reaches the 0.025 V bound within a held step (docs/plant_family.md, "The tachometer's noise
+// alone"), which is not asserted here: it is what a better loop would change.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "rigmpc/harness/robustness.hpp"
+#include "rigmpc/harness/scenario_files.hpp"
+
+namespace rigmpc {
+namespace {
+
+const std::string kSource = RIGMPC_SOURCE_DIR;
+constexpr double kHeldNoise = 1.5;  // x the calibrated tachometer noise
+
+struct NoiseRun {
+  PlantFamily family;
+  RobustnessResult result;
+};
+
+NoiseRun RunNoiseFamily(int samples) {
+  NoiseRun run;
+  run.family = LoadPlantFamily(kSource + "/config/plants/noise_only.yaml", samples);
+  RobustnessOptions o;
+  o.rig_config = kSource + "/config/rig.yaml";
+  o.controllers = {"mpc"};
+  o.scenarios = ScenarioFiles(o.rig_config, "test", true);
+  o.jobs = 2;
+  run.result = RunRobustness(run.family, o);
+  return run;
+}
+
+// Returns how many plants had at most kHeldNoise.
+int ExpectTheNoiseClaims(const NoiseRun& run) {
+  int held = 0;
+  for (const RobustnessVerdict& v : run.result.verdicts) {
+    const FamilyPlant& plant = run.family.plants[v.plant];
+    const double noise = plant.knobs.at("noise");
+    EXPECT_TRUE(v.stop.empty()) << plant.name << ": " << v.stop;
+    for (const auto& [requirement, ok] : v.pass) {
+      if (requirement == "overshoot" && noise > kHeldNoise) continue;
+      EXPECT_TRUE(ok) << plant.name << " (noise x" << noise << "): " << requirement;
+    }
+    if (noise <= kHeldNoise) ++held;
+  }
+  return held;
+}
+
+TEST(RobustnessNoise, TheCalibratedPlantHoldsEveryBoundUpToOneAndAHalfTimesItsNoise) {
+  const NoiseRun run = RunNoiseFamily(12);
+  ASSERT_EQ(run.family.plants.size(), 12u);
+  // The draw's first twelve: six at x0.56-1.49, six at x1.51-1.66.
+  EXPECT_EQ(ExpectTheNoiseClaims(run), 6);
+}
+
+TEST(RobustnessFull, DISABLED_TheCalibratedPlantWithEveryNoiseOfTheFamily) {
+  const NoiseRun run = RunNoiseFamily(50);
+  ASSERT_EQ(run.family.plants.size(), 50u);
+  EXPECT_EQ(ExpectTheNoiseClaims(run), 26);  // x0.54-1.49
+}
+
+}  // namespace
+}  // namespace rigmpc
