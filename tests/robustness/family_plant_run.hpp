@@ -11,6 +11,8 @@
 #include "rigmpc/control/metrics.hpp"
 #include "rigmpc/control/mpc_controller.hpp"
 #include "rigmpc/harness/closed_loop.hpp"
+#include "rigmpc/harness/robustness.hpp"
+#include "rigmpc/harness/scenario_files.hpp"
 #include "rigmpc/model/plant_family.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/model/scenario.hpp"
@@ -80,6 +82,25 @@ inline RunMetrics MetricsOf(const FamilyPlantRun& r, const std::string& scenario
   MetricsOptions mo;
   mo.ts = 0.005;
   return ComputeMetrics(r.run.records, sc, mo);
+}
+
+struct FamilyFileRun {
+  PlantFamily family;
+  RobustnessResult result;
+};
+
+/// `rigmpc robustness` on a family file of config/plants (its first `samples` samples, drawn with
+/// `seed`, the file's when negative, and its corners) with the shipped rig config, every
+/// requirement scenario, on 2 cores; the other options as given.
+inline FamilyFileRun RunFamilyFile(const std::string& file, int samples, long seed = -1, RobustnessOptions o = {}) {
+  const std::string source = RIGMPC_SOURCE_DIR;
+  FamilyFileRun run;
+  run.family = LoadPlantFamily(source + "/config/plants/" + file, samples, seed);
+  o.rig_config = source + "/config/rig.yaml";
+  o.scenarios = ScenarioFiles(o.rig_config, "test", true);
+  o.jobs = 2;
+  run.result = RunRobustness(run.family, o);
+  return run;
 }
 
 }  // namespace rigmpc::testing

@@ -9,9 +9,10 @@
 #include <cstdlib>
 #include <map>
 #include <string>
+#include <utility>
 
+#include "family_plant_run.hpp"
 #include "rigmpc/harness/robustness.hpp"
-#include "rigmpc/harness/scenario_files.hpp"
 
 namespace rigmpc {
 namespace {
@@ -25,13 +26,9 @@ struct FamilyRun {
 };
 
 FamilyRun RunFamily(int samples, int stated_delay = 0, long seed = -1, RobustnessOptions o = {}) {
-  FamilyRun run;
-  run.family = LoadPlantFamily(kSource + "/config/plants/family.yaml", samples, seed);
-  o.rig_config = kSource + "/config/rig.yaml";
   o.stated_delay_ticks = stated_delay;
-  o.scenarios = ScenarioFiles(o.rig_config, "test", true);
-  o.jobs = 2;
-  run.result = RunRobustness(run.family, o);
+  testing::FamilyFileRun file = testing::RunFamilyFile("family.yaml", samples, seed, o);
+  FamilyRun run{std::move(file.family), std::move(file.result), {}};
   run.summary = Summarize(run.result);
   return run;
 }

@@ -8,34 +8,21 @@
 
 #include <string>
 
-#include "rigmpc/harness/robustness.hpp"
-#include "rigmpc/harness/scenario_files.hpp"
+#include "family_plant_run.hpp"
 
 namespace rigmpc {
 namespace {
 
-const std::string kSource = RIGMPC_SOURCE_DIR;
 constexpr double kHeldNoise = 1.5;  // x the calibrated tachometer noise
 
-struct NoiseRun {
-  PlantFamily family;
-  RobustnessResult result;
-};
-
-NoiseRun RunNoiseFamily(int samples) {
-  NoiseRun run;
-  run.family = LoadPlantFamily(kSource + "/config/plants/noise_only.yaml", samples);
+testing::FamilyFileRun RunNoiseFamily(int samples) {
   RobustnessOptions o;
-  o.rig_config = kSource + "/config/rig.yaml";
   o.controllers = {"mpc"};
-  o.scenarios = ScenarioFiles(o.rig_config, "test", true);
-  o.jobs = 2;
-  run.result = RunRobustness(run.family, o);
-  return run;
+  return testing::RunFamilyFile("noise_only.yaml", samples, -1, o);
 }
 
 // Returns how many plants had at most kHeldNoise.
-int ExpectTheNoiseClaims(const NoiseRun& run) {
+int ExpectTheNoiseClaims(const testing::FamilyFileRun& run) {
   int held = 0;
   for (const RobustnessVerdict& v : run.result.verdicts) {
     const FamilyPlant& plant = run.family.plants[v.plant];
@@ -51,14 +38,14 @@ int ExpectTheNoiseClaims(const NoiseRun& run) {
 }
 
 TEST(RobustnessNoise, TheCalibratedPlantHoldsEveryBoundUpToOneAndAHalfTimesItsNoise) {
-  const NoiseRun run = RunNoiseFamily(12);
+  const testing::FamilyFileRun run = RunNoiseFamily(12);
   ASSERT_EQ(run.family.plants.size(), 12u);
   // The draw's first twelve: six at x0.56-1.49, six at x1.51-1.66.
   EXPECT_EQ(ExpectTheNoiseClaims(run), 6);
 }
 
 TEST(RobustnessFull, DISABLED_TheCalibratedPlantWithEveryNoiseOfTheFamily) {
-  const NoiseRun run = RunNoiseFamily(50);
+  const testing::FamilyFileRun run = RunNoiseFamily(50);
   ASSERT_EQ(run.family.plants.size(), 50u);
   EXPECT_EQ(ExpectTheNoiseClaims(run), 26);  // x0.54-1.49
 }
