@@ -206,14 +206,22 @@ bool CondensedMpc::WriteHedgeRows(RegionQp& reg, double x0, double d, std::span<
   const double margin = cfg_.delay_hedge_margin;
   const std::size_t nr = r.size();
   auto ref = [&](int i) { return nr == 0 ? x0 : r[std::min(static_cast<std::size_t>(i), nr - 1)]; };
-  if (ref(0) >= x0 ? x_late_ > ref(0) + margin : x_late_ < ref(0) - margin) return false;
+  // The landing: the stages from which the preview holds its last value to the horizon's end.
+  int held = N_ - 1;
+  while (held > 1 && ref(held - 1) == ref(N_ - 1)) --held;
+  if (held == N_ - 1 && ref(N_ - 2) != ref(N_ - 1)) return false;  // no landing in view (a sine)
+  const double target = ref(N_ - 1);
+  const bool from_below = target >= x0;
+  // A late plant already past the margin is held where it is: no push takes it further.
+  const double bound = from_below ? std::max(target + margin, x_late_) : std::min(target - margin, x_late_);
   QpData& h = reg.hedge_qp;
   for (int j = 1; j < N_; ++j) {
     const int row = m_ + 2 * (j - 1);
     // x'_{j+1} less its decision part: x'_1 and d through j ticks (phi(j - 1) = Ad^j).
     const double c = reg.phi(j - 1) * x_late_ + reg.cd(j - 1) * d;
-    h.ubA(row) = ref(j) >= x0 ? ref(j) + margin - c : kInf;
-    h.lbA(row + 1) = ref(j) < x0 ? ref(j) - margin - c : -kInf;
+    const bool landing = j >= held;
+    h.ubA(row) = landing && from_below ? bound - c : kInf;
+    h.lbA(row + 1) = landing && !from_below ? bound - c : -kInf;
   }
   return true;
 }

@@ -1,7 +1,8 @@
 // The delay hedge of the condensed MPC (mpc.delay_hedge_margin): the plan, applied a tick later to a
-// plant that starts from the late start, keeps that plant within the margin of the reference; a
-// hedge that the past has already lost solves the plain QP; the controller hedges only while a
-// tick more delay is plausible. The late plant is simulated here stage by stage from the model.
+// plant that starts from the late start, keeps that plant within the margin of the reference where
+// the preview lands, and a late plant already past the margin where it is; a preview without a
+// landing (a sine) solves the plain QP; the controller hedges only while a tick more delay is
+// plausible. The late plant is simulated here stage by stage from the model.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include <iterator>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -150,24 +152,58 @@ TEST(DelayHedge, AWarmStartedHedgedSolveGivesTheColdPlan) {
   }
 }
 
-TEST(DelayHedge, AHedgeThePastHasLostSolvesThePlainQp) {
+TEST(DelayHedge, ALatePlantPastTheMarginIsHeldWhereItIs) {
   const MpcConfig c = ShippedConfig();
   CondensedMpc mpc(ReportPlantConfig(), c);
   Approach a;
-  a.x0 = 0.9;  // a late plant already at 1.3 V passes 1 V + margin whatever the plan does
-  mpc.Reset(a.x0);
-  mpc.set_late_start(1.3);
-  const MpcStep& hedged = mpc.Solve(a.x0, a.d, a.r(), a.v_prev);
-  EXPECT_FALSE(mpc.hedged());
-  const double v_lost = hedged.v[0];
+  a.x0 = 0.9;  // a late plant already at 1.3 V, past 1 V + margin whatever the plan does
+  const double x1 = 1.3;
   mpc.Reset(a.x0);
   mpc.set_late_start(kNaN);
-  EXPECT_DOUBLE_EQ(mpc.Solve(a.x0, a.d, a.r(), a.v_prev).v[0], v_lost);
+  const double plain_v = mpc.Solve(a.x0, a.d, a.r(), a.v_prev).v[0];
+  const double plain = LateExtreme(mpc, Region::kPositive, x1, a.d, mpc.plan(), 1.0);
+  mpc.Reset(a.x0);
+  mpc.set_late_start(x1);
+  const MpcStep& step = mpc.Solve(a.x0, a.d, a.r(), a.v_prev);
+  ASSERT_TRUE(mpc.hedged());
+  ASSERT_EQ(step.qp.status, QpStatus::kSolved);
+  const double hedged = LateExtreme(mpc, Region::kPositive, x1, a.d, mpc.plan(), 1.0);
+  std::printf("late plant at %.2f V: %.3f V at most under the plain plan, %.3f V hedged\n", x1, plain, hedged);
+  EXPECT_GT(plain, x1 + 0.05);  // the plain plan pushes the on-time plant on to 1 V
+  EXPECT_LE(hedged, x1 + 1e-6);
+  EXPECT_LT(step.v[0], plain_v);
   // A late start is for one Solve: the next one without it is plain.
   mpc.set_late_start(a.Late(mpc));
   mpc.Solve(a.x0, a.d, a.r(), a.v_prev);
   mpc.Solve(a.x0, a.d, a.r(), a.v_prev);
   EXPECT_FALSE(mpc.hedged());
+}
+
+// A preview that holds no value to the horizon's end (a 4 Hz sine) has no landing to hedge: the
+// tick solves the plain QP, to the same plan.
+TEST(DelayHedge, WithoutALandingInViewThePlainQpSolves) {
+  const MpcConfig c = ShippedConfig();
+  CondensedMpc mpc(ReportPlantConfig(), c);
+  Approach a;
+  a.x0 = 3.0;
+  std::vector<double> sine(static_cast<std::size_t>(mpc.horizon()));
+  for (std::size_t i = 0; i < sine.size(); ++i)
+    sine[i] = 3.0 + std::sin(2.0 * std::numbers::pi * 4.0 * 0.005 * static_cast<double>(i + 1));
+  mpc.Reset(a.x0);
+  mpc.set_late_start(kNaN);
+  mpc.Solve(a.x0, a.d, sine, a.v_prev);
+  const Eigen::VectorXd plain = mpc.plan();
+  mpc.Reset(a.x0);
+  mpc.set_late_start(a.Late(mpc));
+  mpc.Solve(a.x0, a.d, sine, a.v_prev);
+  EXPECT_FALSE(mpc.hedged());
+  EXPECT_LE((mpc.plan() - plain).lpNorm<Eigen::Infinity>(), 1e-12);
+  // The same sine held from its last stage on is a landing.
+  sine.back() = sine[sine.size() - 2];
+  mpc.Reset(a.x0);
+  mpc.set_late_start(a.Late(mpc));
+  mpc.Solve(a.x0, a.d, sine, a.v_prev);
+  EXPECT_TRUE(mpc.hedged());
 }
 
 TEST(DelayHedge, OffAtAZeroMargin) {
@@ -242,7 +278,7 @@ std::string MarginError(const std::string& value) {
   std::stringstream text;
   text << f.rdbuf();
   std::string rig = text.str();
-  const std::string line = "  delay_hedge_margin: 0.025";
+  const std::string line = "  delay_hedge_margin: 0.01 ";
   const std::size_t at = rig.find(line);
   if (at == std::string::npos) return "rig.yaml has no '" + line + "'";
   rig.replace(at, line.size(), "  delay_hedge_margin: " + value);

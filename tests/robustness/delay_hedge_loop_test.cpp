@@ -1,40 +1,89 @@
-// The delay hedge in closed loop (mpc.delay_hedge_margin): a run's first step from rest on plants
-// with a tick of delay the config does not state lands with less than half the plain MPC's
-// overshoot (it brakes a tick late, then rings), or within the bound; on the calibrated emulator (no
-// delay) the first step is no slower. Not on every such plant: sample:34 (0.86 x the friction, per
-// drive) overshoots 5.6 % hedged, 3.2 % plain (docs/plant_family.md).
+// The delay hedge in closed loop (mpc.delay_hedge_margin) on config/plants/unstated_tick.yaml: the
+// calibrated emulator with one tick of command delay that the config does not state and the
+// family's tachometer noise (x0.5-2). Up to 1.25 x the calibrated noise every plant holds every
+// requirement, the overshoot bound included, where without the hedge none keeps that bound: a run's
+// first approach brakes a tick late. Above it, the hold's wander and the braking landings' chatter
+// at the dead band pass 0.025 V on some plants (docs/plant_family.md, "One unstated tick"), which
+// is not asserted here. On the calibrated emulator (no delay) the first step is no slower.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "family_plant_run.hpp"
 
 namespace rigmpc {
 namespace {
 
+constexpr double kHeldNoise = 1.25;  // x the calibrated tachometer noise
 constexpr const char* kScenario = "steps_from_rest.yaml";  // 0 -> 1 V at 0.2 s first
 constexpr double kBoundPct = 2.5;                          // max(2 %, 0.025 V) of a 1 V step
+
+testing::FamilyFileRun RunUnstatedTick(int samples, std::vector<std::string> overrides = {}) {
+  RobustnessOptions o;
+  o.controllers = {"mpc"};
+  for (const std::string& s : overrides) o.overrides.push_back(ParseConfigOverride(s));
+  return testing::RunFamilyFile("unstated_tick.yaml", samples, -1, o);
+}
+
+struct Held {
+  int plants = 0;     // with at most kHeldNoise
+  int overshoot = 0;  // of those, keeping the overshoot bound
+};
+
+// Every requirement on the plants with at most kHeldNoise (the bound too where `bound_held`), and
+// every one but the bound elsewhere with `others_everywhere`.
+Held ExpectTheClaims(const testing::FamilyFileRun& run, bool bound_held, bool others_everywhere) {
+  Held held;
+  for (const RobustnessVerdict& v : run.result.verdicts) {
+    const FamilyPlant& plant = run.family.plants[v.plant];
+    EXPECT_EQ(plant.emulator.command_delay_ticks, 1) << plant.name;
+    const double noise = plant.knobs.at("noise");
+    const bool quiet = noise <= kHeldNoise;
+    EXPECT_TRUE(v.stop.empty()) << plant.name << ": " << v.stop;
+    for (const auto& [requirement, ok] : v.pass) {
+      const bool bound = requirement == "overshoot";
+      if (bound ? quiet && bound_held : quiet || others_everywhere) {
+        EXPECT_TRUE(ok) << plant.name << " (noise x" << noise << "): " << requirement;
+      }
+    }
+    if (quiet) {
+      ++held.plants;
+      held.overshoot += v.pass.at("overshoot") ? 1 : 0;
+    }
+  }
+  return held;
+}
+
+TEST(DelayHedgeLoop, AtAnUnstatedTickEveryQuietPlantKeepsEveryBound) {
+  const testing::FamilyFileRun run = RunUnstatedTick(12);
+  ASSERT_EQ(run.family.plants.size(), 12u);
+  // The draw's first twelve: six at x0.50-1.20, six at x1.68-1.88.
+  const Held held = ExpectTheClaims(run, true, true);
+  EXPECT_EQ(held.plants, 6);
+}
+
+TEST(DelayHedgeLoop, WithoutTheHedgeNoQuietPlantKeepsTheBound) {
+  const testing::FamilyFileRun run = RunUnstatedTick(12, {"mpc.delay_hedge_margin=0"});
+  const Held held = ExpectTheClaims(run, false, false);
+  EXPECT_EQ(held.plants, 6);
+  EXPECT_EQ(held.overshoot, 0);
+}
+
+TEST(RobustnessFull, DISABLED_EveryNoiseOfTheFamilyAtAnUnstatedTick) {
+  const testing::FamilyFileRun run = RunUnstatedTick(50);
+  ASSERT_EQ(run.family.plants.size(), 50u);
+  // x0.50-1.23: 24 plants. Above it, sample:13 (x1.72) settles from rest in 1.07 s on the smoothed
+  // tachometer, its noise passing the 0.06 V band at 3 V: the other requirements are not held there.
+  EXPECT_EQ(ExpectTheClaims(run, true, false).plants, 24);
+}
 
 StepMetric FirstStep(const std::string& plant, bool hedge) {
   const auto run = testing::RunFamilyPlant(plant, kScenario, 0,
                                            hedge ? std::vector<std::string>{} : std::vector<std::string>{"mpc.delay_hedge_margin=0"});
   if (!run) return {};
   return testing::MetricsOf(*run, kScenario).steps.at(0);
-}
-
-TEST(DelayHedgeLoop, TheFirstStepFromRestAtAnUnstatedTickOvershootsLess) {
-  for (const char* plant : {"corner:weak_slow_delayed", "sample:11", "sample:49"}) {
-    const auto run = testing::RunFamilyPlant(plant, kScenario);
-    ASSERT_TRUE(run);
-    EXPECT_EQ(run->knobs.at("command_delay_ticks"), 1.0) << plant;
-    const StepMetric on = FirstStep(plant, true), off = FirstStep(plant, false);
-    std::printf("%s 0 -> 1 V: overshoot %.1f %% hedged, %.1f %% plain; settling %.3f / %.3f s\n", plant,
-                on.overshoot_pct, off.overshoot_pct, on.settling_s, off.settling_s);
-    EXPECT_TRUE(on.overshoot_pct <= kBoundPct || on.overshoot_pct < 0.5 * off.overshoot_pct) << plant;
-    EXPECT_GT(off.overshoot_pct, kBoundPct) << plant;
-    EXPECT_LT(on.settling_s, 0.5) << plant;
-  }
 }
 
 TEST(DelayHedgeLoop, WithoutADelayTheFirstStepIsNoSlower) {

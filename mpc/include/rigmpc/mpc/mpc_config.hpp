@@ -45,7 +45,7 @@ struct MpcConfig {
   // While a delay one tick longer than the one predicted through is plausible (within three std of
   // the learnt estimate): the plan keeps a plant that slow within this margin of the reference on
   // the side it approaches from [V] (soft, with soft_limit_penalty; condensed formulation). 0 = off.
-  double delay_hedge_margin{0.025};
+  double delay_hedge_margin{0.01};
   double region_hysteresis{0.05};                 // speed band around 0 before the model switches [V]
   int max_iterations{0};                          // QP iteration cap; 0 = from the time budget
 };
