@@ -334,7 +334,11 @@ void SpeedEstimator::LearnUnstatedDelay(double innovation, double innovation_var
   // regression would read as delay; and only from a change that moves the prediction by more than
   // the noise, since small changes are the loop's answers to its own estimate's errors.
   const double h = unstated_delay_regressor_;
-  if (!last_quiet_ || std::abs(h) < std::sqrt(innovation_var)) return;
+  // A loop the unlearnt delay itself shakes (two ticks late, bang-bang between the limits) has no
+  // quiet tick with a change beyond the noise: there the innovations, loud tick after loud tick
+  // with no step found, are the delay's error, and they teach it too.
+  const bool persistent = loud_share_ > kPersistentLoudShare && !step_settling_;
+  if (!(last_quiet_ || persistent) || std::abs(h) < std::sqrt(innovation_var)) return;
   const double k = unstated_delay_var_ * h / (h * h * unstated_delay_var_ + innovation_var);
   unstated_delay_ = std::clamp(unstated_delay_ + k * innovation, -static_cast<double>(delay_),
                                static_cast<double>(kMaxUnstatedDelayTicks));
@@ -504,6 +508,7 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   unstated_delay_var_ = cfg_.command_delay_std * cfg_.command_delay_std;
   unstated_delay_regressor_ = 0.0;
   last_quiet_ = false;
+  loud_share_ = 0.0;
   innovations_held_ = quiet_run_ = 0;
   loud_last_ = false;
   innovation_var_ = 0.0;
@@ -790,6 +795,10 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   }
   last_quiet_ = !step_settling_ && have[0] && use[0] &&
                 std::abs(z(0) - x_pred(kW)) <= kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
+  if (have[0]) {
+    const bool loud = std::abs(z(0) - x_pred(kW)) > kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
+    loud_share_ += kLoudShareGain * ((loud ? 1.0 : 0.0) - loud_share_);
+  }
 
   // 4. Measurement update: the steady-state gain when every channel passed, else the exact
   //    sequential update of the channels that did (also the time-varying filter and a late change).

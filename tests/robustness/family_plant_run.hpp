@@ -50,12 +50,14 @@ class WatchedMpc final : public Controller {
 /// command delay on the plant and stated in the config, the rig config's values `overrides`
 /// (KEY=VALUE, as `--set`), and `watch` on the MPC's input of every tick; the samples drawn with
 /// `seed` (the family file's when negative); the estimator from `learnt` (an earlier run's) when
-/// given. Empty (and a failure) when the family has no such plant.
+/// given; `unstated_delay` more ticks on the plant that the config does not state. Empty (and a
+/// failure) when the family has no such plant.
 inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, const std::string& scenario,
                                                     int stated_delay = 0,
                                                     const std::vector<std::string>& overrides = {},
                                                     const TickWatch& watch = {}, long seed = -1,
-                                                    const std::optional<LearntPlant>& learnt = std::nullopt) {
+                                                    const std::optional<LearntPlant>& learnt = std::nullopt,
+                                                    int unstated_delay = 0) {
   const std::string source = RIGMPC_SOURCE_DIR;
   const PlantFamily family = LoadPlantFamily(source + "/config/plants/family.yaml", -1, seed);
   std::vector<ConfigOverride> set;
@@ -63,7 +65,7 @@ inline std::optional<FamilyPlantRun> RunFamilyPlant(const std::string& name, con
   const RigConfigFile rig = LoadRigConfig(source + "/config/rig.yaml", set);
   for (FamilyPlant p : family.plants) {
     if (p.name != name) continue;
-    p.emulator.command_delay_ticks += stated_delay;
+    p.emulator.command_delay_ticks += stated_delay + unstated_delay;
     SimulationSetup setup = LoadSimulationSetup(rig, p.emulator);
     setup.plant.command_delay_ticks += stated_delay;
     setup.learnt = learnt;

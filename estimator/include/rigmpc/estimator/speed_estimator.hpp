@@ -403,6 +403,11 @@ class SpeedEstimator {
   static constexpr double kMaxLagCorrelation = 1.0 / 3.0;
   static constexpr double kQuietSigmas = 3.0;      // a quiet tick's innovation is within this [std]
   bool last_quiet_{false};                         // the last tick's sample was used and its innovation quiet
+  // The share of loud samples (beyond kQuietSigmas) over about the last 1 / kLoudShareGain ticks:
+  // noise alone makes 0.3 % of them loud, a model that is wrong for a while most.
+  static constexpr double kLoudShareGain = 0.05;
+  static constexpr double kPersistentLoudShare = 0.3;
+  double loud_share_{0.0};
   std::array<double, 2> last_applied_{};  // the commands of the last prediction
   double shaft_fraction_prior_{0.0};
   int motion_run_{0};         // consecutive turning, certain, updated ticks of one motion sign
