@@ -793,12 +793,9 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
     // A shaft that stiction holds does not answer a command change: no delay to learn from it.
     if (rest_run_ < 2) LearnUnstatedDelay(z(0) - x_pred(kW), P_pred(kW, kW) + r2_(0));
   }
-  last_quiet_ = !step_settling_ && have[0] && use[0] &&
-                std::abs(z(0) - x_pred(kW)) <= kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
-  if (have[0]) {
-    const bool loud = std::abs(z(0) - x_pred(kW)) > kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
-    loud_share_ += kLoudShareGain * ((loud ? 1.0 : 0.0) - loud_share_);
-  }
+  const bool within = std::abs(z(0) - x_pred(kW)) <= kQuietSigmas * std::sqrt(P_pred(kW, kW) + r2_(0));
+  last_quiet_ = !step_settling_ && have[0] && use[0] && within;
+  if (have[0]) loud_share_ += kLoudShareGain * ((within ? 0.0 : 1.0) - loud_share_);
 
   // 4. Measurement update: the steady-state gain when every channel passed, else the exact
   //    sequential update of the channels that did (also the time-varying filter and a late change).

@@ -207,10 +207,10 @@ bool CondensedMpc::WriteHedgeRows(RegionQp& reg, double x0, double d, std::span<
   const std::size_t nr = r.size();
   auto ref = [&](int i) { return nr == 0 ? x0 : r[std::min(static_cast<std::size_t>(i), nr - 1)]; };
   // The landing: the stages from which the preview holds its last value to the horizon's end.
-  int held = N_ - 1;
-  while (held > 1 && ref(held - 1) == ref(N_ - 1)) --held;
-  if (held == N_ - 1 && ref(N_ - 2) != ref(N_ - 1)) return false;  // no landing in view (a sine)
   const double target = ref(N_ - 1);
+  if (ref(N_ - 2) != target) return false;  // no landing in view (a sine)
+  int held = N_ - 2;
+  while (held > 1 && ref(held - 1) == target) --held;
   const bool from_below = target >= x0;
   // A late plant already past the margin is held where it is: no push takes it further.
   const double bound = from_below ? std::max(target + margin, x_late_) : std::min(target - margin, x_late_);

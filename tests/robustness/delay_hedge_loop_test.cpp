@@ -27,48 +27,24 @@ testing::FamilyFileRun RunUnstatedTick(int samples, std::vector<std::string> ove
   return testing::RunFamilyFile("unstated_tick.yaml", samples, -1, o);
 }
 
-struct Held {
-  int plants = 0;     // with at most kHeldNoise
-  int overshoot = 0;  // of those, keeping the overshoot bound
-};
-
-// Every requirement on the plants with at most kHeldNoise (the bound too where `bound_held`), and
-// every one but the bound elsewhere with `others_everywhere`.
-Held ExpectTheClaims(const testing::FamilyFileRun& run, bool bound_held, bool others_everywhere) {
-  Held held;
-  for (const RobustnessVerdict& v : run.result.verdicts) {
-    const FamilyPlant& plant = run.family.plants[v.plant];
-    EXPECT_EQ(plant.emulator.command_delay_ticks, 1) << plant.name;
-    const double noise = plant.knobs.at("noise");
-    const bool quiet = noise <= kHeldNoise;
-    EXPECT_TRUE(v.stop.empty()) << plant.name << ": " << v.stop;
-    for (const auto& [requirement, ok] : v.pass) {
-      const bool bound = requirement == "overshoot";
-      if (bound ? quiet && bound_held : quiet || others_everywhere) {
-        EXPECT_TRUE(ok) << plant.name << " (noise x" << noise << "): " << requirement;
-      }
-    }
-    if (quiet) {
-      ++held.plants;
-      held.overshoot += v.pass.at("overshoot") ? 1 : 0;
-    }
-  }
-  return held;
+// The claims by noise (testing::ExpectRequirementsByNoise), on plants one tick late each.
+testing::NoiseSplit ExpectTheClaims(const testing::FamilyFileRun& run, bool bound_held, bool others_everywhere) {
+  for (const FamilyPlant& plant : run.family.plants) EXPECT_EQ(plant.emulator.command_delay_ticks, 1) << plant.name;
+  return testing::ExpectRequirementsByNoise(run, kHeldNoise, bound_held, others_everywhere);
 }
 
 TEST(DelayHedgeLoop, AtAnUnstatedTickEveryQuietPlantKeepsEveryBound) {
   const testing::FamilyFileRun run = RunUnstatedTick(12);
   ASSERT_EQ(run.family.plants.size(), 12u);
   // The draw's first twelve: six at x0.50-1.20, six at x1.68-1.88.
-  const Held held = ExpectTheClaims(run, true, true);
-  EXPECT_EQ(held.plants, 6);
+  EXPECT_EQ(ExpectTheClaims(run, true, true).quiet, 6);
 }
 
 TEST(DelayHedgeLoop, WithoutTheHedgeNoQuietPlantKeepsTheBound) {
   const testing::FamilyFileRun run = RunUnstatedTick(12, {"mpc.delay_hedge_margin=0"});
-  const Held held = ExpectTheClaims(run, false, false);
-  EXPECT_EQ(held.plants, 6);
-  EXPECT_EQ(held.overshoot, 0);
+  const testing::NoiseSplit split = ExpectTheClaims(run, false, false);
+  EXPECT_EQ(split.quiet, 6);
+  EXPECT_EQ(split.quiet_in_bound, 0);
 }
 
 TEST(RobustnessFull, DISABLED_EveryNoiseOfTheFamilyAtAnUnstatedTick) {
@@ -76,7 +52,7 @@ TEST(RobustnessFull, DISABLED_EveryNoiseOfTheFamilyAtAnUnstatedTick) {
   ASSERT_EQ(run.family.plants.size(), 50u);
   // x0.50-1.23: 24 plants. Above it, sample:13 (x1.72) settles from rest in 1.07 s on the smoothed
   // tachometer, its noise passing the 0.06 V band at 3 V: the other requirements are not held there.
-  EXPECT_EQ(ExpectTheClaims(run, true, false).plants, 24);
+  EXPECT_EQ(ExpectTheClaims(run, true, false).quiet, 24);
 }
 
 StepMetric FirstStep(const std::string& plant, bool hedge) {

@@ -105,4 +105,35 @@ inline FamilyFileRun RunFamilyFile(const std::string& file, int samples, long se
   return run;
 }
 
+/// Plants of a family run split by their drawn noise: the quiet ones (at most `held_noise` x the
+/// calibrated tachometer noise), and of those the ones that kept the overshoot bound.
+struct NoiseSplit {
+  int quiet = 0;
+  int quiet_in_bound = 0;
+};
+
+/// Expects no safe stop anywhere, every requirement on the quiet plants (the overshoot bound only
+/// where `bound_held`) and every one but the bound on the others where `others_everywhere`.
+inline NoiseSplit ExpectRequirementsByNoise(const FamilyFileRun& run, double held_noise, bool bound_held,
+                                            bool others_everywhere) {
+  NoiseSplit split;
+  for (const RobustnessVerdict& v : run.result.verdicts) {
+    const FamilyPlant& plant = run.family.plants[v.plant];
+    const double noise = plant.knobs.at("noise");
+    const bool quiet = noise <= held_noise;
+    EXPECT_TRUE(v.stop.empty()) << plant.name << ": " << v.stop;
+    for (const auto& [requirement, ok] : v.pass) {
+      const bool bound = requirement == "overshoot";
+      if (bound ? quiet && bound_held : quiet || others_everywhere) {
+        EXPECT_TRUE(ok) << plant.name << " (noise x" << noise << "): " << requirement;
+      }
+    }
+    if (quiet) {
+      ++split.quiet;
+      split.quiet_in_bound += v.pass.at("overshoot") ? 1 : 0;
+    }
+  }
+  return split;
+}
+
 }  // namespace rigmpc::testing

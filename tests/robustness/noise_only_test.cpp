@@ -23,18 +23,7 @@ testing::FamilyFileRun RunNoiseFamily(int samples) {
 
 // Returns how many plants had at most kHeldNoise.
 int ExpectTheNoiseClaims(const testing::FamilyFileRun& run) {
-  int held = 0;
-  for (const RobustnessVerdict& v : run.result.verdicts) {
-    const FamilyPlant& plant = run.family.plants[v.plant];
-    const double noise = plant.knobs.at("noise");
-    EXPECT_TRUE(v.stop.empty()) << plant.name << ": " << v.stop;
-    for (const auto& [requirement, ok] : v.pass) {
-      if (requirement == "overshoot" && noise > kHeldNoise) continue;
-      EXPECT_TRUE(ok) << plant.name << " (noise x" << noise << "): " << requirement;
-    }
-    if (noise <= kHeldNoise) ++held;
-  }
-  return held;
+  return testing::ExpectRequirementsByNoise(run, kHeldNoise, true, true).quiet;
 }
 
 TEST(RobustnessNoise, TheCalibratedPlantHoldsEveryBoundUpToOneAndAHalfTimesItsNoise) {
