@@ -1,6 +1,7 @@
 # The plant family of `rigmpc robustness` (model/plant_family.hpp): rigs that differ from the
 # calibrated emulator in numbers and in structure, for closed-loop claims that do not rest on one
-# emulator. Every knob is a scale of the base emulator's value unless said otherwise.
+# emulator. Every knob is a scale of the base emulator's value unless said otherwise; the command
+# delay is ticks added to the base's.
 family:
   description: "gains and time constants +-20 %, friction per drive, on the shaft or both, dead zones and stiction +-30 %, an unstated delay of 0 or 1 tick, tachometer noise x0.5-2"
   base: ../emulator.yaml
@@ -12,7 +13,7 @@ family:
     friction: [0.7, 1.3]                           # dead bands and Coulomb friction
     friction_on_shaft: {choices: [0.0, 0.5, 1.0]}  # per drive, both, once on the shaft
     stiction: [0.7, 1.3]                           # the breakaway's excess over the dead zone
-    command_delay_ticks: {choices: [0, 1]}         # not stated in the rig config
+    command_delay_ticks: {choices: [0, 1]}         # added to the base's; not stated in the rig config
     noise: [0.5, 2.0]
     brake: [0.9, 1.1]
   corners:

@@ -7,6 +7,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "rigmpc/model/emulator.hpp"
 #include "rigmpc/model/yaml_node.hpp"
 
 namespace rigmpc {
@@ -127,9 +128,14 @@ EmulatorConfig ApplyKnobs(const EmulatorConfig& base, const PlantKnobs& knobs) {
   Require(tau_p > 0 && tau_n > 0, "tau scales must be > 0");
   c.tau_positive *= tau_p;
   c.tau_negative *= tau_n;
-  const double delay = Knob(knobs, "command_delay_ticks", base.command_delay_ticks);
+  // Added to the base's delay, as every other knob is relative to the base: a family around an
+  // emulator that is two ticks late draws plants two ticks late or later.
+  const double delay = Knob(knobs, "command_delay_ticks", 0);
   Require(delay >= 0 && delay <= 8 && delay == std::floor(delay), "command_delay_ticks must be an integer in [0, 8]");
-  c.command_delay_ticks = static_cast<int>(delay);
+  Require(base.command_delay_ticks + delay <= RigEmulator::kMaxDelayTicks,
+          "command_delay_ticks: the base's delay plus this is past the emulator's " +
+              std::to_string(RigEmulator::kMaxDelayTicks) + " ticks");
+  c.command_delay_ticks = base.command_delay_ticks + static_cast<int>(delay);
   const double noise = Knob(knobs, "noise", 1), back_emf = Knob(knobs, "back_emf", 1), brake = Knob(knobs, "brake", 1);
   Require(noise >= 0 && back_emf > 0 && brake > 0, "noise, back_emf and brake scales out of range");
   c.tach_noise_std *= noise;

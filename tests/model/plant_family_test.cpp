@@ -73,7 +73,23 @@ TEST(PlantFamily, ScalesAndDelay) {
   EXPECT_NEAR(c.breakaway_command - dz1, 0.5 * (base.breakaway_command - dz1_base), 1e-12);
   EXPECT_THROW(ApplyKnobs(base, {{"gain", 1.0}}), std::invalid_argument);
   EXPECT_THROW(ApplyKnobs(base, {{"command_delay_ticks", 0.5}}), std::invalid_argument);
+  EXPECT_THROW(ApplyKnobs(base, {{"command_delay_ticks", -1}}), std::invalid_argument);
   EXPECT_THROW(ApplyKnobs(base, {{"friction_on_shaft", 1.5}}), std::invalid_argument);
+}
+
+TEST(PlantFamily, TheDelayKnobAddsToTheBasesDelay) {
+  EmulatorConfig late = DefaultEmulatorConfig();
+  late.command_delay_ticks = 2;
+  EXPECT_EQ(ApplyKnobs(late, {}).command_delay_ticks, 2);
+  EXPECT_EQ(ApplyKnobs(late, {{"command_delay_ticks", 1}}).command_delay_ticks, 3);
+  EXPECT_EQ(ApplyKnobs(late, {{"command_delay_ticks", 0}}).command_delay_ticks, 2);
+  late.command_delay_ticks = RigEmulator::kMaxDelayTicks;
+  try {
+    (void)ApplyKnobs(late, {{"command_delay_ticks", 1}});
+    ADD_FAILURE() << "a delay past the emulator's limit was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("command_delay_ticks"), std::string::npos) << e.what();
+  }
 }
 
 TEST(PlantFamily, ViscousBrakeHoldsNothingAtRest) {

@@ -11,7 +11,7 @@
 //                                     shaft instead (Coulomb effort G_1 dz_1 f, G_1 motor 1's gain);
 //                                     0: per drive (the calibrated structure), 1: on the shaft
 //   stiction                          scale of the breakaway command's excess over motor 1's dead zone
-//   command_delay_ticks               transport delay of the commands [ticks]
+//   command_delay_ticks               ticks of command transport delay added to the base's
 //   noise                             scale of the tachometer's noise
 //   back_emf                          scale of the speed at which the drives run out of voltage
 //   back_emf_sharpness                the smooth minimum's sharpness (low: the drives fade early)
