@@ -93,6 +93,7 @@ mpc:                        # the condensed MPC (mpc/condensed_mpc.hpp)
   friction_standstill_band: 0.05 # [V]: the inverse fades out while max |r| of the preview and |y_hat| are inside it
   motor2_threshold: 0.1     # motor 2's effective commands below this are not sent (R5) [V]
   delay_hedge_margin: 0.01  # [V]: while a tick more delay is plausible, a plant that slow lands within this of r; 0 = off
+  landing_time_constant: 0.0  # [s]: reference steps tracked as a first-order approach (0.014 with a stated delay: docs/mpc.md); 0 = off
   region_hysteresis: 0.05   # speed band [V] around 0 before the +/- models switch
   max_iterations: 0         # QP iteration cap; 0 = from the solver's time budget
 

@@ -12,7 +12,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 }  // namespace
 
-CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config) : cfg_(config) {
+CondensedMpc::CondensedMpc(const PlantConfig& plant, const MpcConfig& config)
+    : cfg_(config), landing_(config.landing_time_constant, plant.ts, config.horizon) {
   if (cfg_.horizon < 1) throw std::invalid_argument("mpc.horizon must be >= 1");
   N_ = cfg_.horizon;
   stage_vars_ = cfg_.motor2_penalty == Motor2Penalty::kL1 ? 3 : 2;
@@ -188,6 +189,7 @@ void CondensedMpc::Reset(double x0) noexcept {
   have_plan_ = false;
   plan_hedged_ = hedged_ = false;
   x_late_ = std::numeric_limits<double>::quiet_NaN();
+  landing_.Reset();
   plan_v_.setZero();
   for (auto& r : regions_) r.solver->ClearWarmStart();
 }
@@ -280,8 +282,9 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
   const double R[2] = {cfg_.input_weights[0], cfg_.input_weights[1]};
   const double S[2] = {cfg_.move_weights[0], cfg_.move_weights[1]};
   const int N = N_;
-  const std::size_t nr = r.size();
-  auto ref = [&](int i) { return nr == 0 ? x0 : r[std::min(static_cast<std::size_t>(i), nr - 1)]; };
+  const std::span<const double> tracked = landing_.Shape(r);
+  const std::size_t nr = tracked.size();
+  auto ref = [&](int i) { return nr == 0 ? x0 : tracked[std::min(static_cast<std::size_t>(i), nr - 1)]; };
 
   for (int j = 0; j < N; ++j) {
     double t[2];

@@ -41,7 +41,7 @@ void ReadFormulationAndBackend(const YamlNode& n, MpcConfig& c) {
 MpcConfig ParseMpcConfig(const YamlNode& n) {
   n.CheckKeys({"horizon", "formulation", "backend", "tracking_weight", "input_weights", "move_weights", "motor2_penalty",
                "l1_weight", "rate_limit", "soft_speed_limit", "soft_limit_penalty", "terminal_cost",
-               "friction_feedforward", "friction_smoothing", "friction_uncertainty", "friction_standstill_band", "motor2_threshold", "delay_hedge_margin", "region_hysteresis", "max_iterations"});
+               "friction_feedforward", "friction_smoothing", "friction_uncertainty", "friction_standstill_band", "motor2_threshold", "delay_hedge_margin", "landing_time_constant", "region_hysteresis", "max_iterations"});
   MpcConfig c;
   c.horizon = static_cast<int>(n["horizon"].AsInt());
   if (c.horizon < 1 || c.horizon > 2000) n["horizon"].Fail("must be in [1, 2000], got " + std::to_string(c.horizon));
@@ -66,6 +66,7 @@ MpcConfig ParseMpcConfig(const YamlNode& n) {
   c.friction_standstill_band = ReadInRange(n, "friction_standstill_band", 0.0, 7.0, c.friction_standstill_band);
   c.motor2_threshold = ReadNonNegative(n, "motor2_threshold");
   c.delay_hedge_margin = ReadInRange(n, "delay_hedge_margin", 0.0, 0.5, c.delay_hedge_margin);
+  c.landing_time_constant = ReadInRange(n, "landing_time_constant", 0.0, 0.1, c.landing_time_constant);
   c.region_hysteresis = ReadNonNegative(n, "region_hysteresis");
   c.max_iterations = static_cast<int>(n["max_iterations"].AsInt());
   if (c.max_iterations < 0) n["max_iterations"].Fail("must be >= 0");

@@ -16,7 +16,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 }  // namespace
 
-SparseMpc::SparseMpc(const PlantConfig& plant, const MpcConfig& config) : cfg_(config) {
+SparseMpc::SparseMpc(const PlantConfig& plant, const MpcConfig& config)
+    : cfg_(config), landing_(config.landing_time_constant, plant.ts, config.horizon) {
   if (cfg_.horizon < 1) throw std::invalid_argument("mpc.horizon must be >= 1");
   N_ = cfg_.horizon;
   stage_vars_ = cfg_.motor2_penalty == Motor2Penalty::kL1 ? 4 : 3;
@@ -155,6 +156,7 @@ void SparseMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out) {
 void SparseMpc::Reset(double x0) noexcept {
   region_ = RegionOf(x0);
   have_plan_ = false;
+  landing_.Reset();
   plan_v_.setZero();
 }
 
@@ -194,8 +196,9 @@ const MpcStep& SparseMpc::Solve(double x0, double d, std::span<const double> r,
   const double R[2] = {cfg_.input_weights[0], cfg_.input_weights[1]};
   const double S[2] = {cfg_.move_weights[0], cfg_.move_weights[1]};
   const int N = N_;
-  const std::size_t nr = r.size();
-  auto ref = [&](int i) { return nr == 0 ? x0 : r[std::min(static_cast<std::size_t>(i), nr - 1)]; };
+  const std::span<const double> tracked = landing_.Shape(r);
+  const std::size_t nr = tracked.size();
+  auto ref = [&](int i) { return nr == 0 ? x0 : tracked[std::min(static_cast<std::size_t>(i), nr - 1)]; };
 
   Eigen::VectorXd& g = reg.qp.g;
   double constant = 0.0;

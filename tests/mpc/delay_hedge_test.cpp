@@ -12,7 +12,6 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -20,6 +19,7 @@
 #include "rigmpc/model/linear_model.hpp"
 #include "rigmpc/model/rig_config.hpp"
 #include "rigmpc/mpc/condensed_mpc.hpp"
+#include "mpc_config_error.hpp"
 
 namespace rigmpc {
 namespace {
@@ -272,27 +272,9 @@ TEST(DelayHedge, TheLateStartIsTheEstimateThroughTheCommandsInFlightAndOneMore) 
   EXPECT_NE(mpc.PredictThrough(3, 1, y_hat, d), mpc.PredictThroughDelay(y_hat, d));
 }
 
-// mpc.delay_hedge_margin in rig.yaml set to `value`: the parser's error, or "(no error)".
-std::string MarginError(const std::string& value) {
-  std::ifstream f(RIGMPC_SOURCE_DIR "/config/rig.yaml");
-  std::stringstream text;
-  text << f.rdbuf();
-  std::string rig = text.str();
-  const std::string line = "  delay_hedge_margin: 0.01 ";
-  const std::size_t at = rig.find(line);
-  if (at == std::string::npos) return "rig.yaml has no '" + line + "'";
-  rig.replace(at, line.size(), "  delay_hedge_margin: " + value);
-  try {
-    ParseMpcConfig(YamlNode::LoadString(rig, "rig.yaml")["mpc"]);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 TEST(DelayHedge, TheMarginIsBoundedAndTheErrorNamesTheKey) {
-  EXPECT_EQ(MarginError("0"), "(no error)");
-  EXPECT_EQ(MarginError("0.5"), "(no error)");
+  EXPECT_EQ(testing::MpcConfigError("delay_hedge_margin", "0"), "(no error)");
+  EXPECT_EQ(testing::MpcConfigError("delay_hedge_margin", "0.5"), "(no error)");
   // The key's line and the value's column in the shipped file.
   std::ifstream f(RIGMPC_SOURCE_DIR "/config/rig.yaml");
   std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -301,11 +283,11 @@ TEST(DelayHedge, TheMarginIsBoundedAndTheErrorNamesTheKey) {
   const std::string where = "rig.yaml:" + std::to_string(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n') + 1) +
                             ":" + std::to_string(std::string("  delay_hedge_margin: ").size() + 1);
   for (const char* bad : {"-0.01", "0.6", ".nan"}) {
-    const std::string e = MarginError(bad);
+    const std::string e = testing::MpcConfigError("delay_hedge_margin", bad);
     EXPECT_NE(e.find(where + ": mpc.delay_hedge_margin: must be"), std::string::npos) << e;
     EXPECT_NE(e.find(std::string(bad) == ".nan" ? "finite" : "in [0, 0.5]"), std::string::npos) << e;
   }
-  EXPECT_NE(MarginError("wide").find("expected a number"), std::string::npos);
+  EXPECT_NE(testing::MpcConfigError("delay_hedge_margin", "wide").find("expected a number"), std::string::npos);
 }
 
 }  // namespace

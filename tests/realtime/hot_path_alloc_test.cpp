@@ -116,9 +116,13 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
 #else
   const std::string dir = RIGMPC_SOURCE_DIR;
   const RigConfigFile rig = LoadRigConfig(dir + "/config/rig.yaml");
+  const RigConfigFile landing =
+      LoadRigConfig(dir + "/config/rig.yaml", {ParseConfigOverride("mpc.landing_time_constant=0.014")});
   const SimulationSetup setup = LoadSimulationSetup(dir + "/config/rig.yaml", dir + "/config/emulator.yaml");
-  for (const char* name : {"mpc", "lqi", "lqr"}) {
-    std::unique_ptr<Controller> controller = MakeController(name, rig);
+  const std::pair<const char*, const RigConfigFile*> runs[] = {
+      {"mpc", &rig}, {"mpc_landing_filter", &landing}, {"lqi", &rig}, {"lqr", &rig}};
+  for (const auto& [name, config] : runs) {
+    std::unique_ptr<Controller> controller = MakeController(std::string(name).substr(0, 3), *config);
     RigEmulator emulator(setup.emulator, setup.plant.ts);
     EmulatorPlant plant(emulator);
     ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, *controller);
@@ -140,7 +144,7 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     EXPECT_EQ(g_allocations.load(), 0) << name << ": heap allocations in 10,000 ticks";
     // The window holds the first approach, before the delay is learnt (the hedged QP's ticks), and
     // the brake steps, whose size's covariance the exact update follows while it settles.
-    if (mpc) {
+    if (mpc && std::string(name) == "mpc") {
       EXPECT_GT(window.hedged(), 0) << name;
       EXPECT_GT(window.settling(), 0) << name;
     }

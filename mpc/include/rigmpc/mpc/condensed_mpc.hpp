@@ -11,7 +11,8 @@
 // steady-state target for r_{i+1} (offset-free: it uses d; motor 2 at its least, taking only what
 // motor 1 at its limit cannot hold). Constraints: the command box; optional rate limits
 // |v_i - v_{i-1}| <= rate Ts as general rows; optional soft speed limits |x_i| <= ymax + s with
-// one slack s >= 0 under an exact (linear) penalty.
+// one slack s >= 0 under an exact (linear) penalty. With mpc.landing_time_constant the r_i of the
+// cost are the preview's landing filtered (landing_filter.hpp); the hedge's rows read the preview.
 //
 // Motor 2 (R5): quadratic penalty by default; with the L1 option the decision variables per stage
 // are [v1, p, n] with v2 = p - n, p, n >= 0 and a linear weight on p + n, so the QP stays a QP and
@@ -24,8 +25,8 @@
 // margin of r on the side the plan approaches r from (r_i >= x0: x'_{i+1} <= r_i + margin, else
 // x'_{i+1} >= r_i - margin), with their own slack under soft_limit_penalty. A plan that lands that
 // plant without overshoot lands the plant it predicts as well, a tick or two later. Where x'_1
-// (which no decision moves) is past the margin already, the hedge is lost for the tick and the
-// plain QP solves: a slack forced up by the past would free every other row up to it.
+// (which no decision moves) is past the margin already, the rows hold it where it is (their bound
+// moves to x'_1): the plan pushes it no further.
 //
 // Setup (the constructor) builds both regions' QPs and solvers (and their hedged QPs); Solve() only updates vectors
 // (O(N) for the linear term, by a backward recursion) and calls the solver: no allocation, no
@@ -42,6 +43,7 @@
 #include "rigmpc/model/linear_model.hpp"
 #include "rigmpc/model/plant_config.hpp"
 #include "rigmpc/mpc/form_common.hpp"
+#include "rigmpc/mpc/landing_filter.hpp"
 #include "rigmpc/mpc/mpc_config.hpp"
 #include "rigmpc/mpc/qp_solver.hpp"
 
@@ -127,6 +129,7 @@ class CondensedMpc {
   void UseFallback(MpcStep& step) noexcept;
 
   MpcConfig cfg_;
+  LandingFilter landing_;  // the reference the cost tracks (the hedge reads the preview itself)
   int N_{};
   int stage_vars_{};   // 2 (quadratic) or 3 (L1)
   int stage_rows_{};   // general rows per stage

@@ -36,6 +36,7 @@
 #include "rigmpc/model/linear_model.hpp"
 #include "rigmpc/model/plant_config.hpp"
 #include "rigmpc/mpc/condensed_mpc.hpp"
+#include "rigmpc/mpc/landing_filter.hpp"
 #include "rigmpc/mpc/mpc_config.hpp"
 #include "rigmpc/mpc/qp_sparse.hpp"
 
@@ -99,6 +100,7 @@ class SparseMpc {
   void UseFallback(MpcStep& step) noexcept;
 
   MpcConfig cfg_;
+  LandingFilter landing_;  // the reference the cost tracks
   int N_{}, stage_vars_{}, stage_rows_{}, n_{}, m_{};
   bool has_slack_{}, has_rate_{};
   InputBox box_;
