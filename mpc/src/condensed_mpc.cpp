@@ -189,7 +189,7 @@ void CondensedMpc::Reset(double x0) noexcept {
   have_plan_ = false;
   plan_hedged_ = hedged_ = false;
   x_late_ = std::numeric_limits<double>::quiet_NaN();
-  landing_.Reset();
+  landing_.Reset(x0);
   plan_v_.setZero();
   for (auto& r : regions_) r.solver->ClearWarmStart();
 }

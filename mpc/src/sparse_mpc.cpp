@@ -156,7 +156,7 @@ void SparseMpc::BuildRegion(const PlantConfig& plant, Region r, RegionQp& out) {
 void SparseMpc::Reset(double x0) noexcept {
   region_ = RegionOf(x0);
   have_plan_ = false;
-  landing_.Reset();
+  landing_.Reset(x0);
   plan_v_.setZero();
 }
 

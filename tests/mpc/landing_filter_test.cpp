@@ -4,7 +4,10 @@
 // and at a hold the first move is the unfiltered one (the feedback is not slowed).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -84,6 +87,47 @@ TEST(LandingFilter, AHoldAndASineAreLeftAsTheyAre) {
   EXPECT_EQ(f.Shape(after)[0], 3.0);
 }
 
+TEST(LandingFilter, AStepThatEntersMidApproachContinuesIt) {
+  LandingFilter f(kTau, kTs, 10);
+  for (long k = 0; k < 16; ++k) f.Shape(StepPreview(k, 12, 10, 0.0, 1.0));  // 5 ticks into 0 -> 1
+  const double at = 1.0 - std::pow(kRho, 5);
+  // The next step, to 2 V at instant 26, enters the tail: r[k+1] goes on from `at` toward 1 V.
+  std::vector<double> r(10, 1.0);
+  r[9] = 2.0;
+  const std::span<const double> out = f.Shape(r);
+  EXPECT_NEAR(out[0], 1.0 - std::pow(kRho, 6), 1e-12);
+  EXPECT_LT(out[0] - at, (1.0 - kRho) * (1.0 - at) + 1e-12);
+  EXPECT_NEAR(out[9], 2.0 - kRho * (2.0 - out[8]), 1e-12);
+}
+
+TEST(LandingFilter, APreviewShorterOrLongerThanTheHorizonIsHeldOrCut) {
+  LandingFilter f(kTau, kTs, 10);
+  f.Reset(0.0);
+  const std::vector<double> shorter{0.0, 0.0, 1.0};  // the QP holds 1 V past it
+  const std::span<const double> a = f.Shape(shorter);
+  ASSERT_EQ(a.size(), 10u);
+  EXPECT_EQ(a[1], 0.0);
+  for (std::size_t j = 2; j < 10; ++j) EXPECT_NEAR(a[j], 1.0 - std::pow(kRho, static_cast<double>(j - 1)), 1e-12) << j;
+  LandingFilter g(kTau, kTs, 10);
+  g.Reset(0.0);
+  const std::vector<double> longer(30, 1.0);
+  const std::span<const double> b = g.Shape(longer);
+  ASSERT_EQ(b.size(), 10u);
+  EXPECT_NEAR(b[0], 1.0 - kRho, 1e-12);
+  LandingFilter h(kTau, kTs, 10);
+  h.Reset(0.0);
+  const std::vector<double> one{1.0};  // a plain setpoint
+  EXPECT_NEAR(h.Shape(one)[0], 1.0 - kRho, 1e-12);
+}
+
+TEST(LandingFilter, AfterAResetAStepInViewIsApproachedFromTheSpeed) {
+  LandingFilter f(kTau, kTs, 20);
+  for (long k = 0; k < 40; ++k) f.Shape(StepPreview(k, 5, 20, 0.0, 3.0));  // converged on 3 V
+  f.Reset(0.5);
+  const std::vector<double> hold(20, 3.0);
+  EXPECT_NEAR(f.Shape(hold)[0], 3.0 - kRho * 2.5, 1e-12);
+}
+
 MpcConfig Config(double tau) {
   MpcConfig c = ParseMpcConfig(LoadRigConfig(RIGMPC_SOURCE_DIR "/config/rig.yaml").root["mpc"]);
   c.landing_time_constant = tau;
@@ -129,13 +173,44 @@ TEST(LandingFilter, AtAHoldTheFirstMoveIsTheUnfilteredOne) {
   EXPECT_NEAR(f, p, 1e-9);
 }
 
+TEST(LandingFilter, TheDelayHedgeReadsThePreviewItself) {
+  // The hedge's rows hold a plant a tick late within the margin of the preview's target, whatever
+  // the cost tracks: their bounds are the same with the filter on.
+  const PlantConfig plant = Plant();
+  CondensedMpc plain(plant, Config(0.0)), filtered(plant, Config(kTau));
+  const std::vector<double> before(20, 0.0), step(20, 1.0);
+  const double v_prev[2] = {2.0, 1.5};
+  for (CondensedMpc* m : {&plain, &filtered}) {
+    m->Reset(0.4);
+    m->Solve(0.4, 0.0, before, v_prev);
+    m->set_late_start(0.55);
+    m->Solve(0.4, 0.0, step, v_prev);
+    ASSERT_TRUE(m->hedged());
+  }
+  const QpData& a = plain.hedged_qp(Region::kPositive);
+  const QpData& b = filtered.hedged_qp(Region::kPositive);
+  const int rows = 2 * (plain.horizon() - 1);
+  EXPECT_EQ(a.ubA.tail(rows), b.ubA.tail(rows));
+  EXPECT_EQ(a.lbA.tail(rows), b.lbA.tail(rows));
+  EXPECT_NE(a.g, b.g);  // while the cost's reference differs
+}
+
 TEST(LandingFilter, TheTimeConstantIsBoundedAndTheErrorNamesTheKey) {
   EXPECT_EQ(testing::MpcConfigError("landing_time_constant", "0"), "(no error)");
-  EXPECT_EQ(testing::MpcConfigError("landing_time_constant", "0.014"), "(no error)");
+  EXPECT_EQ(testing::MpcConfigError("landing_time_constant", "0.1"), "(no error)");
+  // The key's line and the value's column in the shipped file.
+  std::ifstream file(RIGMPC_SOURCE_DIR "/config/rig.yaml");
+  const std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  const std::string key = "  landing_time_constant: ";
+  const std::size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  const std::string where = "rig.yaml:" +
+                            std::to_string(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n') + 1) +
+                            ":" + std::to_string(key.size() + 1);
   for (const char* bad : {"-0.001", "0.2", ".nan"}) {
     const std::string e = testing::MpcConfigError("landing_time_constant", bad);
-    EXPECT_NE(e.find("mpc.landing_time_constant: must be"), std::string::npos) << e;
-    EXPECT_NE(e.find("rig.yaml:"), std::string::npos) << e;
+    EXPECT_NE(e.find(where + ": mpc.landing_time_constant: must be"), std::string::npos) << e;
+    EXPECT_NE(e.find(std::string(bad) == ".nan" ? "finite" : "in [0, 0.1]"), std::string::npos) << e;
   }
 }
 

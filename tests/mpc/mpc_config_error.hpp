@@ -19,7 +19,8 @@ inline std::string MpcConfigError(const std::string& key, const std::string& val
   const std::size_t at = rig.find(line);
   if (at == std::string::npos) return "rig.yaml has no '" + line + "'";
   const std::size_t from = at + line.size();
-  rig.replace(from, rig.find(' ', from) - from, value);
+  const std::size_t end = rig.find_first_of(" \n", from);
+  rig.replace(from, (end == std::string::npos ? rig.size() : end) - from, value);
   try {
     ParseMpcConfig(YamlNode::LoadString(rig, "rig.yaml")["mpc"]);
   } catch (const ConfigError& e) {

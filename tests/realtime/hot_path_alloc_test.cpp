@@ -119,10 +119,15 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
   const RigConfigFile landing =
       LoadRigConfig(dir + "/config/rig.yaml", {ParseConfigOverride("mpc.landing_time_constant=0.014")});
   const SimulationSetup setup = LoadSimulationSetup(dir + "/config/rig.yaml", dir + "/config/emulator.yaml");
-  const std::pair<const char*, const RigConfigFile*> runs[] = {
-      {"mpc", &rig}, {"mpc_landing_filter", &landing}, {"lqi", &rig}, {"lqr", &rig}};
-  for (const auto& [name, config] : runs) {
-    std::unique_ptr<Controller> controller = MakeController(std::string(name).substr(0, 3), *config);
+  struct Case {
+    const char* name;        // the run's label (its log's name)
+    const char* controller;  // MakeController's name
+    const RigConfigFile* config;
+  };
+  const Case cases[] = {{"mpc", "mpc", &rig}, {"mpc_landing_filter", "mpc", &landing}, {"lqi", "lqi", &rig}, {"lqr", "lqr", &rig}};
+  for (const Case& c : cases) {
+    const char* name = c.name;
+    std::unique_ptr<Controller> controller = MakeController(c.controller, *c.config);
     RigEmulator emulator(setup.emulator, setup.plant.ts);
     EmulatorPlant plant(emulator);
     ClosedLoop loop(setup.plant, setup.estimator, setup.supervisor, *controller);
@@ -142,12 +147,11 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     EXPECT_EQ(result.reason, StopReason::kScenarioEnd) << name << ": " << result.message;
     EXPECT_EQ(window.ticks(), 10000) << name;
     EXPECT_EQ(g_allocations.load(), 0) << name << ": heap allocations in 10,000 ticks";
-    // The window holds the first approach, before the delay is learnt (the hedged QP's ticks), and
-    // the brake steps, whose size's covariance the exact update follows while it settles.
-    if (mpc && std::string(name) == "mpc") {
-      EXPECT_GT(window.hedged(), 0) << name;
-      EXPECT_GT(window.settling(), 0) << name;
-    }
+    // The window holds the brake steps, whose size's covariance the exact update follows while it
+    // settles, and with the shipped config the first approach before the delay is learnt (the
+    // hedged QP's ticks; with the landing filter on, none falls in the window).
+    if (mpc) EXPECT_GT(window.settling(), 0) << name;
+    if (mpc && c.config == &rig) EXPECT_GT(window.hedged(), 0) << name;
     EXPECT_EQ(logger.dropped(), 0) << name;
   }
 #endif

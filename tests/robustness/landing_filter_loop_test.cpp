@@ -2,7 +2,7 @@
 // that the config states, the MPC predicts its landings through the two commands in flight, and a
 // plant whose push the model misses lands past the bound by the part of those moves it misses.
 // On the family's first samples and corners, the filter at 14 ms keeps the bound on more plants
-// than the plain landing does, and loses no plant's R1, no limit cycle, R3 or R4.
+// than the plain landing does, and meets R1, no limit cycle, R3 and R4 on as many plants.
 #include <gtest/gtest.h>
 
 #include <map>

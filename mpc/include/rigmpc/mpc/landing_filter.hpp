@@ -1,9 +1,13 @@
 #pragma once
 // The landing filter (mpc.landing_time_constant): a first-order prefilter on the reference's steps,
-// for both MPC forms. Where the preview's tail holds its last value (a landing: a step in view or
-// a hold), the reference the QP tracks closes the share 1 - rho = 1 - exp(-Ts / tau) of its gap
-// to that value per tick, from where last tick's filtered reference was; elsewhere (a sine, any
-// moving tail) it is the preview itself. A hold stays a hold: the filter only reshapes a step.
+// for both MPC forms. Unless the preview's tail moves (each of its last three stages differs from
+// the next: a sine, a ramp; a preview shorter than the horizon, which the QP holds at its last
+// value, does not), the reference the QP tracks is the preview passed through a first-order filter, stage by stage,
+// from last tick's filtered value: each stage closes the share 1 - rho = 1 - exp(-Ts / tau) of its
+// gap to the preview's value there. Each instant keeps its filtered value as it moves up the
+// preview, so a step that enters the preview while the last one is still being approached
+// continues from where that approach is. Elsewhere (a sine, any moving tail) it is the preview
+// itself, and the filter restarts from its first value. A converged hold stays the hold.
 //
 // Why: the MPC lands near time-optimally on its model, so a plant whose push is e stronger lands
 // past the reference by e of the last ticks' moves, and each tick of command delay it predicts
@@ -11,6 +15,8 @@
 // A reference that closes 1 - rho of its gap per tick bounds those moves near the reference. A
 // disturbance is rejected at full speed: the filter reshapes the reference, not the feedback.
 //
+// One Shape() per tick, with the preview advancing a tick: where the caller shifts the preview by
+// more (a change of the delay it predicts through), the approach runs a tick ahead or behind.
 // Shape() writes into a buffer sized at construction: no allocation, no exception.
 
 #include <limits>
@@ -21,15 +27,16 @@ namespace rigmpc {
 
 class LandingFilter {
  public:
-  /// tau [s] (0: off), the tick ts [s] and the longest preview Shape() is given.
+  /// tau [s] (0: off), the tick ts [s] and the horizon N (the stages the QP reads).
   LandingFilter(double tau, double ts, int horizon);
 
   bool enabled() const noexcept { return rho_ > 0.0; }
   double rho() const noexcept { return rho_; }
-  /// Forgets the filter's state: the next Shape() starts from its preview's first value.
-  void Reset() noexcept { state_ = std::numeric_limits<double>::quiet_NaN(); }
-  /// The filtered preview r[k+1 ..] (a view of the filter's buffer, or `preview` itself when off or
-  /// with no landing in view). Called once per tick: the state advances by one tick.
+  /// Restarts the filter at the speed x0: a step already in the preview is approached from there.
+  void Reset(double x0) noexcept { state_ = x0; }
+  /// The reference r[k+1 .. k+N] the QP tracks: N filtered stages (the filter's buffer; a shorter
+  /// preview is held at its last value), or `preview` itself where its tail moves or the filter is
+  /// off. Called once per tick: the state advances by one tick.
   std::span<const double> Shape(std::span<const double> preview) noexcept;
 
  private:

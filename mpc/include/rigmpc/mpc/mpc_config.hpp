@@ -47,8 +47,9 @@ struct MpcConfig {
   // the side it approaches from [V] (soft, with soft_limit_penalty; condensed formulation). 0 = off.
   double delay_hedge_margin{0.01};
   // The landing filter (landing_filter.hpp): a reference step is tracked as a first-order approach
-  // with this time constant [s], so that a plant stronger or later than the model lands short of
-  // the bound instead of past it; holds, sines and disturbance rejection are unchanged. 0 = off.
+  // with this time constant [s], so that a plant stronger or later than the model moves less near
+  // the reference and lands within the bound more often; holds, sines and disturbance rejection
+  // are unchanged. 0 = off.
   double landing_time_constant{0.0};
   double region_hysteresis{0.05};                 // speed band around 0 before the model switches [V]
   int max_iterations{0};                          // QP iteration cap; 0 = from the time budget
