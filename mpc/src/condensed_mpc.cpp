@@ -206,8 +206,7 @@ void CondensedMpc::set_input_range(int i, double lo, double hi) noexcept {
 
 bool CondensedMpc::WriteHedgeRows(RegionQp& reg, double x0, double d, std::span<const double> r) noexcept {
   const double margin = cfg_.delay_hedge_margin;
-  const std::size_t nr = r.size();
-  auto ref = [&](int i) { return nr == 0 ? x0 : r[std::min(static_cast<std::size_t>(i), nr - 1)]; };
+  auto ref = [&](int i) { return PreviewAt(r, i, x0); };
   // The landing: the stages from which the preview holds its last value to the horizon's end.
   const double target = ref(N_ - 1);
   if (ref(N_ - 2) != target) return false;  // no landing in view (a sine)
@@ -283,8 +282,7 @@ const MpcStep& CondensedMpc::Solve(double x0, double d, std::span<const double> 
   const double S[2] = {cfg_.move_weights[0], cfg_.move_weights[1]};
   const int N = N_;
   const std::span<const double> tracked = landing_.Shape(r);
-  const std::size_t nr = tracked.size();
-  auto ref = [&](int i) { return nr == 0 ? x0 : tracked[std::min(static_cast<std::size_t>(i), nr - 1)]; };
+  auto ref = [&](int i) { return PreviewAt(tracked, i, x0); };
 
   for (int j = 0; j < N; ++j) {
     double t[2];

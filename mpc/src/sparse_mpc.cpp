@@ -197,8 +197,7 @@ const MpcStep& SparseMpc::Solve(double x0, double d, std::span<const double> r,
   const double S[2] = {cfg_.move_weights[0], cfg_.move_weights[1]};
   const int N = N_;
   const std::span<const double> tracked = landing_.Shape(r);
-  const std::size_t nr = tracked.size();
-  auto ref = [&](int i) { return nr == 0 ? x0 : tracked[std::min(static_cast<std::size_t>(i), nr - 1)]; };
+  auto ref = [&](int i) { return PreviewAt(tracked, i, x0); };
 
   Eigen::VectorXd& g = reg.qp.g;
   double constant = 0.0;

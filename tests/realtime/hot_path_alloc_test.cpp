@@ -150,8 +150,12 @@ TEST(HotPath, TenThousandTicksAllocateNothing) {
     // The window holds the brake steps, whose size's covariance the exact update follows while it
     // settles, and with the shipped config the first approach before the delay is learnt (the
     // hedged QP's ticks; with the landing filter on, none falls in the window).
-    if (mpc) EXPECT_GT(window.settling(), 0) << name;
-    if (mpc && c.config == &rig) EXPECT_GT(window.hedged(), 0) << name;
+    if (mpc) {
+      EXPECT_GT(window.settling(), 0) << name;
+      if (c.config == &rig) {
+        EXPECT_GT(window.hedged(), 0) << name;
+      }
+    }
     EXPECT_EQ(logger.dropped(), 0) << name;
   }
 #endif

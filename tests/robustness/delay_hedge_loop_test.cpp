@@ -20,11 +20,8 @@ constexpr double kHeldNoise = 1.25;  // x the calibrated tachometer noise
 constexpr const char* kScenario = "steps_from_rest.yaml";  // 0 -> 1 V at 0.2 s first
 constexpr double kBoundPct = 2.5;                          // max(2 %, 0.025 V) of a 1 V step
 
-testing::FamilyFileRun RunUnstatedTick(int samples, std::vector<std::string> overrides = {}) {
-  RobustnessOptions o;
-  o.controllers = {"mpc"};
-  for (const std::string& s : overrides) o.overrides.push_back(ParseConfigOverride(s));
-  return testing::RunFamilyFile("unstated_tick.yaml", samples, -1, o);
+testing::FamilyFileRun RunUnstatedTick(int samples, const std::vector<std::string>& overrides = {}) {
+  return testing::RunFamilyFile("unstated_tick.yaml", samples, -1, testing::MpcOnly(overrides));
 }
 
 // The claims by noise (testing::ExpectRequirementsByNoise), on plants one tick late each.

@@ -91,6 +91,15 @@ struct FamilyFileRun {
   RobustnessResult result;
 };
 
+/// The options of a robustness run of the MPC alone, with the rig config's values `overrides`
+/// (KEY=VALUE, as `--set`).
+inline RobustnessOptions MpcOnly(const std::vector<std::string>& overrides = {}) {
+  RobustnessOptions o;
+  o.controllers = {"mpc"};
+  for (const std::string& s : overrides) o.overrides.push_back(ParseConfigOverride(s));
+  return o;
+}
+
 /// `rigmpc robustness` on a family file of config/plants (its first `samples` samples, drawn with
 /// `seed`, the file's when negative, and its corners) with the shipped rig config, every
 /// requirement scenario, on 2 cores; the other options as given.

@@ -19,10 +19,8 @@ struct Counts {
 };
 
 Counts RunWithTwoStatedTicks(double time_constant) {
-  RobustnessOptions o;
-  o.controllers = {"mpc"};
+  RobustnessOptions o = testing::MpcOnly({"mpc.landing_time_constant=" + std::to_string(time_constant)});
   o.stated_delay_ticks = 2;
-  o.overrides.push_back(ParseConfigOverride("mpc.landing_time_constant=" + std::to_string(time_constant)));
   const testing::FamilyFileRun run = testing::RunFamilyFile("family.yaml", 20, -1, o);
   Counts c;
   for (const RobustnessVerdict& v : run.result.verdicts) {

@@ -16,9 +16,7 @@ namespace {
 constexpr double kHeldNoise = 1.5;  // x the calibrated tachometer noise
 
 testing::FamilyFileRun RunNoiseFamily(int samples) {
-  RobustnessOptions o;
-  o.controllers = {"mpc"};
-  return testing::RunFamilyFile("noise_only.yaml", samples, -1, o);
+  return testing::RunFamilyFile("noise_only.yaml", samples, -1, testing::MpcOnly());
 }
 
 // Returns how many plants had at most kHeldNoise.

@@ -1,11 +1,13 @@
 #pragma once
 // What the condensed and the sparse MPC share beside their QPs: the input box of the effective
-// commands and the steady-state targets it bounds, the gain schedule's region hysteresis, and the
-// fallback plan.
+// commands and the steady-state targets it bounds, the gain schedule's region hysteresis, the
+// fallback plan, and the reference a stage reads.
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
+#include <cstddef>
+#include <span>
 
 #include "rigmpc/model/linear_model.hpp"
 #include "rigmpc/model/plant_config.hpp"
@@ -17,6 +19,11 @@ namespace rigmpc {
 /// slack's; small against every other curvature of the problem. Both forms carry it, so that they
 /// have the same minimizer.
 inline constexpr double kSplitCurvature = 1e-6;
+
+/// The reference of stage i: the preview's, its last value past its end, `none` when it is empty.
+inline double PreviewAt(std::span<const double> r, int i, double none) noexcept {
+  return r.empty() ? none : r[std::min(static_cast<std::size_t>(i), r.size() - 1)];
+}
 
 /// Motor i's effective command in [lo[i], hi[i]], lo < 0 < hi.
 struct InputBox {
