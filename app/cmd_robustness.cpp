@@ -1,6 +1,7 @@
 // rigmpc robustness: every controller on every plant of a family (config/plants/family.yaml) and
 // every requirement scenario, in parallel: pass rates of R1-R5, median and worst of each metric per
-// controller, the plants where a requirement failed, OUT/report.json and OUT/distributions.png.
+// controller, where the MPC misses (by knob and step), the plants where a requirement failed,
+// OUT/report.json and OUT/distributions.png.
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -8,9 +9,11 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <thread>
 
+#include "attribution_report.hpp"
 #include "command.hpp"
 #include "config_search.hpp"
 #include "json_out.hpp"
@@ -25,6 +28,9 @@ namespace rigmpc::app {
 namespace {
 
 namespace fs = std::filesystem;
+
+constexpr std::size_t kAttributionKnobs = 3;  // per requirement missed, in the terminal (report.json: all)
+constexpr std::size_t kAttributionSteps = 5;
 
 struct RobustnessCliOptions {
   std::string family;           // plants/family.yaml next to the rig config when empty
@@ -166,7 +172,8 @@ void PrintFailures(const PlantFamily& family, const RobustnessResult& result, co
   if (failed == 0) os << "\n" << controller << " met every requirement on every plant\n";
 }
 
-nlohmann::json ReportJson(const PlantFamily& family, const RobustnessResult& result, const std::string& warm) {
+nlohmann::json ReportJson(const PlantFamily& family, const RobustnessResult& result, const std::string& warm,
+                          const std::map<std::string, FailureAttribution>& attributions) {
   nlohmann::json plants = nlohmann::json::array(), runs = nlohmann::json::array(),
                  verdicts = nlohmann::json::array(), summary = nlohmann::json::object();
   for (const FamilyPlant& p : family.plants) plants.push_back({{"name", p.name}, {"description", p.description}, {"params", p.knobs}});
@@ -186,8 +193,10 @@ nlohmann::json ReportJson(const PlantFamily& family, const RobustnessResult& res
     for (const auto& [m, x] : s.median) js["median"][m] = Num(x);
     for (const auto& [m, x] : s.worst) js["worst"][m] = Num(x);
   }
-  return {{"seed", family.seed}, {"warm", warm},      {"plants", plants},
-          {"runs", runs},        {"verdicts", verdicts}, {"summary", summary}};
+  nlohmann::json attribution = nlohmann::json::object();
+  for (const auto& [c, a] : attributions) attribution[c] = AttributionJson(a);
+  return {{"seed", family.seed}, {"warm", warm},         {"plants", plants},   {"runs", runs},
+          {"verdicts", verdicts}, {"summary", summary}, {"attribution", attribution}};
 }
 
 // One panel per metric: each controller's values over the plants, sorted (an empirical distribution:
@@ -266,11 +275,16 @@ int Run(RobustnessCliOptions opt) {
   progress.Done(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), result.ticks);
 
   PrintSummary(family, result, ro.controllers, std::cout);
+  std::map<std::string, FailureAttribution> attributions;
+  for (const std::string& c : ro.controllers) attributions[c] = AttributeFailures(family, result, c);
   for (const std::string& c : ro.controllers)
-    if (c == "mpc" || ro.controllers.size() == 1) PrintFailures(family, result, c, std::cout);
+    if (c == "mpc" || ro.controllers.size() == 1) {
+      PrintAttribution(attributions.at(c), c, kAttributionKnobs, kAttributionSteps, std::cout);
+      PrintFailures(family, result, c, std::cout);
+    }
   fs::create_directories(opt.out);
   const std::string json = opt.json.empty() ? (fs::path(opt.out) / "report.json").string() : opt.json;
-  WriteJson(ReportJson(family, result, ro.warm_scenario), json);
+  WriteJson(ReportJson(family, result, ro.warm_scenario, attributions), json);
   std::cout << "\nwrote " << json;
   if (!opt.no_plots) {
     const std::string png = (fs::path(opt.out) / "distributions.png").string();

@@ -4,13 +4,7 @@
 # on a fault leaves the file as it was, and a malformed file, one learnt at another sample time or
 # an unwritable place stop the run before it starts (exit 2, the cause named). rigmpc robustness
 # --warm runs the warm-up first, demo without a value.
-set -u
-rigmpc=$1
-source=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cd "$work" || exit 1
-fail() { echo "learnt test: FAIL: $*"; exit 1; }
+source "$(dirname "$0")/cli_test_setup.sh" "learnt test" "$@"
 run() { "$rigmpc" run --config "$source/config/rig.yaml" --clock fast --quiet --family-plant sample:19 "$@"; }
 file=$work/rig/learnt.yaml
 

@@ -3,15 +3,11 @@
 # it: the scenario, the step, when, how far past in % and in volts, largest first, and how many
 # more. The list is checked against report.json: the same steps, the same order and count, every
 # one past max(2 %, 0.025 V), and a list under every plant the report fails on overshoot.
-set -u
-rigmpc=$1
-source=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cd "$work" || exit 1
-fail() { echo "robustness failures test: FAIL: $*"; exit 1; }
+source "$(dirname "$0")/cli_test_setup.sh" "robustness failures test" "$@"
 "$rigmpc" robustness --config "$source/config/rig.yaml" --samples 2 --controllers mpc --no-plots --out out \
-  > out.txt 2> err.txt || { cat out.txt err.txt; fail "robustness exited $?"; }
+  > out.txt 2> err.txt
+rc=$?
+[ $rc -eq 0 ] || { cat out.txt err.txt; fail "robustness exited $rc"; }
 python3 - out.txt out/report.json <<'PY' || { cat out.txt; fail "the list does not match report.json"; }
 import json, re, sys
 text = open(sys.argv[1]).read().splitlines()
