@@ -11,14 +11,14 @@ void PrintAttribution(const FailureAttribution& a, const std::string& controller
                       std::ostream& os) {
   if (a.by_requirement.empty()) return;
   os << "\nwhere " << controller << " misses: each requirement's pass rate over the plants grouped by the " << knobs
-     << " knobs that tell them apart most\n";
+     << " knobs most tied to it (chi-square)\n";
   char line[96];
   for (const std::string& req : RequirementNames()) {
     const auto it = a.by_requirement.find(req);
     if (it == a.by_requirement.end()) continue;
     os << "  " << req << "\n";
     // A knob whose groups pass alike tells nothing (a requirement every plant fails).
-    for (std::size_t k = 0; k < std::min(knobs, it->second.size()) && it->second[k].spread > 0; ++k) {
+    for (std::size_t k = 0; k < std::min(knobs, it->second.size()) && it->second[k].chi_square > 0; ++k) {
       const KnobSplit& s = it->second[k];
       std::snprintf(line, sizeof line, "    %-22s", s.knob.c_str());
       std::string row = line;
@@ -47,7 +47,7 @@ nlohmann::json AttributionJson(const FailureAttribution& a) {
       nlohmann::json groups = nlohmann::json::array();
       for (const KnobGroup& g : s.groups)
         groups.push_back({{"label", g.label}, {"plants", g.plants}, {"pass_rate", g.pass_rate}});
-      list.push_back({{"knob", s.knob}, {"spread", s.spread}, {"groups", groups}});
+      list.push_back({{"knob", s.knob}, {"spread", s.spread}, {"chi_square", s.chi_square}, {"groups", groups}});
     }
   }
   for (const StepMiss& m : a.overshoot_steps)

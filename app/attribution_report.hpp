@@ -9,12 +9,12 @@
 
 namespace rigmpc::app {
 
-/// The requirements `controller` misses somewhere, each with the `knobs` knobs that tell its passing
-/// plants from its failing ones most, then the `steps` steps past the overshoot bound on the most plants.
+/// The requirements `controller` misses somewhere, each with its first `knobs` knobs (by chi-square; none
+/// whose groups pass alike), then the `steps` steps past the overshoot bound on the most plants.
 void PrintAttribution(const FailureAttribution& a, const std::string& controller, std::size_t knobs, std::size_t steps,
                       std::ostream& os);
 
-/// {"requirements": {"<requirement>": [{"knob", "spread", "groups": [{"label", "plants",
+/// {"requirements": {"<requirement>": [{"knob", "spread", "chi_square", "groups": [{"label", "plants",
 /// "pass_rate"}]}]}, "overshoot_steps": [{"scenario", "t", "from", "to", "plants"}]}
 nlohmann::json AttributionJson(const FailureAttribution& a);
 

@@ -65,8 +65,26 @@ std::vector<Bin> Bins(std::vector<double> values) {
   return {{Bin::Kind::kBelow, m, "< " + Short(m)}, {Bin::Kind::kAtOrAbove, m, ">= " + Short(m)}};
 }
 
+// Pearson's chi-square of the groups x (pass, fail) table against independence: 0 where every
+// carrier passes or every one fails.
+double ChiSquare(const std::vector<KnobGroup>& groups) {
+  double n = 0.0, ok = 0.0;
+  for (const KnobGroup& g : groups) {
+    n += static_cast<double>(g.plants);
+    ok += g.pass_rate * static_cast<double>(g.plants);
+  }
+  const double p = n > 0 ? ok / n : 0.0;
+  if (p <= 0.0 || p >= 1.0) return 0.0;
+  double chi = 0.0;
+  for (const KnobGroup& g : groups) {
+    const double ng = static_cast<double>(g.plants), dev = g.pass_rate * ng - p * ng;
+    chi += dev * dev / (ng * p * (1.0 - p));
+  }
+  return chi;
+}
+
 KnobSplit Split(const PlantFamily& family, const std::map<std::size_t, bool>& passed, const std::string& knob) {
-  KnobSplit split{knob, {}, 0.0};
+  KnobSplit split{knob, {}, 0.0, 0.0};
   const auto carriers = Carriers(family, knob);
   std::vector<double> values;
   for (const auto& [plant, v] : carriers)
@@ -88,6 +106,7 @@ KnobSplit Split(const PlantFamily& family, const std::map<std::size_t, bool>& pa
     worst = std::min(worst, rate);
   }
   split.spread = split.groups.size() > 1 ? best - worst : 0.0;
+  split.chi_square = ChiSquare(split.groups);
   return split;
 }
 
@@ -130,7 +149,7 @@ FailureAttribution AttributeFailures(const PlantFamily& family, const Robustness
       if (s.groups.size() > 1) splits.push_back(std::move(s));
     }
     std::stable_sort(splits.begin(), splits.end(),
-                     [](const KnobSplit& a, const KnobSplit& b) { return a.spread > b.spread; });
+                     [](const KnobSplit& a, const KnobSplit& b) { return a.chi_square > b.chi_square; });
   }
   out.overshoot_steps = OvershootSteps(result, controller);
   return out;

@@ -36,13 +36,20 @@ def groups(knob, req):
             out.append((label, len(members), sum(members) / len(members)))
     return out
 
+def chi_square(g):
+    n = sum(c for _, c, _ in g)
+    p = sum(c * r for _, c, r in g) / n
+    if p <= 0 or p >= 1:
+        return 0.0
+    return sum((c * r - c * p) ** 2 / (c * p * (1 - p)) for _, c, r in g)
+
 want = {}
 for req in ["R1", "overshoot", "no_limit_cycle", "R3", "R4", "R5"]:
     if all(v["pass"][req] for v in verdicts):
         continue
     splits = [(k, groups(k, req)) for k in knobs]
-    splits = [(k, g, max(r for _, _, r in g) - min(r for _, _, r in g)) for k, g in splits if len(g) > 1]
-    splits.sort(key=lambda s: -s[2])  # stable: ties keep the knobs' name order
+    splits = [(k, g, max(r for _, _, r in g) - min(r for _, _, r in g), chi_square(g)) for k, g in splits if len(g) > 1]
+    splits.sort(key=lambda s: -s[3])  # stable: ties keep the knobs' name order
     want[req] = splits
 if set(want) != set(got["requirements"]):
     sys.exit(f"requirements attributed: {sorted(got['requirements'])}, want {sorted(want)}")
@@ -52,9 +59,9 @@ for req, splits in want.items():
     mine = got["requirements"][req]
     if [s[0] for s in splits] != [s["knob"] for s in mine]:
         sys.exit(f"{req}: knobs {[s['knob'] for s in mine]}, want {[s[0] for s in splits]}")
-    for (knob, g, spread), s in zip(splits, mine):
-        if abs(s["spread"] - spread) > 1e-9:
-            sys.exit(f"{req} {knob}: spread {s['spread']}, want {spread}")
+    for (knob, g, spread, chi), s in zip(splits, mine):
+        if abs(s["spread"] - spread) > 1e-9 or abs(s["chi_square"] - chi) > 1e-9 * max(1.0, chi):
+            sys.exit(f"{req} {knob}: spread {s['spread']} chi-square {s['chi_square']}, want {spread}, {chi}")
         if [(x["label"], x["plants"]) for x in s["groups"]] != [(l, n) for l, n, _ in g] or \
            any(abs(x["pass_rate"] - r) > 1e-9 for x, (_, _, r) in zip(s["groups"], g)):
             sys.exit(f"{req} {knob}: groups {s['groups']}, want {g}")
@@ -83,10 +90,10 @@ for req, splits in want.items():
     if not m:
         sys.exit(f"no lines for {req}")
     rows = m.group(1).splitlines()
-    shown = [s for s in splits[:3] if s[2] > 0]  # the terminal leaves out knobs that tell nothing
+    shown = [s for s in splits[:3] if s[3] > 0]  # the terminal leaves out knobs that tell nothing
     if len(rows) != len(shown):
         sys.exit(f"{req}: {len(rows)} knob rows, want {len(shown)}: {rows}")
-    for line, (knob, g, _) in zip(rows, shown):
+    for line, (knob, g, _, _) in zip(rows, shown):
         cells = re.findall(r"  (\S+ \S+): +(\d+) % of (\d+)", line)
         if line.split()[0] != knob or [(c[0], int(c[2])) for c in cells] != [(l, n) for l, n, _ in g] or \
            any(int(c[1]) != round(100 * r) for c, (_, _, r) in zip(cells, g)):

@@ -42,7 +42,7 @@ RobustnessRun StepRun(std::size_t plant, const std::string& scenario, double t, 
   return r;
 }
 
-TEST(FailureAttribution, GroupsByValueOrAtTheMedianAndRanksByTheSpread) {
+TEST(FailureAttribution, GroupsByValueOrAtTheMedianAndRanksTheKnobs) {
   const PlantFamily family = MakeFamily();
   RobustnessResult result;
   // Overshoot fails on every delayed plant (1, 3, 5) and on none other; R3 on the two with the most
@@ -164,6 +164,29 @@ TEST(FailureAttribution, OnlyThePlantsCarryingAFiniteValueCount) {
   nan_carrier.family.plants[3].knobs["k"] = NAN;
   EXPECT_EQ(nan_carrier.Groups().size(), 2u);
   EXPECT_EQ(nan_carrier.Groups()[0].plants + nan_carrier.Groups()[1].plants, 3u);
+}
+
+TEST(FailureAttribution, RanksByChiSquareSoThatTinyGroupsDoNotLead) {
+  // Knob "a" on two plants only, one passing and one failing (spread 1); knob "b" on all 40, 18 of
+  // 20 passing below its median and 2 of 20 above (spread 0.8): b leads. The chi-squares: a's
+  // groups of one are 1 - 0.5 from the rate 0.5: 2 x 0.25 / 0.25 = 2; b's 8 from 10 in groups of 20
+  // at a rate of 1/2: 2 x 64 / 5 = 25.6.
+  PlantFamily family;
+  RobustnessResult result;
+  for (std::size_t i = 0; i < 40; ++i) {
+    PlantKnobs knobs{{"b", static_cast<double>(i)}};
+    if (i < 2) knobs["a"] = static_cast<double>(i);
+    family.plants.push_back({"sample:" + std::to_string(i), "", knobs, {}});
+    const bool pass = i < 2 ? i == 0 : (i < 20 ? i < 18 : i >= 38);
+    result.verdicts.push_back(Verdict(i, pass, true));
+  }
+  const FailureAttribution a = AttributeFailures(family, result, "mpc");
+  const std::vector<KnobSplit>& splits = a.by_requirement.at("overshoot");
+  ASSERT_EQ(splits.size(), 2u);
+  EXPECT_EQ(splits[0].knob, "b");
+  EXPECT_EQ(splits[1].knob, "a");
+  EXPECT_DOUBLE_EQ(splits[1].spread, 1.0);
+  EXPECT_NEAR(splits[1].chi_square, 2.0, 1e-9);
 }
 
 }  // namespace

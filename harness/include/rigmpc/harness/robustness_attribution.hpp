@@ -9,7 +9,10 @@
 // its `set` names it). A knob with at most kMaxValueGroups distinct values over them gets a group
 // per value ("= 1"); any other is split at its median m ("< 0.98", ">= 0.98"), or, where m is the
 // smallest value (more than half the plants share it), at "<= m" and "> m". A knob's spread is its
-// groups' largest pass rate less their smallest; knobs with one group are left out.
+// groups' largest pass rate less their smallest; knobs with one group are left out. Knobs rank by
+// the chi-square of their groups x (pass, fail) table: how far the groups' pass rates are from one
+// rate, weighed by their sizes, so that a knob of two one-plant groups does not top one that splits
+// five hundred plants 65 % against 16 %.
 
 #include <cstddef>
 #include <map>
@@ -31,6 +34,7 @@ struct KnobSplit {
   std::string knob;
   std::vector<KnobGroup> groups;  // ascending values
   double spread{};                // largest pass rate less smallest
+  double chi_square{};            // of the groups x (pass, fail) table: the ranking
 };
 
 struct StepMiss {
@@ -41,7 +45,7 @@ struct StepMiss {
 };
 
 struct FailureAttribution {
-  // Requirement -> its knob splits, the largest spread first; only requirements that some plant fails.
+  // Requirement -> its knob splits, the largest chi-square first; only requirements some plant fails.
   std::map<std::string, std::vector<KnobSplit>> by_requirement;
   std::vector<StepMiss> overshoot_steps;  // the most plants first; only steps past the bound somewhere
 };
