@@ -328,7 +328,9 @@ Runner SetUp(CLI::App& sub) {
       "and the seeded samples (config/plants/family.yaml: gains, time constants, friction per drive or on\n"
       "the shaft, stiction, an unstated command delay, tachometer noise, the back-EMF limit, the brake law).\n"
       "The metrics and requirements per plant are those of `rigmpc compare` (control/metrics.hpp); R5 counts\n"
-      "motor 2 only where |u1| < 2.3 V. Example:\n"
+      "motor 2 only where |u1| < 2.3 V. After the summary, \"where mpc misses\": each requirement's pass rate\n"
+      "over the plants grouped by the knobs most tied to it (chi-square), and the steps past the overshoot\n"
+      "bound on the most plants (report.json: \"attribution\"). Example:\n"
       "  rigmpc robustness --samples 10 --controllers mpc,lqi --out out/rob\n"
       "  rigmpc robustness --stated-delay 2   # every plant 2 ticks slower, and the config says so\n"
       "  rigmpc robustness --warm             # the second run on each plant: what the first learnt kept");
