@@ -46,7 +46,7 @@ nlohmann::json AttributionJson(const FailureAttribution& a) {
     for (const KnobSplit& s : splits) {
       nlohmann::json groups = nlohmann::json::array();
       for (const KnobGroup& g : s.groups)
-        groups.push_back({{"label", g.label}, {"plants", g.plants}, {"pass_rate", g.pass_rate}});
+        groups.push_back({{"label", g.label}, {"at", g.at}, {"plants", g.plants}, {"pass_rate", g.pass_rate}});
       list.push_back({{"knob", s.knob}, {"spread", s.spread}, {"chi_square", s.chi_square}, {"groups", groups}});
     }
   }

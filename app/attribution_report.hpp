@@ -14,7 +14,7 @@ namespace rigmpc::app {
 void PrintAttribution(const FailureAttribution& a, const std::string& controller, std::size_t knobs, std::size_t steps,
                       std::ostream& os);
 
-/// {"requirements": {"<requirement>": [{"knob", "spread", "chi_square", "groups": [{"label", "plants",
+/// {"requirements": {"<requirement>": [{"knob", "spread", "chi_square", "groups": [{"label", "at", "plants",
 /// "pass_rate"}]}]}, "overshoot_steps": [{"scenario", "t", "from", "to", "plants"}]}
 nlohmann::json AttributionJson(const FailureAttribution& a);
 

@@ -101,7 +101,7 @@ KnobSplit Split(const PlantFamily& family, const std::map<std::size_t, bool>& pa
     }
     if (n == 0) continue;
     const double rate = static_cast<double>(ok) / static_cast<double>(n);
-    split.groups.push_back({b.label, n, rate});
+    split.groups.push_back({b.label, b.at, n, rate});
     best = std::max(best, rate);
     worst = std::min(worst, rate);
   }

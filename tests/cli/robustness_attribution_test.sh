@@ -65,6 +65,8 @@ for req, splits in want.items():
         if [(x["label"], x["plants"]) for x in s["groups"]] != [(l, n) for l, n, _ in g] or \
            any(abs(x["pass_rate"] - r) > 1e-9 for x, (_, _, r) in zip(s["groups"], g)):
             sys.exit(f"{req} {knob}: groups {s['groups']}, want {g}")
+        if any(x["label"].split(" ", 1)[1] != "%.3g" % x["at"] for x in s["groups"]):
+            sys.exit(f"{req} {knob}: a group's label is not its value or threshold: {s['groups']}")
 # The steps past max(2 %, 0.025 V), counted over plants.
 past = {}
 for run in report["runs"]:

@@ -132,6 +132,7 @@ TEST(FailureAttribution, ThreeValuesAreGroupsAndFourAreSplitAtTheMedian) {
   const std::vector<KnobGroup> four = OneKnob({0, 0.25, 0.5, 1, 2}, {true, true, false, false, true}).Groups();
   ASSERT_EQ(four.size(), 2u);
   EXPECT_EQ(four[0].label, "< 0.5");
+  EXPECT_DOUBLE_EQ(four[0].at, 0.5);
   EXPECT_EQ(four[0].plants, 2u);
   EXPECT_DOUBLE_EQ(four[0].pass_rate, 1.0);
   EXPECT_EQ(four[1].label, ">= 0.5");

@@ -26,6 +26,7 @@ namespace rigmpc {
 
 struct KnobGroup {
   std::string label;  // "= 1", "< 0.98", ">= 0.98", "<= 0", "> 0"
+  double at{};        // the value or the threshold of the label, unrounded
   std::size_t plants{};
   double pass_rate{};  // 0 .. 1
 };
