@@ -65,20 +65,20 @@ std::vector<Bin> Bins(std::vector<double> values) {
   return {{Bin::Kind::kBelow, m, "< " + Short(m)}, {Bin::Kind::kAtOrAbove, m, ">= " + Short(m)}};
 }
 
-// Pearson's chi-square of the groups x (pass, fail) table against independence: 0 where every
-// carrier passes or every one fails.
-double ChiSquare(const std::vector<KnobGroup>& groups) {
+// Pearson's chi-square of the groups x (pass, fail) table, from each group's (plants, passing),
+// against independence: 0 where every carrier passes or every one fails.
+double ChiSquare(const std::vector<std::pair<std::size_t, std::size_t>>& counts) {
   double n = 0.0, ok = 0.0;
-  for (const KnobGroup& g : groups) {
-    n += static_cast<double>(g.plants);
-    ok += g.pass_rate * static_cast<double>(g.plants);
+  for (const auto& [ng, okg] : counts) {
+    n += static_cast<double>(ng);
+    ok += static_cast<double>(okg);
   }
   const double p = n > 0 ? ok / n : 0.0;
   if (p <= 0.0 || p >= 1.0) return 0.0;
   double chi = 0.0;
-  for (const KnobGroup& g : groups) {
-    const double ng = static_cast<double>(g.plants), dev = g.pass_rate * ng - p * ng;
-    chi += dev * dev / (ng * p * (1.0 - p));
+  for (const auto& [ng, okg] : counts) {
+    const double dev = static_cast<double>(okg) - p * static_cast<double>(ng);
+    chi += dev * dev / (static_cast<double>(ng) * p * (1.0 - p));
   }
   return chi;
 }
@@ -90,6 +90,7 @@ KnobSplit Split(const PlantFamily& family, const std::map<std::size_t, bool>& pa
   for (const auto& [plant, v] : carriers)
     if (passed.count(plant)) values.push_back(v);
   if (values.empty()) return split;
+  std::vector<std::pair<std::size_t, std::size_t>> counts;  // (plants, passing) per group
   double best = 0.0, worst = 1.0;
   for (const Bin& b : Bins(values)) {
     std::size_t n = 0, ok = 0;
@@ -102,11 +103,12 @@ KnobSplit Split(const PlantFamily& family, const std::map<std::size_t, bool>& pa
     if (n == 0) continue;
     const double rate = static_cast<double>(ok) / static_cast<double>(n);
     split.groups.push_back({b.label, b.at, n, rate});
+    counts.emplace_back(n, ok);
     best = std::max(best, rate);
     worst = std::min(worst, rate);
   }
   split.spread = split.groups.size() > 1 ? best - worst : 0.0;
-  split.chi_square = ChiSquare(split.groups);
+  split.chi_square = ChiSquare(counts);
   return split;
 }
 

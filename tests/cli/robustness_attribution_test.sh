@@ -4,10 +4,7 @@
 # report.json's "attribution" is checked against the same grouping done here from the report's own
 # plants, verdicts and runs, and the terminal's section against report.json.
 source "$(dirname "$0")/cli_test_setup.sh" "robustness attribution test" "$@"
-"$rigmpc" robustness --config "$source/config/rig.yaml" --samples 8 --controllers mpc --no-plots --out out \
-  > out.txt 2> err.txt
-rc=$?
-[ $rc -eq 0 ] || { cat out.txt err.txt; fail "robustness exited $rc"; }
+run_or_fail "$rigmpc" robustness --config "$source/config/rig.yaml" --samples 8 --controllers mpc --no-plots --out out
 python3 - out.txt out/report.json <<'PY' || { cat out.txt; fail "the attribution does not match report.json"; }
 import json, re, statistics, sys
 text = open(sys.argv[1]).read()

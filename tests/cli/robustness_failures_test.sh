@@ -4,10 +4,7 @@
 # more. The list is checked against report.json: the same steps, the same order and count, every
 # one past max(2 %, 0.025 V), and a list under every plant the report fails on overshoot.
 source "$(dirname "$0")/cli_test_setup.sh" "robustness failures test" "$@"
-"$rigmpc" robustness --config "$source/config/rig.yaml" --samples 2 --controllers mpc --no-plots --out out \
-  > out.txt 2> err.txt
-rc=$?
-[ $rc -eq 0 ] || { cat out.txt err.txt; fail "robustness exited $rc"; }
+run_or_fail "$rigmpc" robustness --config "$source/config/rig.yaml" --samples 2 --controllers mpc --no-plots --out out
 python3 - out.txt out/report.json <<'PY' || { cat out.txt; fail "the list does not match report.json"; }
 import json, re, sys
 text = open(sys.argv[1]).read().splitlines()
