@@ -359,6 +359,22 @@ std::array<double, 2> SpeedEstimator::EffectiveOf(const std::array<double, 2>& u
   return v;
 }
 
+// An error in a command change's effect (a gain, a dead band, a delay not quite the model's) starts
+// at the change. At the onset a fractional delay spreads a change over two ticks: both count. Later
+// in the window a change inside the friction map's dead band counts (one the map predicts no effect
+// for, where the plant's band may be narrower or on the shaft) while the innovations before it are
+// quiet: those quiet ticks fit a step at an earlier onset as well. A change along the map is the
+// loop's answer to what it saw, a step's included.
+bool SpeedEstimator::MovedBeforeSurprise(std::size_t onset) const noexcept {
+  if (CommandMovedBeyondNoise(command_moves_[onset] + command_moves_[onset - 1])) return true;
+  const double loud = kQuietSigmas * std::sqrt(innovation_var_);
+  for (std::size_t i = onset; i-- > 0;) {
+    if (std::abs(innovations_[i + 1]) >= loud) return false;
+    if (CommandMovedBeyondNoise(band_moves_[i])) return true;
+  }
+  return false;
+}
+
 void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept {
   if (!(cfg_.change_threshold > 0) || cfg_.position.enabled || cfg_.gain != KalmanGainMode::kSteadyState) return;
   constexpr double kNoiseTicks = 200.0;  // the EWMA's memory of the innovation variance [ticks]
@@ -367,10 +383,12 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     innovations_[i] = innovations_[i - 1];
     quiet_before_[i] = quiet_before_[i - 1];
     command_moves_[i] = command_moves_[i - 1];
+    band_moves_[i] = band_moves_[i - 1];
   }
   innovations_[0] = innovation;
   quiet_before_[0] = quiet_run_;
-  command_moves_[0] = command_move_;
+  command_moves_[0] = command_move_ + band_move_;
+  band_moves_[0] = band_move_;
   const bool quiet = std::abs(innovation) < kQuietSigmas * std::sqrt(innovation_var_);
   // A settled estimate is ended by two loud innovations in a row, as a transient gives: one alone
   // is the noise's (one tick in 370 at 3 std), and the detector would be blind to a brake for the
@@ -396,10 +414,8 @@ void SpeedEstimator::DetectStep(double innovation, double S, double s) noexcept 
     S2 += g[nu - 1] * g[nu - 1];
     // A step onto a settled estimate: after a transient the estimate's own error is no step.
     if (quiet_before_[nu - 1] < kSettledTicks) continue;
-    // Nor one whose onset is a command change beyond the noise: an error in the change's effect
-    // (a gain, a dead band, a delay not quite the model's) has that onset too. A fractional delay
-    // spreads a change over two ticks: both count.
-    if (CommandMovedBeyondNoise(command_moves_[nu - 1] + command_moves_[nu - 2])) continue;
+    // Nor one whose innovations turn loud only with a command change beyond the noise.
+    if (MovedBeforeSurprise(nu - 1)) continue;
     // The innovation of tick j after the onset is innovations_[n - 1 - j] (newest first).
     double S1 = 0.0;
     for (std::size_t j = 0; j < nu; ++j) S1 += g[j] * innovations_[nu - 1 - j];
@@ -537,6 +553,7 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   last_applied_ = {0.0, 0.0};
   last_effective_ = {0.0, 0.0};
   command_move_ = 0.0;
+  band_move_ = 0.0;
   rest_run_ = 0;
   shaft_fraction_var_ = cfg_.friction_structure_std * cfg_.friction_structure_std;
   shaft_fraction_regressor_ = 0.0;
@@ -634,6 +651,10 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   predicted_change_ = x_pred(kW) - x_(kW);
   const bool stepped = CommandStepped(u1, u2);
   uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
+  // The part of the command change the friction map takes off (inside its dead band): what it does
+  // on the plant is as uncertain as the band itself.
+  band_move_ = std::abs(Bu(kW, 0) * ((u1 - v1) - (last_applied_[0] - last_effective_[0]))) +
+               std::abs(Bu(kW, 1) * ((u2 - v2) - (last_applied_[1] - last_effective_[1])));
   last_applied_ = {u1, u2};
   const auto& gains = uncertain_now_ ? uncertain_ : regions_;
   const RegionData& pos = gains[0];

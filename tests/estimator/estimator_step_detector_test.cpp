@@ -301,5 +301,36 @@ TEST(StepDetector, NotAtRestNorInTheStartAfterABreakaway) {
   EXPECT_EQ(est.changes(), 0);
 }
 
+TEST(StepDetector, NotWhereTheCommandMovesInsideTheModelsDeadBand) {
+  // Friction all on the shaft: the drives have no dead band, the model has one per drive. A dip of
+  // motor 1's command that stays inside the model's band moves the model's prediction by nothing
+  // and the shaft by as much as outside it. That is the command's effect mispredicted, not a step
+  // of d, however steady the shaft was before it.
+  const EmulatorConfig shaft = ApplyKnobs(test::ShippedEmulator(), {{"friction_on_shaft", 1.0}});
+  const PlantConfig plant = test::ShippedPlant();
+  RigEmulator emu(shaft, plant.ts);
+  constexpr double kSpeed = 2.0, kDip = 0.9;
+  emu.SetSpeed(kSpeed);
+  const double hold = test::HoldingCommand(emu, kSpeed);
+  SpeedEstimator est(plant, Shipped());
+  est.Reset(kSpeed);
+  constexpr int kDipStart = 400, kDipTicks = 3;
+  long before = 0;
+  double lowest = kSpeed;
+  RigCommand cmd{hold, 0.0, 0.0, true};
+  for (int k = 0; k < 600; ++k) {
+    if (k >= kDipStart && k < kDipStart + kDipTicks) cmd.u1 -= kDip;
+    emu.Step(cmd);
+    if (k == kDipStart - 1) before = est.changes();
+    if (k >= kDipStart) lowest = std::min(lowest, emu.speed());
+    est.Update(emu.Measure().speed, true, cmd.u1, 0.0);
+    cmd.u1 = std::clamp(hold - est.disturbance() + 5.0 * (kSpeed - est.speed()), -2.5, 2.5);
+  }
+  std::printf("dip inside the model's band: shaft down to %.3f V, %ld steps before, %ld after\n", lowest, before,
+              est.changes() - before);
+  EXPECT_LT(lowest, kSpeed - 0.05);  // the dip moves the shaft well beyond the noise
+  EXPECT_EQ(est.changes(), before);
+}
+
 }  // namespace
 }  // namespace rigmpc

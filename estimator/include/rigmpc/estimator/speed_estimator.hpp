@@ -326,6 +326,9 @@ class SpeedEstimator {
   bool CommandMovedBeyondNoise(double move) const noexcept {
     return move > std::sqrt(std::max(innovation_var_, r2_(0)));
   }
+  // A command change beyond the noise at the held innovation `onset` (1 or more ticks back) or
+  // inside the map's bands before any loud innovation since: the surprise is the change's.
+  bool MovedBeforeSurprise(std::size_t onset) const noexcept;
   // The speed's variance from the delay's uncertainty in the last command change's effect.
   double LateChangeVariance() const noexcept;
   // The same at the learnt delay's std (0 with the delay not learnt): what the learners of the
@@ -368,9 +371,12 @@ class SpeedEstimator {
   int innovations_held_{0};
   static constexpr int kSettledTicks = 20;  // quiet ticks before a step's onset
   std::array<int, kMaxChangeWindow> quiet_before_{};  // the quiet run before each held innovation
-  // What the change of the applied command moved each held innovation's prediction by [V].
+  // What the change of the applied command moved each held innovation's prediction by, with the
+  // part of the change the friction map takes off counted whole [V].
   std::array<double, kMaxChangeWindow> command_moves_{};
-  double command_move_{0.0};              // ... of this tick's prediction
+  std::array<double, kMaxChangeWindow> band_moves_{};  // ... the part inside the map's bands alone
+  double command_move_{0.0};              // what the change moved this tick's prediction by
+  double band_move_{0.0};                 // what the same change would move it by inside the map's bands
   int rest_run_{0};                       // consecutive samples at rest (d is held)
   std::array<double, 2> last_effective_{};  // the applied effective commands of the last prediction
   int quiet_run_{0};       // steady ticks with the innovation within 3 std, but for a lone one beyond
