@@ -554,6 +554,7 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   last_effective_ = {0.0, 0.0};
   command_move_ = 0.0;
   band_move_ = 0.0;
+  last_taken_off_ = {0.0, 0.0};
   rest_run_ = 0;
   shaft_fraction_var_ = cfg_.friction_structure_std * cfg_.friction_structure_std;
   shaft_fraction_regressor_ = 0.0;
@@ -651,10 +652,13 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   predicted_change_ = x_pred(kW) - x_(kW);
   const bool stepped = CommandStepped(u1, u2);
   uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
-  // The part of the command change the friction map takes off (inside its dead band): what it does
-  // on the plant is as uncertain as the band itself.
-  band_move_ = std::abs(Bu(kW, 0) * ((u1 - v1) - (last_applied_[0] - last_effective_[0]))) +
-               std::abs(Bu(kW, 1) * ((u2 - v2) - (last_applied_[1] - last_effective_[1])));
+  // The part of the command change the drives' maps take off (inside their dead bands): what it
+  // does on the plant is as uncertain as the band itself.
+  const std::array<double, 2>& vu = frac < 0.5 ? va : vb;
+  const std::array<double, 2> taken_off{u1 - vu[0], u2 - vu[1]};
+  band_move_ = std::abs(Bu(kW, 0) * (taken_off[0] - last_taken_off_[0])) +
+               std::abs(Bu(kW, 1) * (taken_off[1] - last_taken_off_[1]));
+  last_taken_off_ = taken_off;
   last_applied_ = {u1, u2};
   const auto& gains = uncertain_now_ ? uncertain_ : regions_;
   const RegionData& pos = gains[0];

@@ -377,6 +377,7 @@ class SpeedEstimator {
   std::array<double, kMaxChangeWindow> band_moves_{};  // ... the part inside the map's bands alone
   double command_move_{0.0};              // what the change moved this tick's prediction by
   double band_move_{0.0};                 // what the same change would move it by inside the map's bands
+  std::array<double, 2> last_taken_off_{};  // the applied commands less their maps' effective commands
   int rest_run_{0};                       // consecutive samples at rest (d is held)
   std::array<double, 2> last_effective_{};  // the applied effective commands of the last prediction
   int quiet_run_{0};       // steady ticks with the innovation within 3 std, but for a lone one beyond
