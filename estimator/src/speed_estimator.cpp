@@ -359,6 +359,13 @@ std::array<double, 2> SpeedEstimator::EffectiveOf(const std::array<double, 2>& u
   return v;
 }
 
+double SpeedEstimator::BandTravel(int i, double from, double to) const noexcept {
+  if (!cfg_.friction_model) return 0.0;
+  const double k = friction_.friction_scale();
+  const double lo = -k * friction_.dead_zone(i, -1.0), hi = k * friction_.dead_zone(i, 1.0);
+  return (1.0 - friction_.shaft_fraction()) * (std::clamp(to, lo, hi) - std::clamp(from, lo, hi));
+}
+
 // An error in a command change's effect (a gain, a dead band, a delay not quite the model's) starts
 // at the change. At the onset a fractional delay spreads a change over two ticks: both count. Later
 // in the window a change inside the friction map's dead band counts (one the map predicts no effect
@@ -554,7 +561,6 @@ void SpeedEstimator::Reset(double speed, double disturbance) noexcept {
   last_effective_ = {0.0, 0.0};
   command_move_ = 0.0;
   band_move_ = 0.0;
-  last_taken_off_ = {0.0, 0.0};
   rest_run_ = 0;
   shaft_fraction_var_ = cfg_.friction_structure_std * cfg_.friction_structure_std;
   shaft_fraction_regressor_ = 0.0;
@@ -652,13 +658,8 @@ EstimatorEvent SpeedEstimator::Step(const EstimatorSample& sample, double u1_wri
   predicted_change_ = x_pred(kW) - x_(kW);
   const bool stepped = CommandStepped(u1, u2);
   uncertain_now_ = InputUncertain(u1, u2, v1, v2, stepped);
-  // The part of the command change the drives' maps take off (inside their dead bands): what it
-  // does on the plant is as uncertain as the band itself.
-  const std::array<double, 2>& vu = frac < 0.5 ? va : vb;
-  const std::array<double, 2> taken_off{u1 - vu[0], u2 - vu[1]};
-  band_move_ = std::abs(Bu(kW, 0) * (taken_off[0] - last_taken_off_[0])) +
-               std::abs(Bu(kW, 1) * (taken_off[1] - last_taken_off_[1]));
-  last_taken_off_ = taken_off;
+  band_move_ = std::abs(Bu(kW, 0) * BandTravel(0, last_applied_[0], u1)) +
+               std::abs(Bu(kW, 1) * BandTravel(1, last_applied_[1], u2));
   last_applied_ = {u1, u2};
   const auto& gains = uncertain_now_ ? uncertain_ : regions_;
   const RegionData& pos = gains[0];

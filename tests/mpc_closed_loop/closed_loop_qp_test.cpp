@@ -4,6 +4,7 @@
 // zero) and meets the KKT conditions to 1e-8.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "rigmpc/harness/qp_sequence.hpp"
@@ -31,11 +32,12 @@ TEST(ClosedLoopQpSequence, DenseAgreesWithIpoptAndMeetsKkt) {
 
   QpSettings uncapped;
   uncapped.max_iterations = 20000;
+  const QpSettings ipopt_settings;
   std::vector<std::unique_ptr<QpSolver>> dense, ipopt;
   for (const QpData& qp : seq.problems) {
     dense.push_back(MakeQpSolver("dense", uncapped));
     dense.back()->Setup(qp);
-    ipopt.push_back(MakeQpSolver("ipopt"));
+    ipopt.push_back(MakeQpSolver("ipopt", ipopt_settings));
     ipopt.back()->Setup(qp);
   }
   int active_ticks = 0, compared = 0, saturated = 0;
@@ -69,7 +71,8 @@ TEST(ClosedLoopQpSequence, DenseAgreesWithIpoptAndMeetsKkt) {
     // x multiplier within its tolerance) leaves it inside the bound by up to tol / multiplier.
     const Eigen::VectorXd& held = d.multipliers();
     for (Eigen::Index i = 0; i < d.solution().size(); ++i) {
-      const double inside = held(i) != 0.0 ? 10.0 * QpSettings{}.ipopt_tolerance / std::abs(held(i)) : 0.0;
+      const double inside =
+          held(i) != 0.0 ? std::min(10.0 * ipopt_settings.ipopt_tolerance / std::abs(held(i)), 1e-3) : 0.0;
       EXPECT_LE(std::abs(d.solution()(i) - p.solution()(i)), 1e-5 + inside) << "tick " << k << ", variable " << i;
     }
     ++compared;

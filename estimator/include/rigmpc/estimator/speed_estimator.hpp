@@ -326,9 +326,14 @@ class SpeedEstimator {
   bool CommandMovedBeyondNoise(double move) const noexcept {
     return move > std::sqrt(std::max(innovation_var_, r2_(0)));
   }
-  // A command change beyond the noise at the held innovation `onset` (1 or more ticks back) or
-  // inside the map's bands before any loud innovation since: the surprise is the change's.
+  // A command change beyond the noise at the held innovation `onset` (1 or more ticks back) or the
+  // tick after it, or inside the maps' bands before any loud innovation since: the surprise is the
+  // change's.
   bool MovedBeforeSurprise(std::size_t onset) const noexcept;
+  // The travel of motor i's command from `from` to `to` inside its drive's dead band (at the
+  // friction's size), times the per-drive share 1 - f of the friction [V]: what the model predicts
+  // no effect for, and a plant with a narrower band or its friction on the shaft feels.
+  double BandTravel(int i, double from, double to) const noexcept;
   // The speed's variance from the delay's uncertainty in the last command change's effect.
   double LateChangeVariance() const noexcept;
   // The same at the learnt delay's std (0 with the delay not learnt): what the learners of the
@@ -377,7 +382,6 @@ class SpeedEstimator {
   std::array<double, kMaxChangeWindow> band_moves_{};  // ... the part inside the map's bands alone
   double command_move_{0.0};              // what the change moved this tick's prediction by
   double band_move_{0.0};                 // what the same change would move it by inside the map's bands
-  std::array<double, 2> last_taken_off_{};  // the applied commands less their maps' effective commands
   int rest_run_{0};                       // consecutive samples at rest (d is held)
   std::array<double, 2> last_effective_{};  // the applied effective commands of the last prediction
   int quiet_run_{0};       // steady ticks with the innovation within 3 std, but for a lone one beyond
