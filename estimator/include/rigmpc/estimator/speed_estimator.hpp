@@ -376,12 +376,12 @@ class SpeedEstimator {
   int innovations_held_{0};
   static constexpr int kSettledTicks = 20;  // quiet ticks before a step's onset
   std::array<int, kMaxChangeWindow> quiet_before_{};  // the quiet run before each held innovation
-  // What the change of the applied command moved each held innovation's prediction by, with the
-  // part of the change the friction map takes off counted whole [V].
+  // What the change of the applied command moved each held innovation's prediction by, with its
+  // travel inside the drives' dead bands (BandTravel) counted whole [V].
   std::array<double, kMaxChangeWindow> command_moves_{};
-  std::array<double, kMaxChangeWindow> band_moves_{};  // ... the part inside the map's bands alone
+  std::array<double, kMaxChangeWindow> band_moves_{};  // ... that travel's part alone
   double command_move_{0.0};              // what the change moved this tick's prediction by
-  double band_move_{0.0};                 // what the same change would move it by inside the map's bands
+  double band_move_{0.0};                 // what its travel inside the bands would move it by
   int rest_run_{0};                       // consecutive samples at rest (d is held)
   std::array<double, 2> last_effective_{};  // the applied effective commands of the last prediction
   int quiet_run_{0};       // steady ticks with the innovation within 3 std, but for a lone one beyond
